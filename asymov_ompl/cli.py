@@ -1,0 +1,164 @@
+"""The `asymov` command line (docs/cli.md).
+
+Exit codes: 0 plan found (or input valid / plan valid); 1 no plan within the limits (or plan
+invalid); 2 bad input; 3 task-planner backend unusable; 4 internal error: a plan the planner found
+was rejected by the independent validator (a bug: please report it).
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import click
+
+from . import __version__
+from .errors import EXIT_BAD_INPUT, AsymovError
+
+EXIT_REJECTED = 4
+
+
+def _fail(exc: AsymovError):
+    click.echo(f"asymov: error: {exc}", err=True)
+    sys.exit(exc.exit_code)
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="asymov")
+def main():
+    """Hybrid task-and-motion planning (aSyMov on OMPL and coal)."""
+
+
+@main.command()
+@click.argument("domain", type=click.Path(dir_okay=False))
+@click.argument("problem", type=click.Path(dir_okay=False))
+@click.argument("scene", type=click.Path(dir_okay=False))
+@click.option("--seed", type=int, default=0, show_default=True, help="Fixes every random choice (OMPL's too).")
+@click.option("--time-limit", type=float, default=60.0, show_default=True, help="Search time limit, seconds.")
+@click.option("--max-steps", type=int, default=5000, show_default=True, help="Limit on extend-state steps.")
+@click.option("--task-planner", type=click.Choice(["fast-downward", "metric-ff"]), default="fast-downward",
+              show_default=True, help="Task planner giving the heuristic.")
+@click.option("--json", "json_path", type=click.Path(dir_okay=False), help="Write the plan and statistics as JSON.")
+@click.option("--roadmap-cache", default="auto", show_default=True,
+              help="Folder for cached roadmaps; 'auto' = .asymov-cache beside the scene; 'off' = none.")
+@click.option("--precompute/--no-precompute", default=None,
+              help="Grow every roadmap before the search [default: the scene's planner.precompute].")
+@click.option("--expansion/--no-expansion", default=None,
+              help="Roadmap-expansion actions [default: the scene's planner.expansion].")
+@click.option("--quiet", is_flag=True, help="Print only the plan.")
+@click.option("--verbose", is_flag=True, help="Show search progress on stderr.")
+def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json_path, roadmap_cache,
+         precompute, expansion, quiet, verbose):
+    """Plan: print the plan (one action a line) and a summary; exit 0 if found, 1 if not."""
+    from .planning import PlanOptions, run_plan
+    from .plan.plan_io import plan_text, write_json
+
+    opt = PlanOptions(seed=seed, time_limit_s=time_limit, max_steps=max_steps, task_planner=task_planner,
+                      roadmap_cache=None if roadmap_cache == "off" else roadmap_cache,
+                      precompute=precompute, expansion=expansion, verbose=verbose)
+    try:
+        run = run_plan(domain, problem, scene, opt)
+    except AsymovError as exc:
+        _fail(exc)
+    doc = run.document
+    st = doc["stats"]
+    if run.solved and run.validation is not None and not run.validation.valid:
+        v = run.validation.violations[0]
+        doc["solved"] = False
+        doc["rejected"] = {"index": v.index, "kind": v.kind, "message": v.message}
+        if json_path:
+            write_json(doc, json_path)
+        click.echo(f"asymov: internal error: the plan found was rejected by the validator: action {v.index}: "
+                   f"{v.message}", err=True)
+        sys.exit(EXIT_REJECTED)
+    if json_path:
+        write_json(doc, json_path)
+    if run.solved:
+        click.echo(plan_text(doc["plan"]), nl=False)
+        if not quiet:
+            click.echo(f"; plan length {st['plan_length']}, {st['steps']} steps, "
+                       f"{st['connectivities_explored']} connectivities explored, "
+                       f"{st['heuristic_calls']} task-planner calls")
+            click.echo(f"; search {st['cpu_time_s']:.3f} s CPU, roadmaps {st['roadmap_time_s']:.2f} s "
+                       f"({'cache' if st['roadmaps_from_cache'] else 'built'}), total {st['total_time_s']:.2f} s; "
+                       f"validated")
+        return
+    click.echo(f"asymov: no plan: {run.reason}", err=True)
+    for f in run.failures:
+        click.echo(f"  {f['count']} x {f['action']}: {f['reason']}", err=True)
+    sys.exit(1)
+
+
+@main.command()
+@click.argument("domain", type=click.Path(dir_okay=False))
+@click.argument("problem", type=click.Path(dir_okay=False))
+@click.argument("scene", type=click.Path(dir_okay=False))
+@click.option("--json", "as_json", is_flag=True, help="Print the derived vocabulary as JSON.")
+def check(domain, problem, scene, as_json):
+    """Lint the three files together; list the derived symbolic positions and facts."""
+    from .scene.loader import load_scene
+    from .symbolic.effects import EffectError, classify
+    from .symbolic.task import load_task
+
+    try:
+        sc = load_scene(scene)
+        task = load_task(domain, problem, sc)
+    except AsymovError as exc:
+        _fail(exc)
+    bad = []
+    for a in task.actions:
+        try:
+            classify(a, task.vocabulary)
+        except EffectError as exc:
+            bad.append(str(exc))
+    v = task.vocabulary
+    show = task.show
+    if as_json:
+        click.echo(json.dumps({
+            "positions": {p.upper(): {"kind": pos.kind, "owner": show(pos.owner), "roadmap": pos.roadmap.upper(),
+                                      "object": pos.obj, "site": pos.site} for p, pos in sorted(v.positions.items())},
+            "composed": {rc.upper(): [show(r), show(o)] for rc, (r, o) in sorted(v.composed.items())},
+            "facts": sorted(" ".join(a) for a in v.facts | v.initial_on),
+            "ground_actions": len(task.actions), "problems": bad}, indent=1))
+    else:
+        click.echo(f"{Path(domain).name} + {Path(problem).name} + {Path(scene).name}: "
+                   f"{len(task.actions)} ground actions, {len(v.positions)} symbolic positions, "
+                   f"{len(v.composed)} composed robots")
+        click.echo("symbolic positions:")
+        for p, pos in sorted(v.positions.items()):
+            extra = ", ".join(x for x in (pos.obj and f"object {pos.obj}", pos.site and f"site {pos.site}") if x)
+            click.echo(f"  {p.upper():32s} {pos.kind:9s} roadmap {pos.roadmap.upper()} of {show(pos.owner)}"
+                       + (f" ({extra})" if extra else ""))
+        click.echo("derived facts:")
+        for a in sorted(v.facts | v.initial_on):
+            click.echo(f"  ({' '.join(x.upper() if x in v.new_objects else show(x) for x in a)})")
+    if bad:
+        for b in bad:
+            click.echo(f"asymov: error: {Path(domain)}: {b}", err=True)
+        sys.exit(EXIT_BAD_INPUT)
+
+
+@main.command()
+@click.argument("domain", type=click.Path(dir_okay=False))
+@click.argument("problem", type=click.Path(dir_okay=False))
+@click.argument("scene", type=click.Path(dir_okay=False))
+@click.argument("plan_json", type=click.Path(dir_okay=False))
+def validate(domain, problem, scene, plan_json):
+    """Replay a JSON plan symbolically and geometrically; exit 0 if valid, 1 if not."""
+    from .plan.validate import validate_files
+
+    try:
+        report = validate_files(domain, problem, scene, plan_json)
+    except AsymovError as exc:
+        _fail(exc)
+    if report.valid:
+        click.echo(f"valid: {report.checked_states} states checked")
+        return
+    v = report.violations[0]
+    at = f" at t={v.time:.3f}" if v.time is not None else ""
+    click.echo(f"invalid: action {v.index} {v.action}{at}: {v.kind}: {v.message}")
+    sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,112 @@
+"""One planner run from files to a checked plan: the pipeline the command line and `bench` share.
+
+inputs (scene, PDDL) -> symbolic task + roadmaps -> hybrid search -> plan -> independent validation.
+"""
+from __future__ import annotations
+
+import random
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .plan.plan_io import plan_document, plan_steps
+from .roadmaps.roadmap import set_seed
+from .roadmaps.roadmap_set import RoadmapSet
+from .scene.loader import load_scene
+from .search.geometric_state import GeometricLayer
+from .search.heuristic import PlanLengthHeuristic
+from .search.planner import HybridSearch, SearchOptions
+from .search.stats import SearchStats
+from .symbolic.taskplanners import make_task_planner
+from .symbolic.taskplanners.base import CachedTaskPlanner
+from .symbolic.task import load_task
+
+
+# Weighted A* (w=2) on FF finds the 28-action GHTP-3 plan where lazy greedy best-first finds 32:
+# plan length is the heuristic, so the task planner's own plan quality matters.
+BACKEND_OPTIONS = {"fast-downward": {"search": "eager_wastar([ff()], w=2)"}}
+
+
+@dataclass
+class PlanOptions:
+    seed: int = 0
+    time_limit_s: float = 60.0
+    max_steps: int = 5000
+    task_planner: str = "fast-downward"
+    roadmap_cache: str | None = "auto"  # 'auto': beside the scene; None: no cache; else a folder
+    precompute: bool | None = None  # None: the scene's planner.precompute
+    expansion: bool | None = None  # None: the scene's planner.expansion
+    verbose: bool = False
+    validate: bool = True
+
+
+@dataclass
+class PlanRun:
+    solved: bool
+    document: dict  # the JSON plan document
+    reason: str = ""
+    failures: list = field(default_factory=list)
+    validation: object | None = None  # ValidationReport of the found plan
+
+
+def cache_dir_for(scene_path: Path, option: str | None) -> Path | None:
+    if option is None:
+        return None
+    if option == "auto":
+        return scene_path.parent / ".asymov-cache"
+    return Path(option)
+
+
+def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, opt: PlanOptions) -> PlanRun:
+    t_start = time.perf_counter()
+    set_seed(opt.seed + 1)  # OMPL ignores a seed of 0; must precede every OMPL sampler
+    rng = random.Random(opt.seed)
+    scene_path = Path(scene_path)
+    scene = load_scene(scene_path)
+    task = load_task(domain, problem, scene)
+    precompute = scene.planner.precompute if opt.precompute is None else opt.precompute
+    expansion = scene.planner.expansion if opt.expansion is None else opt.expansion
+    if expansion:
+        from .errors import InputError
+
+        raise InputError("roadmap expansion during the search is not available yet: set `planner: "
+                         "{precompute: true, expansion: false}` in the scene, or pass --precompute "
+                         "--no-expansion", file=scene_path, key="planner.expansion",
+                         line=scene.lines.get("planner"))
+    backend = make_task_planner(opt.task_planner, **BACKEND_OPTIONS.get(opt.task_planner, {}))
+    planner = CachedTaskPlanner(backend)
+    try:
+        planner.prepare(task.domain_text(), task.problem_text())
+        stats = SearchStats()
+        roadmaps = RoadmapSet(scene, task.vocabulary, opt.seed, cache_dir_for(scene_path, opt.roadmap_cache))
+        roadmaps.build(precompute)
+        stats.roadmap_time_s = roadmaps.build_time_s
+        geometry = GeometricLayer(scene, task, roadmaps, stats)
+        heuristic = PlanLengthHeuristic(task, planner)
+        search = HybridSearch(task, geometry, heuristic,
+                              SearchOptions(max_steps=opt.max_steps, time_limit_s=opt.time_limit_s,
+                                            expansion=expansion, verbose=opt.verbose), rng, stats)
+        result = search.run()
+    finally:
+        backend.close()
+    stats.heuristic_calls = planner.calls
+    stats.heuristic_evaluations = heuristic.evaluations
+    stats.heuristic_repairs = heuristic.repairs
+    stats.heuristic_time_s = heuristic.time_s
+    stats.roadmap_nodes = roadmaps.sizes()
+    steps = plan_steps(result, task) if result.solved else []
+    st = stats.as_dict()
+    st["total_time_s"] = time.perf_counter() - t_start
+    st["roadmaps_from_cache"] = sorted(roadmaps.loaded_from_cache)
+    inputs = {"domain": str(domain), "problem": str(problem), "scene": str(scene_path), "seed": opt.seed,
+              "task_planner": opt.task_planner, "precompute": precompute, "expansion": expansion}
+    extra = {}
+    if not result.solved:
+        extra = {"reason": result.reason, "failures": result.failures}
+    doc = plan_document(result.solved, steps, st, inputs, extra)
+    run = PlanRun(result.solved, doc, result.reason, result.failures)
+    if result.solved and opt.validate:
+        from .plan.validate import validate_plan
+
+        run.validation = validate_plan(doc, task, scene)
+    return run

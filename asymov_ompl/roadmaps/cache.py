@@ -1,0 +1,98 @@
+"""Roadmaps saved beside the scene, keyed by a digest of everything that shaped them.
+
+A file is `<dir>/<roadmap-name>-<digest[:16]>.npz` and also stores the full digest; a file that
+is unreadable, malformed or made for another digest is ignored with a warning, never trusted.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import logging
+import math
+import os
+import re
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from asymov_ompl.roadmaps.roadmap import Roadmap
+from asymov_ompl.roadmaps.spaces import ConfigSpace
+from asymov_ompl.scene.model import RoadmapSettings
+
+log = logging.getLogger(__name__)
+FORMAT = 1
+
+
+def _canonical(x):
+    """Plain JSON data for dataclasses, tuples, numpy values, paths; floats kept exact (repr)."""
+    if dataclasses.is_dataclass(x) and not isinstance(x, type):
+        return {"__type__": type(x).__name__,
+                **{f.name: _canonical(getattr(x, f.name)) for f in dataclasses.fields(x)}}
+    if isinstance(x, dict):
+        return {str(k): _canonical(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_canonical(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _canonical(x.tolist())
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return repr(x)
+    if isinstance(x, (str, int, float, bool)) or x is None:
+        return x
+    if isinstance(x, Path):
+        return str(x)
+    raise TypeError(f"cannot put {type(x).__name__} in a roadmap digest")
+
+
+def digest(*parts) -> str:
+    """sha256 of a canonical JSON of the parts (footprint shapes, obstacles, workspace, space,
+    settings, seed, ...): any change to what shaped a roadmap changes its key."""
+    text = json.dumps([FORMAT, _canonical(list(parts))], sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def cache_path(directory: str | Path, name: str, key: str) -> Path:
+    return Path(directory) / f"{re.sub(r'[^A-Za-z0-9_.+-]', '_', name)}-{key[:16]}.npz"
+
+
+def save(roadmap: Roadmap, directory: str | Path, key: str) -> Path:
+    """Write the roadmap's graph atomically (a reader never sees half a file)."""
+    path = cache_path(directory, roadmap.name, key)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, digest=np.array(key), name=np.array(roadmap.name), format=np.array(FORMAT),
+                     **roadmap.to_arrays())
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+    return path
+
+
+def load(directory: str | Path, name: str, key: str, space: ConfigSpace, valid: Callable[..., bool],
+         settings: RoadmapSettings) -> Roadmap | None:
+    """The cached roadmap for `key`, or None (missing, corrupt or mismatched: warned, ignored)."""
+    path = cache_path(directory, name, key)
+    if not path.exists():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if int(z["format"]) != FORMAT or str(z["digest"]) != key or str(z["name"]) != name:
+                raise ValueError("made for another roadmap or format")
+            states, edges, lengths = z["states"], z["edges"], z["lengths"]
+        n = len(states)
+        if (states.ndim != 2 or states.shape[1] != space.dim or not np.isfinite(states).all()
+                or edges.ndim != 2 or edges.shape[1] != 2 or edges.dtype.kind not in "iu"
+                or lengths.shape != edges.shape or not np.isfinite(lengths).all() or (lengths < 0).any()
+                or (len(edges) and (edges.min() < 0 or edges.max() >= n or (edges[:, 0] == edges[:, 1]).any()))):
+            raise ValueError("malformed arrays")
+        return Roadmap.from_arrays(name, space, valid, settings, states, edges, lengths)
+    except Exception as e:  # noqa: BLE001 - any unreadable cache is a cache miss
+        log.warning("ignoring roadmap cache %s: %s", path, e)
+        return None

@@ -1,0 +1,329 @@
+"""A PRM roadmap in the static environment, with a graph of our own for lazy queries.
+
+OMPL's PRM grows the roadmap (samples, k-nearest connections, static edge checks). After each
+change the graph is re-exported from PlannerData into our own arrays, where node ids are stable
+(matched by exact state, new nodes appended) and where queries run: A* with edge checks against
+the current context done lazily, only on candidate paths (OMPL 2.0.1's Python has no LazyPRM).
+
+Determinism: OMPL seeds every sampler from one global seed, so call `set_seed` once before any
+OMPL planner or sampler is created, and grow roadmaps in the same order. Growth stops on milestone
+counts, never on time (a time budget only guards against a space with no valid sample).
+"""
+from __future__ import annotations
+
+import heapq
+import logging
+import time
+from collections.abc import Callable, Iterable, Sequence
+
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from asymov_ompl.roadmaps.spaces import Config, ConfigSpace
+from asymov_ompl.scene.model import RoadmapSettings
+
+log = logging.getLogger(__name__)
+
+
+def set_seed(seed: int) -> None:
+    """Seed OMPL's RNG; only effective before the first OMPL sampler/planner of the process."""
+    ou.RNG.setSeed(int(seed))
+
+
+class Roadmap:
+    """Roadmap of one (possibly composed) robot; nodes are configurations of `space`.
+
+    `valid(*q) -> bool` is the static validity check (e.g. StaticChecker.is_valid). The edge
+    check step is `settings.resolution` in path length (metres for SE(2) spaces).
+    """
+
+    def __init__(self, name: str, space: ConfigSpace, valid: Callable[..., bool],
+                 settings: RoadmapSettings = RoadmapSettings()):
+        self.name, self.space, self.settings = name, space, settings
+        self.resolution = float(settings.resolution)
+        self._valid = valid
+        self._si = ob.SpaceInformation(space.space)
+        self._si.setStateValidityChecker(space.state_checker(valid))
+        self._si.setStateValidityCheckingResolution(min(1.0, self.resolution / space.space.getMaximumExtent()))
+        self._si.setup()
+        self._pdef = ob.ProblemDefinition(self._si)
+        self._prm = og.PRM(self._si)
+        self._prm.setMaxNearestNeighbors(int(settings.max_neighbors))
+        self._prm.setProblemDefinition(self._pdef)
+        self._prm.setup()
+        self._ids: dict[Config, int] = {}
+        self._states: list[Config] = []
+        self._adj: list[dict[int, float]] = []  # node -> {neighbour: length of the edge node -> neighbour}
+        self._array: np.ndarray | None = None
+        self._comp: np.ndarray | None = None
+        self._curves: dict[tuple[int, int], np.ndarray] = {}
+        self._static_ok: dict[tuple[int, int], bool] = {}
+        self._pending: list[int] = []  # loaded nodes not yet milestones of the PRM
+
+    # ------------------------------------------------------------------ graph
+    @property
+    def num_nodes(self) -> int:
+        return len(self._states)
+
+    @property
+    def num_edges(self) -> int:
+        return sum(len(a) for a in self._adj) // 2
+
+    @property
+    def milestone_count(self) -> int:
+        """OMPL's milestone count (isolated samples included), or the node count before the
+        reinsertion of a loaded graph."""
+        return len(self._states) if self._pending else self._prm.milestoneCount()
+
+    @property
+    def states(self) -> np.ndarray:
+        """(N, dim) configurations, row = node id."""
+        if self._array is None or len(self._array) != len(self._states):
+            self._array = np.array(self._states, dtype=float).reshape(-1, self.space.dim)
+        return self._array
+
+    def neighbors(self, i: int) -> dict[int, float]:
+        return self._adj[i]
+
+    def node_id(self, q: Sequence[float]) -> int | None:
+        return self._ids.get(self.space.normalize(q))
+
+    @property
+    def components(self) -> np.ndarray:
+        """Connected component of each node, named by its smallest node id."""
+        if self._comp is None or len(self._comp) != len(self._states):
+            comp = np.full(len(self._states), -1, dtype=np.int64)
+            for root in range(len(self._states)):
+                if comp[root] >= 0:
+                    continue
+                comp[root], todo = root, [root]
+                while todo:
+                    for j in self._adj[todo.pop()]:
+                        if comp[j] < 0:
+                            comp[j] = root
+                            todo.append(j)
+            self._comp = comp
+        return self._comp
+
+    def same_component(self, i: int, j: int) -> bool:
+        c = self.components
+        return bool(c[i] == c[j])
+
+    def _node(self, q: Config) -> int:
+        i = self._ids.get(q)
+        if i is None:
+            i = self._ids[q] = len(self._states)
+            self._states.append(q)
+            self._adj.append({})
+        return i
+
+    def _add_edge(self, a: int, b: int, ab: float, ba: float) -> None:
+        if a != b:
+            self._adj[a][b], self._adj[b][a] = ab, ba
+            self._comp = None
+
+    def _export(self) -> None:
+        """Merge OMPL's current graph into ours (edges are only ever added)."""
+        pd = ob.PlannerData(self._si)
+        self._prm.getPlannerData(pd)
+        vs = [pd.getVertex(i).getState() for i in range(pd.numVertices())]
+        ids = [self._node(self.space.from_state(s)) for s in vs]
+        dist = self.space.space.distance
+        for i, a in enumerate(ids):
+            for j in pd.getEdges(i):
+                b = ids[j]
+                if b not in self._adj[a]:
+                    ab = dist(vs[i], vs[j])
+                    self._add_edge(a, b, ab, ab if self.space.symmetric else dist(vs[j], vs[i]))
+
+    # ----------------------------------------------------------------- growth
+    def _ptc(self, target: int, max_seconds: float | None):
+        prm, end = self._prm, None if max_seconds is None else time.monotonic() + max_seconds
+        return ob.PlannerTerminationCondition(
+            lambda: prm.milestoneCount() >= target or (end is not None and time.monotonic() > end))
+
+    def grow_to(self, n_milestones: int, max_seconds: float | None = 300.0) -> int:
+        """Sample until OMPL holds `n_milestones` milestones; returns how many were added."""
+        self._reinsert()
+        n0 = self._prm.milestoneCount()
+        if n0 < n_milestones:
+            self._prm.growRoadmapPtc(self._ptc(n_milestones, max_seconds))
+            self._export()
+            if self._prm.milestoneCount() < n_milestones:
+                log.warning("roadmap %s: time budget hit at %d of %d milestones",
+                            self.name, self._prm.milestoneCount(), n_milestones)
+        return self._prm.milestoneCount() - n0
+
+    def grow_by(self, k: int, max_seconds: float | None = 300.0) -> int:
+        self._reinsert()
+        return self.grow_to(self._prm.milestoneCount() + k, max_seconds)
+
+    def expand_by(self, k: int, max_seconds: float | None = 300.0) -> int:
+        """PRM expansion (random bounces from poorly connected milestones) adding >= k milestones
+        (a bounce adds a chain, so it may overshoot)."""
+        self._reinsert()
+        n0 = self._prm.milestoneCount()
+        if n0 == 0:  # expansion picks a random existing milestone
+            return self.grow_by(k, max_seconds)
+        self._prm.expandRoadmapPtc(self._ptc(n0 + k, max_seconds))
+        self._export()
+        return self._prm.milestoneCount() - n0
+
+    def add_configurations(self, configs: Iterable[Sequence[float]]) -> list[int | None]:
+        """Insert configurations (grasps, placements, starts) as permanent milestones connected to
+        the roadmap; returns their node ids, None for an invalid one. They stay nodes even when
+        no edge reaches them yet (OMPL does not export isolated milestones)."""
+        self._reinsert()
+        out: list[int | None] = []
+        new: list[Config] = []
+        for q in configs:
+            q = self.space.normalize(q)
+            if not (self.space.satisfies_bounds(q) and self._valid(*q)):
+                out.append(None)
+                continue
+            if q not in self._ids:
+                new.append(q)
+            out.append(self._node(q))
+        self._insert(new)
+        return out
+
+    def _insert(self, configs: Sequence[Config]) -> None:
+        """Make `configs` PRM milestones: solve() adds every start state as a milestone (connected
+        by the PRM's strategy). The goal is out of bounds, so solve returns INVALID_GOAL right
+        after the starts are in, before it starts its solution thread or grows anything (a
+        Python termination condition in that thread deadlocks on the GIL)."""
+        if not configs:
+            return
+        for q in configs:
+            self._pdef.addStartState(self.space.to_state(q))
+        self._pdef.setGoalState(self.space.to_state(self.space.outside()))
+        level = ou.getLogLevel()
+        ou.setLogLevel(ou.LOG_NONE)  # "invalid goal" is the expected outcome
+        try:
+            self._prm.solve(ob.plannerAlwaysTerminatingCondition())
+        finally:
+            ou.setLogLevel(level)
+            self._prm.clearQuery()
+            self._pdef.clearStartStates()
+            self._pdef.clearSolutionPaths()
+        self._export()
+
+    def _reinsert(self) -> None:
+        """Before a loaded graph grows, its nodes become PRM milestones again; the PRM then
+        reconnects them itself (its edges may differ from the cached ones, which are kept)."""
+        if self._pending:
+            pending, self._pending = self._pending, []
+            self._insert([self._states[i] for i in pending])
+
+    # ---------------------------------------------------------------- queries
+    def edge_states(self, i: int, j: int) -> np.ndarray:
+        """The local path i -> j sampled at the resolution, (K, dim), both ends included."""
+        key = (i, j) if (i < j or not self.space.symmetric) else (j, i)
+        curve = self._curves.get(key)
+        if curve is None:
+            curve = self._curves[key] = self.space.interpolate_batch(
+                self._states[key[0]], self._states[key[1]], self.resolution)
+        return curve if key == (i, j) else curve[::-1]
+
+    def path_states(self, nodes: Sequence[int]) -> np.ndarray:
+        """The trajectory along `nodes`, densely sampled (shared ends kept once)."""
+        if len(nodes) == 1:
+            return self.states[nodes[0]][None, :].copy()
+        parts = [self.edge_states(a, b)[(1 if k else 0):] for k, (a, b) in enumerate(zip(nodes, nodes[1:]))]
+        return np.concatenate(parts)
+
+    def path_length(self, nodes: Sequence[int]) -> float:
+        return sum(self._adj[a][b] for a, b in zip(nodes, nodes[1:]))
+
+    def shortest_path(self, start: int, goals: Iterable[int],
+                      edge_ok: Callable[[int, int], bool] | None = None) -> list[int] | None:
+        """Shortest node path from start to any goal whose edges pass `edge_ok(i, j)`.
+
+        Lazy: edges are checked only on a found candidate path, a failing edge is dropped for
+        this query and the search runs again. Returns None when no goal is reachable.
+        """
+        comp = self.components
+        goals = {g for g in goals if comp[g] == comp[start]}
+        if not goals:
+            return None
+        if start in goals:
+            return [start]
+        h = self.space.lower_bound(self.states, self.states[sorted(goals)]).tolist()
+        blocked: set[tuple[int, int]] = set()
+        passed: set[tuple[int, int]] = set()
+        sym = self.space.symmetric
+        while True:
+            path = self._astar(start, goals, h, blocked)
+            if path is None:
+                return None
+            for a, b in zip(path, path[1:]):
+                key = (a, b) if (a < b or not sym) else (b, a)
+                if key in passed:
+                    continue
+                if (sym or self._statically_ok(a, b)) and (edge_ok is None or edge_ok(a, b)):
+                    passed.add(key)
+                else:
+                    blocked.add(key)
+                    break
+            else:
+                return path
+
+    def _statically_ok(self, a: int, b: int) -> bool:
+        """PRM checked an edge of an asymmetric space (Dubins) in one direction only."""
+        ok = self._static_ok.get((a, b))
+        if ok is None:
+            ok = self._static_ok[(a, b)] = all(self._valid(*q) for q in self.edge_states(a, b).tolist())
+        return ok
+
+    def _astar(self, start: int, goals: set[int], h: list[float], blocked: set[tuple[int, int]]):
+        sym = self.space.symmetric
+        g = {start: 0.0}
+        parent = {start: -1}
+        done: set[int] = set()
+        heap = [(h[start], start)]
+        while heap:
+            _, u = heapq.heappop(heap)
+            if u in done:
+                continue
+            if u in goals:
+                path = [u]
+                while parent[path[-1]] >= 0:
+                    path.append(parent[path[-1]])
+                return path[::-1]
+            done.add(u)
+            gu = g[u]
+            for v, w in self._adj[u].items():
+                if v in done or ((u, v) if (u < v or not sym) else (v, u)) in blocked:
+                    continue
+                gv = gu + w
+                if gv < g.get(v, float("inf")):
+                    g[v], parent[v] = gv, u
+                    heapq.heappush(heap, (gv + h[v], v))
+        return None
+
+    # ------------------------------------------------------------ persistence
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """states (N, dim), edges (E, 2) with i < j, lengths (E, 2) = (i -> j, j -> i)."""
+        edges = [(a, b) for a in range(len(self._adj)) for b in self._adj[a] if a < b]
+        return {"states": self.states.copy(),
+                "edges": np.array(edges, dtype=np.int64).reshape(-1, 2),
+                "lengths": np.array([(self._adj[a][b], self._adj[b][a]) for a, b in edges],
+                                    dtype=float).reshape(-1, 2)}
+
+    @classmethod
+    def from_arrays(cls, name: str, space: ConfigSpace, valid: Callable[..., bool],
+                    settings: RoadmapSettings, states: np.ndarray, edges: np.ndarray,
+                    lengths: np.ndarray) -> Roadmap:
+        """A roadmap queried as-is from a cached graph (OMPL 2.0.1's PRM cannot be built from
+        PlannerData); its nodes are re-inserted into the PRM only when it has to grow."""
+        rm = cls(name, space, valid, settings)
+        for q in np.asarray(states, dtype=float).tolist():
+            rm._node(tuple(q))
+        if rm.num_nodes != len(states):
+            raise ValueError("duplicate states in a cached roadmap")
+        for (a, b), (ab, ba) in zip(np.asarray(edges).tolist(), np.asarray(lengths).tolist()):
+            rm._add_edge(int(a), int(b), float(ab), float(ba))
+        rm._pending = list(range(rm.num_nodes))
+        return rm

@@ -1,0 +1,198 @@
+"""All roadmaps of a scene and the roadmap nodes of every symbolic position.
+
+One roadmap per robot (transit, TI) and per composition robot+object (transfer, TA), each built in
+the static world only. Grasp positions are node sets sampled from the continuous radial grasp
+family (paper section 1: any radial contact around a disk): for each placement site, `samples`
+approach angles with a random phase; the same configurations are nodes of the robot's TI roadmap
+and of the composition's TA roadmap, which is the connection of paper Fig. 3.
+"""
+from __future__ import annotations
+
+import logging
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..geometry.collision import ContextChecker, Footprint, StaticChecker
+from ..scene.model import Pose, RoadmapSettings, Scene, wrap_angle
+from ..symbolic.vocabulary import Vocabulary
+from . import cache
+from .roadmap import Roadmap
+from .spaces import make_space
+
+log = logging.getLogger(__name__)
+GRASP_TOL = 1e-6
+
+
+class RoadmapSet:
+    def __init__(self, scene: Scene, vocab: Vocabulary, seed: int, cache_dir: Path | None):
+        self.scene, self.vocab, self.seed, self.cache_dir = scene, vocab, seed, cache_dir
+        self.roadmaps: dict[str, Roadmap] = {}
+        self.footprints: dict[str, Footprint] = {}
+        self.settings: dict[str, RoadmapSettings] = {}
+        self._checkers: dict[str, ContextChecker] = {}
+        self._static: dict[str, StaticChecker] = {}
+        self._key: dict[str, str] = {}
+        self._robot_of: dict[str, str] = {}  # roadmap key -> scene robot name
+        self._grasps: dict[tuple[str, str, str], list[tuple[float, float, float]]] = {}
+        self._pose_configs: dict[str, tuple[float, float, float]] = {}
+        self._positions: dict[str, set[int]] = {}
+        self.loaded_from_cache: list[str] = []
+        self.build_time_s = 0.0
+        rng = np.random.default_rng(seed)
+        for r in scene.robots:
+            rp = r.pddl_name.lower()
+            self._define(f"{rp}/ti", r.name, Footprint({"body": r.footprint}), scene.transit)
+            self._key[rp] = f"{rp}/ti"
+        for rc, (rp, op) in sorted(vocab.composed.items()):
+            robot = scene.robot(vocab.entity_of[rp])
+            obj = scene.object(vocab.entity_of[op])
+            grasp = scene.grasp(robot.name, obj.name)
+            fp = Footprint.holding(robot.footprint, obj.shapes, Pose(grasp.reach, 0.0))
+            self._define(f"{rc}/ta", robot.name, fp, scene.transfer)
+            self._key[rc] = f"{rc}/ta"
+            for site in scene.placements_for(obj.name):
+                phase = rng.uniform(0, 2 * math.pi)
+                angles = phase + 2 * math.pi * np.arange(grasp.samples) / grasp.samples
+                self._grasps[(robot.name, obj.name, site.name)] = [
+                    (site.pose.x - grasp.reach * math.cos(a), site.pose.y - grasp.reach * math.sin(a), wrap_angle(a))
+                    for a in angles]
+
+    def _define(self, key: str, robot_name: str, fp: Footprint, settings: RoadmapSettings) -> None:
+        self.footprints[key] = fp
+        self.settings[key] = settings
+        self._robot_of[key] = robot_name
+        self._static[key] = StaticChecker(self.scene.workspace, self.scene.obstacles, fp)
+
+    # --- building ---------------------------------------------------------------------------
+    def build(self, precompute: bool) -> None:
+        """Load each roadmap from the cache or build it: grow (when precomputing), add the
+        configurations of its positions. Roadmaps are built in a fixed order (determinism)."""
+        t0 = time.perf_counter()
+        self._check_start()
+        for key in sorted(self.footprints):
+            robot = self.scene.robot(self._robot_of[key])
+            space = make_space(robot, self.scene.workspace)
+            valid = self._static[key].is_valid
+            configs = self._configs_of(key)
+            digest = cache.digest(space.signature(), _footprint_sig(self.footprints[key]), _world_sig(self.scene),
+                                  _settings_sig(self.settings[key]), configs, {"seed": self.seed, "precompute": precompute})
+            rm = None
+            if self.cache_dir is not None:
+                rm = cache.load(self.cache_dir, key, digest, space, valid, self.settings[key])
+                if rm is not None:
+                    self.loaded_from_cache.append(key)
+            if rm is None:
+                rm = Roadmap(key, space, valid, self.settings[key])
+                if precompute:
+                    rm.grow_to(self.settings[key].milestones)
+                rm.add_configurations(configs)
+                if self.cache_dir is not None:
+                    cache.save(rm, self.cache_dir, digest)
+            self.roadmaps[key] = rm
+        self._index_positions()
+        self.build_time_s = time.perf_counter() - t0
+
+    def _configs_of(self, key: str) -> list[tuple[float, float, float]]:
+        """The configurations that symbolic positions need as nodes of this roadmap."""
+        out = []
+        for ent, k in self._key.items():
+            if k != key:
+                continue
+            if ent in self.vocab.composed:
+                rp, op = self.vocab.composed[ent]
+                robot, obj = self.vocab.entity_of[rp], self.vocab.entity_of[op]
+                for site in self.scene.placements_for(obj):
+                    out += self._grasps[(robot, obj, site.name)]
+            else:
+                robot = self.scene.robot(self.vocab.entity_of[ent])
+                out.append(robot.start.xyyaw())
+                out += [p.pose.xyyaw() for p in self.scene.poses if p.robot == robot.name]
+                for (rname, _o, _s), qs in sorted(self._grasps.items()):
+                    if rname == robot.name:
+                        out += qs
+        return out
+
+    def _index_positions(self) -> None:
+        self._positions = {}
+        for name, pos in self.vocab.positions.items():
+            if pos.kind == "placement":
+                continue
+            key = self._key[pos.owner]
+            rm = self.roadmaps[key]
+            if pos.kind == "pose":
+                robot = self.scene.robot(pos.robot)
+                q = robot.start.xyyaw() if pos.pose == "start" else next(
+                    p.pose.xyyaw() for p in self.scene.poses if p.name == pos.pose)
+                qs = [q]
+            else:
+                qs = self._grasps[(pos.robot, pos.obj, pos.site)]
+            self._positions[name] = {i for i in (rm.node_id(q) for q in qs) if i is not None}
+
+    def _check_start(self) -> None:
+        """A start configuration in collision makes every plan impossible: say so up front."""
+        for r in self.scene.robots:
+            key = self._key[r.pddl_name.lower()]
+            if not self._static[key].is_valid(*r.start.xyyaw()):
+                raise InputError(f"the start configuration of robot {r.name} ({r.start.x:g}, {r.start.y:g}, "
+                                 f"{r.start.yaw:g}) is in collision with a static obstacle or outside the workspace",
+                                 file=self.scene.path, key=f"robots.{r.name}.start",
+                                 line=self.scene.lines.get(f"robots.{r.name}"))
+            checker = ContextChecker(self.footprints[key])
+            others = [(o.name, o.shapes, self.scene.placement(o.initial).pose) for o in self.scene.objects]
+            hits = checker.part_hits(np.array([r.start.xyyaw()]), others)["body"]
+            if hits:
+                raise InputError(f"the start configuration of robot {r.name} is in collision with object(s) "
+                                 f"{', '.join(sorted(hits))} at their initial placements", file=self.scene.path,
+                                 key=f"robots.{r.name}.start", line=self.scene.lines.get(f"robots.{r.name}"))
+
+    # --- queries used by the search ---------------------------------------------------------
+    def key_of(self, entity: str) -> str:
+        return self._key[entity]
+
+    def position_nodes(self, position: str) -> set[int]:
+        return self._positions.get(position, set())
+
+    def node_of(self, key: str, q) -> int | None:
+        return self.roadmaps[key].node_id(tuple(float(v) for v in q))
+
+    def context_checker(self, key: str) -> ContextChecker:
+        if key not in self._checkers:
+            self._checkers[key] = ContextChecker(self.footprints[key])
+        return self._checkers[key]
+
+    def footprint_shapes(self, key: str):
+        """All shapes of a robot (and what it holds), in its frame: how others see it."""
+        return tuple(sh for _, sh in self.footprints[key].shapes())
+
+    def is_grasp(self, robot_pddl: str, obj_pddl: str, q, site: str) -> bool:
+        """Whether configuration q of the robot holds the object at the site's pose."""
+        robot = self.scene.robot(self.vocab.entity_of[robot_pddl])
+        obj = self.vocab.entity_of[obj_pddl]
+        grasp = self.scene.grasp(robot.name, obj)
+        if grasp is None:
+            return False
+        p = self.scene.placement(site).pose
+        hx, hy = q[0] + grasp.reach * math.cos(q[2]), q[1] + grasp.reach * math.sin(q[2])
+        return math.hypot(hx - p.x, hy - p.y) < GRASP_TOL
+
+    def sizes(self) -> dict[str, int]:
+        return {k: rm.num_nodes for k, rm in sorted(self.roadmaps.items())}
+
+
+def _footprint_sig(fp: Footprint):
+    return [[name, sh.kind, list(sh.size), sh.radius, list(sh.at.xyyaw())] for name, sh in fp.shapes()]
+
+
+def _world_sig(scene: Scene):
+    w = scene.workspace
+    obs = [[o.name, list(o.pose.xyyaw()), [[s.kind, list(s.size), s.radius, list(s.at.xyyaw())] for s in o.shapes]]
+           for o in scene.obstacles]
+    return {"workspace": [w.xmin, w.xmax, w.ymin, w.ymax], "obstacles": obs}
+
+
+def _settings_sig(s: RoadmapSettings):
+    return {"milestones": s.milestones, "max_neighbors": s.max_neighbors, "resolution": s.resolution}

@@ -1,0 +1,127 @@
+"""Configuration spaces: an OMPL state space plus the few conversions the roadmap code needs.
+
+The roadmap code sees configurations only as float tuples / numpy rows of length `dim` and goes
+through a ConfigSpace for everything space-specific, so another robot type (e.g. an arm on a
+RealVectorStateSpace) only needs another ConfigSpace subclass.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from ompl import base as ob
+
+from asymov_ompl.scene.model import Robot, Workspace, wrap_angle
+
+Config = tuple[float, ...]
+
+
+class ConfigSpace:
+    """Base: subclasses set `space`, `dim` and implement the conversions."""
+
+    space: ob.StateSpace
+    dim: int
+    kind: str
+
+    def __init__(self):
+        self.symmetric = self.space.hasSymmetricDistance() and self.space.hasSymmetricInterpolate()
+        self._a, self._b, self._out = self.space.allocState(), self.space.allocState(), self.space.allocState()
+
+    # --- conversions (space-specific) ---
+    def to_state(self, q: Sequence[float], state=None):
+        raise NotImplementedError
+
+    def from_state(self, s) -> Config:
+        raise NotImplementedError
+
+    def state_checker(self, valid: Callable[..., bool]) -> Callable[[ob.State], bool]:
+        """The OMPL validity callback for `valid(*q)`, as thin as possible (it is the hot path)."""
+        raise NotImplementedError
+
+    def outside(self) -> Config:
+        """A configuration outside the bounds (OMPL rejects it without calling the checker)."""
+        raise NotImplementedError
+
+    def lower_bound(self, states: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """For each state, a lower bound of the distance to the nearest goal (A* heuristic)."""
+        raise NotImplementedError
+
+    def signature(self) -> dict:
+        """What shaped this space, for cache keys."""
+        raise NotImplementedError
+
+    # --- generic ---
+    def normalize(self, q: Sequence[float]) -> Config:
+        """The configuration exactly as OMPL stores it (used as node identity)."""
+        return self.from_state(self.to_state(q, self._out))
+
+    def satisfies_bounds(self, q: Sequence[float]) -> bool:
+        return self.space.satisfiesBounds(self.to_state(q, self._out))
+
+    def distance(self, a: Sequence[float], b: Sequence[float]) -> float:
+        return self.space.distance(self.to_state(a, self._a), self.to_state(b, self._b))
+
+    def interpolate_batch(self, a: Sequence[float], b: Sequence[float], step: float) -> np.ndarray:
+        """The local path a -> b (e.g. a Reeds-Shepp curve) sampled every <= step of path length,
+        both ends included: shape (K, dim), K >= 2."""
+        sa, sb, out = self.to_state(a, self._a), self.to_state(b, self._b), self._out
+        k = max(1, math.ceil(self.space.distance(sa, sb) / step))
+        rows = [self.from_state(sa)]
+        for i in range(1, k):
+            self.space.interpolate(sa, sb, i / k, out)
+            rows.append(self.from_state(out))
+        rows.append(self.from_state(sb))
+        return np.array(rows, dtype=float)
+
+
+class SE2Space(ConfigSpace):
+    """(x, y, yaw) on a Reeds-Shepp, Dubins or holonomic SE(2) space; yaw in [-pi, pi)."""
+
+    dim = 3
+
+    def __init__(self, kind: str, workspace: Workspace, turning_radius: float = 1.0):
+        if kind == "reeds-shepp":
+            self.space = ob.ReedsSheppStateSpace(turning_radius)
+        elif kind == "dubins":
+            self.space = ob.DubinsStateSpace(turning_radius)
+        elif kind == "se2":
+            self.space = ob.SE2StateSpace()
+        else:
+            raise ValueError(f"unknown space {kind!r}")
+        self.kind, self.turning_radius, self.workspace = kind, float(turning_radius), workspace
+        b = ob.RealVectorBounds(2)
+        b.setLow(0, workspace.xmin); b.setHigh(0, workspace.xmax)  # noqa: E702
+        b.setLow(1, workspace.ymin); b.setHigh(1, workspace.ymax)  # noqa: E702
+        self.space.setBounds(b)
+        super().__init__()
+
+    def to_state(self, q, state=None):
+        s = self.space.allocState() if state is None else state
+        s.setXY(float(q[0]), float(q[1]))
+        s.setYaw(wrap_angle(float(q[2])))  # yaw == pi fails OMPL's bounds check
+        return s
+
+    def from_state(self, s) -> Config:
+        return (s.getX(), s.getY(), s.getYaw())
+
+    def state_checker(self, valid):
+        return lambda s: valid(s.getX(), s.getY(), s.getYaw())
+
+    def outside(self) -> Config:
+        return (self.workspace.xmin - 1.0, self.workspace.ymin - 1.0, 0.0)
+
+    def lower_bound(self, states, goals):
+        # every local path is at least as long as the straight line between its ends
+        d = np.hypot(states[:, None, 0] - goals[None, :, 0], states[:, None, 1] - goals[None, :, 1])
+        return d.min(axis=1)
+
+    def signature(self) -> dict:
+        w = self.workspace
+        return {"space": self.kind, "turning_radius": self.turning_radius if self.kind != "se2" else None,
+                "bounds": [w.xmin, w.xmax, w.ymin, w.ymax]}
+
+
+def make_space(robot: Robot, workspace: Workspace) -> ConfigSpace:
+    """The configuration space of a mobile base, bounded by the workspace."""
+    return SE2Space(robot.space, workspace, robot.turning_radius)

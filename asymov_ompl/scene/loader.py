@@ -1,0 +1,361 @@
+"""Load a scene file (YAML, version 1) into the typed model, with located errors.
+
+Three passes, each failing with an InputError that names file, key path and line:
+parse (YAML syntax, duplicate keys), schema (schema.json: structure and types), semantics
+(names, references). Key paths read like `robots[0].footprint[0].box.size`.
+
+`Scene.lines` keys: each top-level key (`robots`), and `<section>.<name>` for every named
+entity (`robots.R`, `objects.S`, `obstacles.wall`, `stacks.stack-1`, `placements.stack-1-3`,
+`poses.reload`), plus `robots.<R>.start` and `grasps.<robot>.<object>`.
+"""
+from __future__ import annotations
+
+import json
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import jsonschema
+import yaml
+
+from asymov_ompl.errors import InputError
+from asymov_ompl.scene.model import (GraspFamily, MovableObject, Obstacle, Placement,
+                                     PlannerOptions, Pose, RoadmapSettings, Robot, RobotPose,
+                                     Scene, Shape, Workspace, wrap_angle)
+
+SCHEMA_PATH = Path(__file__).with_name("schema.json")
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read, validate and convert a scene file; raise InputError on the first problem."""
+    path = Path(path)
+    data, positions = _parse(path)
+    _validate(data, positions, path)
+    return _Builder(path, data, positions).build()
+
+
+# --- parse -------------------------------------------------------------------------------------
+
+def _parse(path: Path) -> tuple[Any, dict[str, tuple[int, int]]]:
+    """YAML -> (data, {key path: (line, column)}); lines are 1-based."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise InputError(f"cannot read scene file: {e}", file=path) from None
+    positions: dict[str, tuple[int, int]] = {}
+    loader = yaml.SafeLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            raise InputError("the scene file is empty", file=path)
+        _walk(node, "", positions, path)  # before constructing: merge keys rewrite the nodes
+        data = loader.construct_document(node)
+    except yaml.MarkedYAMLError as e:
+        mark = e.problem_mark or e.context_mark
+        message = f"YAML syntax error: {e.problem or e.context}"
+        if e.context and e.problem and e.context_mark:
+            message += f" ({e.context} started on line {e.context_mark.line + 1})"
+        raise InputError(message, file=path, line=mark.line + 1 if mark else None) from None
+    except yaml.YAMLError as e:
+        raise InputError(f"YAML error: {e}", file=path) from None
+    finally:
+        loader.dispose()
+    return data, positions
+
+
+def _walk(node: yaml.Node, key: str, out: dict[str, tuple[int, int]], path: Path) -> None:
+    """Record where each key path starts; a key's own line wins over its value's."""
+    out.setdefault(key, (node.start_mark.line + 1, node.start_mark.column))
+    if isinstance(node, yaml.MappingNode):
+        seen: set[str] = set()
+        for k, v in node.value:
+            if not isinstance(k, yaml.ScalarNode):
+                continue  # a complex key: construction rejects it with its own located error
+            sub = _join(key, k.value)
+            if k.value in seen:
+                raise InputError(f"duplicate key '{k.value}'", file=path, key=sub,
+                                 line=k.start_mark.line + 1)
+            seen.add(k.value)
+            out.setdefault(sub, (k.start_mark.line + 1, k.start_mark.column))
+            _walk(v, sub, out, path)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, v in enumerate(node.value):
+            _walk(v, f"{key}[{i}]", out, path)
+
+
+def _join(key: str, part: Any) -> str:
+    if isinstance(part, int) and not isinstance(part, bool):
+        return f"{key}[{part}]"
+    return f"{key}.{part}" if key else str(part)
+
+
+def _position(positions: dict[str, tuple[int, int]], key: str) -> tuple[int, int]:
+    """Position of a key path, or of its nearest recorded ancestor (missing keys, merges)."""
+    while key not in positions:
+        cut = max(key.rfind("."), key.rfind("["))
+        key = key[:cut] if cut > 0 else ""
+    return positions[key]
+
+
+# --- schema ------------------------------------------------------------------------------------
+
+@lru_cache(maxsize=1)
+def _validator() -> jsonschema.Draft202012Validator:
+    schema = json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
+    return jsonschema.Draft202012Validator(schema)
+
+
+def _validate(data: Any, positions: dict[str, tuple[int, int]], path: Path) -> None:
+    """Raise the schema error that comes first in the file: the one a reader meets first."""
+    located = []
+    for err in _validator().iter_errors(data):
+        key, message = _explain(err)
+        located.append((_position(positions, key), key, message))
+    if located:
+        (line, _), key, message = min(located, key=lambda t: t[0])  # min is stable
+        raise InputError(message, file=path, key=key or None, line=line)
+
+
+_TYPE_NAMES = {"number": "a number", "integer": "an integer", "string": "a string",
+               "boolean": "true or false", "array": "a list", "object": "a mapping"}
+
+
+def _explain(err: jsonschema.ValidationError) -> tuple[str, str]:
+    """(key path, human message) for one schema error."""
+    key = ""
+    for part in err.absolute_path:
+        key = _join(key, part)
+    v, value, schema = err.validator, err.instance, err.schema
+    custom = schema.get("errorMessage", {}).get(v)
+    if v == "additionalProperties":
+        allowed = list(schema.get("properties", {}))
+        unknown = str(next(k for k in value if k not in allowed))
+        return _join(key, unknown), f"unknown key '{unknown}'; allowed keys: {', '.join(allowed)}"
+    if v == "required":
+        missing = next(k for k in err.validator_value if k not in value)
+        return _join(key, missing), custom or f"missing required key '{missing}'"
+    if custom:
+        if v == "pattern":
+            return key, f"{value!r} {custom}"
+        return key, custom if isinstance(value, (dict, list)) else f"{custom}, got {_show(value)}"
+    if v == "type":
+        types = err.validator_value
+        types = types if isinstance(types, list) else [types]
+        expected = " or ".join(_TYPE_NAMES.get(t, t) for t in types)
+        hint = ""
+        if isinstance(value, str) and "number" in types and _is_float(value):
+            hint = " (YAML 1.1 reads exponents without a '.' as text: write 1.0e-3, not 1e-3)"
+        return key, f"expected {expected}, got {_show(value)}{hint}"
+    if v == "exclusiveMinimum":
+        return key, f"must be > {err.validator_value}, got {_show(value)}"
+    if v == "minimum":
+        return key, f"must be >= {err.validator_value}, got {_show(value)}"
+    if v == "enum":
+        choices = ", ".join(map(str, err.validator_value))
+        return key, f"must be one of: {choices}; got {_show(value)}"
+    if v in ("minItems", "maxItems"):
+        lo, hi = schema.get("minItems"), schema.get("maxItems")
+        if lo == hi:
+            return key, f"expected a list of {lo} items, got {len(value)}"
+        return key, "must not be empty" if v == "minItems" and lo == 1 else err.message
+    return key, err.message
+
+
+def _is_float(text: str) -> bool:
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
+
+
+def _show(value: Any) -> str:
+    if value is None:
+        return "nothing"
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, dict):
+        return "a mapping"
+    if isinstance(value, list):
+        return "a list"
+    return repr(value)
+
+
+# --- build and semantic checks -----------------------------------------------------------------
+
+class _Builder:
+    """Turns schema-valid data into the model, checking what a schema cannot (names, references)."""
+
+    def __init__(self, path: Path, data: dict, positions: dict[str, tuple[int, int]]):
+        self.path, self.data, self.positions = path, data, positions
+        self.lines: dict[str, int] = {k: self.line(k) for k in data}
+        self.symbols: dict[str, tuple[str, str]] = {}  # lower-cased name -> (name, owner key)
+
+    def line(self, key: str) -> int:
+        return _position(self.positions, key)[0]
+
+    def error(self, message: str, key: str) -> InputError:
+        return InputError(message, file=self.path, key=key, line=self.line(key))
+
+    def claim(self, name: str, key: str, owner: str) -> None:
+        """Names share one namespace (they become PDDL symbols, which ignore case)."""
+        used, other = self.symbols.get(name.lower(), (name, owner))
+        if other != owner:
+            case = "" if used == name else f" (as '{used}': PDDL names ignore case)"
+            raise self.error(f"name '{name}' is already used by {other} "
+                             f"on line {self.line(other)}{case}", key)
+        self.symbols[name.lower()] = (name, owner)
+
+    def entries(self, section: str):
+        return [(f"{section}[{i}]", e) for i, e in enumerate(self.data.get(section, []))]
+
+    def build(self) -> Scene:
+        d = self.data
+        workspace = self.workspace(d["workspace"])
+        obstacles = tuple(self.obstacle(k, e) for k, e in self.entries("obstacles"))
+        robots = tuple(self.robot(k, e) for k, e in self.entries("robots"))
+        objects = tuple(self.movable(k, e) for k, e in self.entries("objects"))
+        object_names = tuple(o.name for o in objects)
+        placements: list[Placement] = []
+        for k, e in self.entries("stacks"):
+            placements += self.stack(k, e, object_names)
+        placements += [self.placement(k, e, object_names) for k, e in self.entries("placements")]
+        self.check_initial({p.name: p for p in placements})
+        robot_names = {r.name for r in robots}
+        grasps = tuple(self.grasp(k, e, robot_names, object_names)
+                       for k, e in self.entries("grasps"))
+        poses = tuple(self.pose(k, e, robot_names) for k, e in self.entries("poses"))
+        roadmaps = d.get("roadmaps", {})
+        return Scene(path=self.path, workspace=workspace, obstacles=obstacles, robots=robots,
+                     objects=objects, placements=tuple(placements), grasps=grasps, poses=poses,
+                     transit=_roadmap(roadmaps.get("transit", {})),
+                     transfer=_roadmap(roadmaps.get("transfer", {})),
+                     planner=PlannerOptions(**d.get("planner", {})), lines=self.lines)
+
+    def named(self, section: str, key: str, e: dict) -> str:
+        """Register an entity's name (and PDDL name) and its line; return the name."""
+        name = e["name"]
+        self.claim(name, f"{key}.name", key)
+        if "pddl" in e:
+            self.claim(e["pddl"], f"{key}.pddl", key)
+        self.lines[f"{section}.{name}"] = self.line(key)
+        return name
+
+    def workspace(self, w: dict) -> Workspace:
+        for axis in ("x", "y"):
+            lo, hi = w[axis]
+            if not lo < hi:
+                raise self.error(f"min must be < max, got [{lo}, {hi}]", f"workspace.{axis}")
+        return Workspace(float(w["x"][0]), float(w["x"][1]), float(w["y"][0]), float(w["y"][1]))
+
+    def obstacle(self, key: str, e: dict) -> Obstacle:
+        p = e["pose"]
+        return Obstacle(name=self.named("obstacles", key, e), shapes=_shapes(e),
+                        pose=_pose(p["x"], p["y"], p.get("yaw", 0.0)))
+
+    def robot(self, key: str, e: dict) -> Robot:
+        name = self.named("robots", key, e)
+        s = e["start"]
+        self.lines[f"robots.{name}.start"] = self.line(f"{key}.start")
+        return Robot(name=name, pddl_name=e.get("pddl", name), space=e["space"],
+                     turning_radius=float(e.get("turning_radius", 0.0)),
+                     footprint=tuple(_shape(s_) for s_ in e["footprint"]),
+                     start=_pose(s["x"], s["y"], s["yaw"]),
+                     start_purposes=tuple(s.get("purposes", ())))
+
+    def movable(self, key: str, e: dict) -> MovableObject:
+        name = self.named("objects", key, e)
+        return MovableObject(name=name, pddl_name=e.get("pddl", name), shapes=_shapes(e),
+                             initial=e["initial"])
+
+    def allowed(self, key: str, e: dict, objects: tuple[str, ...]) -> tuple[str, ...] | None:
+        if "objects" not in e:
+            return None
+        for i, o in enumerate(e["objects"]):
+            if o not in objects:
+                raise self.error(f"unknown object '{o}'", f"{key}.objects[{i}]")
+        return tuple(e["objects"])
+
+    def stack(self, key: str, e: dict, objects: tuple[str, ...]) -> list[Placement]:
+        name, levels, h = e["name"], int(e["levels"]), float(e["level_height"])
+        self.claim(name, f"{key}.name", key)
+        self.lines[f"stacks.{name}"] = self.line(key)
+        per_level = e.get("level_purposes")
+        if per_level is not None and len(per_level) != levels:
+            raise self.error(f"gives {len(per_level)} purposes but the stack has {levels} levels",
+                             f"{key}.level_purposes")
+        allowed = self.allowed(key, e, objects)
+        out = []
+        for k in range(1, levels + 1):
+            pname = f"{name}-{k}"
+            self.claim(pname, f"{key}.name", key)
+            self.lines[f"placements.{pname}"] = self.line(key)
+            purposes = tuple(e.get("purposes", ())) + ((per_level[k - 1],) if per_level else ())
+            out.append(Placement(name=pname, pose=_pose(e["at"][0], e["at"][1], 0.0, (k - 1) * h),
+                                 column=name, level=k, purposes=purposes, objects=allowed))
+        return out
+
+    def placement(self, key: str, e: dict, objects: tuple[str, ...]) -> Placement:
+        name = self.named("placements", key, e)
+        return Placement(name=name, pose=_pose(e["x"], e["y"], e.get("yaw", 0.0), e.get("z", 0.0)),
+                         column=name, level=1, purposes=tuple(e.get("purposes", ())),
+                         objects=self.allowed(key, e, objects))
+
+    def check_initial(self, places: dict[str, Placement]) -> None:
+        taken: dict[str, str] = {}
+        for key, e in self.entries("objects"):
+            where, k = e["initial"], f"{key}.initial"
+            if where not in places:
+                raise self.error(f"unknown placement '{where}'", k)
+            allowed = places[where].objects
+            if allowed is not None and e["name"] not in allowed:
+                raise self.error(f"object '{e['name']}' is not allowed at placement '{where}'", k)
+            if where in taken:
+                raise self.error(f"placement '{where}' already holds object '{taken[where]}'", k)
+            taken[where] = e["name"]
+
+    def grasp(self, key: str, e: dict, robots: set[str], objects: tuple[str, ...]) -> GraspFamily:
+        robot = e["robot"]
+        if robot not in robots:
+            raise self.error(f"unknown robot '{robot}'", f"{key}.robot")
+        held = tuple(e.get("objects", objects))
+        for i, o in enumerate(held):
+            k = f"{key}.objects[{i}]" if "objects" in e else key
+            if o not in objects:
+                raise self.error(f"unknown object '{o}'", k)
+            if f"grasps.{robot}.{o}" in self.lines:
+                raise self.error(f"robot '{robot}' already has a grasp for object '{o}'", k)
+            self.lines[f"grasps.{robot}.{o}"] = self.line(key)
+        radial = e["radial"]  # the only kind in version 1; later kinds are sibling keys
+        return GraspFamily(robot=robot, objects=held, kind="radial", reach=float(radial["reach"]),
+                           samples=int(radial.get("samples", 16)))
+
+    def pose(self, key: str, e: dict, robots: set[str]) -> RobotPose:
+        name = self.named("poses", key, e)
+        if e["robot"] not in robots:
+            raise self.error(f"unknown robot '{e['robot']}'", f"{key}.robot")
+        return RobotPose(name=name, robot=e["robot"], pose=_pose(e["x"], e["y"], e.get("yaw", 0.0)),
+                         purposes=tuple(e["purposes"]))
+
+
+def _roadmap(given: dict) -> RoadmapSettings:
+    """Unset keys keep RoadmapSettings' defaults; each value takes its default's type (1 -> 1.0)."""
+    defaults = RoadmapSettings()
+    return RoadmapSettings(**{k: type(getattr(defaults, k))(v) for k, v in given.items()})
+
+
+def _pose(x: float, y: float, yaw: float = 0.0, z: float = 0.0) -> Pose:
+    return Pose(float(x), float(y), wrap_angle(float(yaw)), float(z))
+
+
+def _shapes(e: dict) -> tuple[Shape, ...]:
+    return (_shape(e["shape"]),) if "shape" in e else tuple(_shape(s) for s in e["shapes"])
+
+
+def _shape(s: dict) -> Shape:
+    (kind, p), = s.items()
+    at = p.get("at", (0.0, 0.0))
+    pose = _pose(at[0], at[1], p.get("yaw", 0.0), p.get("z", 0.0))
+    if kind == "box":
+        return Shape("box", size=tuple(float(v) for v in p["size"]), at=pose)
+    return Shape(kind, radius=float(p["radius"]), height=float(p.get("height", 0.0)), at=pose)

@@ -1,0 +1,189 @@
+"""The scene as plain data: what the YAML file says, checked and typed.
+
+Everything downstream (geometry, roadmaps, symbolic vocabulary, search, validator, pictures) reads
+this model and never the YAML. Poses are planar (x, y, yaw) with an optional z used only to order
+placements within a column (a stack); collision checking is planar (see docs/scene-format.md,
+"Collision rule").
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A planar pose; yaw in radians, normalised to [-pi, pi)."""
+
+    x: float
+    y: float
+    yaw: float = 0.0
+    z: float = 0.0
+
+    def xyyaw(self) -> tuple[float, float, float]:
+        return (self.x, self.y, self.yaw)
+
+
+def wrap_angle(a: float) -> float:
+    """Map an angle to [-pi, pi) (OMPL rejects yaw == pi exactly)."""
+    a = math.fmod(a + math.pi, 2.0 * math.pi)
+    if a < 0.0:
+        a += 2.0 * math.pi
+    return a - math.pi
+
+
+@dataclass(frozen=True)
+class Shape:
+    """A primitive shape placed in its parent's frame.
+
+    kind 'box': size = (length along x, width along y, height); kind 'cylinder' and 'sphere':
+    radius (and height for the cylinder). `at` is the shape's pose in the parent frame.
+    """
+
+    kind: str  # 'box' | 'cylinder' | 'sphere'
+    size: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    radius: float = 0.0
+    height: float = 0.0
+    at: Pose = Pose(0.0, 0.0, 0.0)
+
+    def bounding_radius(self) -> float:
+        """Radius of a disc, centred on the parent's origin, that holds the footprint."""
+        if self.kind == "box":
+            r = 0.5 * math.hypot(self.size[0], self.size[1])
+        else:
+            r = self.radius
+        return math.hypot(self.at.x, self.at.y) + r
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """Axis-aligned bounds of the world; robots' footprints must stay inside."""
+
+    xmin: float
+    xmax: float
+    ymin: float
+    ymax: float
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    name: str
+    shapes: tuple[Shape, ...]
+    pose: Pose
+
+
+@dataclass(frozen=True)
+class RoadmapSettings:
+    """How big a roadmap is grown when it is (pre)computed, and how much an expansion adds."""
+
+    milestones: int = 600  # target milestone count for a precomputed roadmap
+    expand_milestones: int = 100  # milestones added by one roadmap-expansion action
+    max_neighbors: int = 10  # PRM's k nearest neighbours
+    resolution: float = 0.05  # collision-check step along edges (metres of arc)
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A mobile base planned on a 2D car-like or holonomic state space."""
+
+    name: str
+    pddl_name: str
+    space: str  # 'reeds-shepp' | 'dubins' | 'se2'
+    turning_radius: float
+    footprint: tuple[Shape, ...]  # in the robot frame (x forward), origin = reference point
+    start: Pose
+    start_purposes: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class MovableObject:
+    name: str
+    pddl_name: str
+    shapes: tuple[Shape, ...]  # in the object frame
+    initial: str  # name of the placement it starts at
+
+    def radius(self) -> float:
+        return max(s.bounding_radius() for s in self.shapes)
+
+
+@dataclass(frozen=True)
+class Placement:
+    """A named stable pose of an object; `column` groups placements stacked above each other."""
+
+    name: str
+    pose: Pose
+    column: str
+    level: int  # 1 = lowest in its column
+    purposes: tuple[str, ...] = ()
+    objects: tuple[str, ...] | None = None  # object names allowed here; None = all
+
+
+@dataclass(frozen=True)
+class GraspFamily:
+    """How a robot holds objects.
+
+    kind 'radial': the continuous family of the paper. The robot faces the object's axis from any
+    approach angle; the object's centre is `reach` ahead of the robot's reference point.
+    `samples` approach angles (evenly spaced, random phase) instantiate each placement's grasp set;
+    a roadmap expansion adds more.
+    """
+
+    robot: str
+    objects: tuple[str, ...]
+    kind: str  # 'radial'
+    reach: float
+    samples: int = 16
+
+
+@dataclass(frozen=True)
+class RobotPose:
+    """A named robot pose with a symbolic meaning (a PDDL purpose), e.g. a reload station."""
+
+    name: str
+    robot: str
+    pose: Pose
+    purposes: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    """Per-scene planner defaults; command-line options override them."""
+
+    precompute: bool = False  # grow every roadmap to `milestones` before the search
+    expansion: bool = True  # offer roadmap-expansion actions during the search
+
+
+@dataclass
+class Scene:
+    path: Path
+    workspace: Workspace
+    obstacles: tuple[Obstacle, ...]
+    robots: tuple[Robot, ...]
+    objects: tuple[MovableObject, ...]
+    placements: tuple[Placement, ...]
+    grasps: tuple[GraspFamily, ...]
+    poses: tuple[RobotPose, ...] = ()
+    transit: RoadmapSettings = field(default_factory=RoadmapSettings)
+    transfer: RoadmapSettings = field(default_factory=RoadmapSettings)
+    planner: PlannerOptions = field(default_factory=PlannerOptions)
+    # line numbers of top-level entries, for located errors raised after loading
+    lines: dict[str, int] = field(default_factory=dict)
+
+    def robot(self, name: str) -> Robot:
+        return next(r for r in self.robots if r.name == name)
+
+    def object(self, name: str) -> MovableObject:
+        return next(o for o in self.objects if o.name == name)
+
+    def placement(self, name: str) -> Placement:
+        return next(p for p in self.placements if p.name == name)
+
+    def grasp(self, robot: str, obj: str) -> GraspFamily | None:
+        for g in self.grasps:
+            if g.robot == robot and obj in g.objects:
+                return g
+        return None
+
+    def placements_for(self, obj: str) -> list[Placement]:
+        return [p for p in self.placements if p.objects is None or obj in p.objects]

@@ -1,0 +1,218 @@
+"""The geometric part of hybrid states, and validation of actions in their context (paper 4.2).
+
+A geometric instantiation maps every active robot or composed robot to a node of its roadmap and
+every placed object to its placement site. Validating a motion finds a path on the entity's
+roadmap (built in the static world) whose nodes and edges are also free of the other objects where
+they are now (lazy checks, cached per edge and per placed object), to any node of the target
+position that is free in this context.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..roadmaps.roadmap_set import RoadmapSet
+from ..scene.model import Pose, Scene
+from ..symbolic.effects import Compose, Decompose, GeometricEffect, Motion
+from ..symbolic.grounding import GroundAction
+from ..symbolic.task import SymbolicTask
+from .stats import SearchStats
+
+Geo = tuple  # sorted ((entity, value), ...); value = ("node", roadmap key, id) | ("site", site name)
+
+
+@dataclass(frozen=True)
+class MotionRecord:
+    entity: str  # PDDL name of the robot or composed robot
+    roadmap: str  # 'ti' | 'ta'
+    roadmap_key: str
+    nodes: tuple[int, ...]
+    path: np.ndarray  # (K, 3) dense trajectory
+
+
+@dataclass(frozen=True)
+class Outcome:
+    ok: bool
+    geo: Geo | None = None
+    reason: str = ""
+    motion: MotionRecord | None = None
+    blocking: tuple[str, ...] = ()  # objects found in the way
+
+
+class GeometricLayer:
+    def __init__(self, scene: Scene, task: SymbolicTask, roadmaps: RoadmapSet, stats: SearchStats):
+        self.scene, self.task, self.rm, self.stats = scene, task, roadmaps, stats
+        self.vocab = task.vocabulary
+        self._edge_cache: dict[tuple, tuple[bool, bool]] = {}
+        self._node_cache: dict[tuple, tuple[bool, bool]] = {}
+        self._questions: set[tuple] = set()
+        self._sites = {p.name: p for p in scene.placements}
+
+    # --- instantiation -------------------------------------------------------------------------
+    def initial(self) -> Geo:
+        geo = {}
+        for atom in self.task.init:
+            if atom[0] != "on":
+                continue
+            ent, pos = atom[1], self.vocab.positions[atom[2]]
+            if pos.kind == "placement":
+                geo[ent] = ("site", pos.site)
+            else:
+                key = self.rm.key_of(ent)
+                nodes = self.rm.position_nodes(pos.name)
+                if not nodes:
+                    raise ValueError(f"position {pos.name} has no roadmap node")
+                geo[ent] = ("node", key, min(nodes))
+        return tuple(sorted(geo.items()))
+
+    def apply(self, geo: Geo, sym: frozenset, action: GroundAction, effect: GeometricEffect) -> Outcome:
+        g = dict(geo)
+        if effect is None:
+            return Outcome(True, geo)
+        if isinstance(effect, Motion):
+            return self._motion(g, effect)
+        if isinstance(effect, Compose):
+            return self._compose(g, effect)
+        if isinstance(effect, Decompose):
+            return self._decompose(g, effect)
+        raise TypeError(effect)
+
+    # --- context --------------------------------------------------------------------------------
+    def _others(self, g: dict, mover: str) -> list[tuple[str, tuple, tuple]]:
+        """(name, shapes, pose) of every placed object and every other active robot, plus a cache key."""
+        out = []
+        for ent, val in sorted(g.items()):
+            if ent == mover:
+                continue
+            if val[0] == "site":
+                obj = self.scene.object(self.vocab.entity_of[ent])
+                site = self._sites[val[1]]
+                out.append((ent, obj.shapes, site.pose, ("site", ent, val[1])))
+            else:
+                key, node = val[1], val[2]
+                q = self.rm.roadmaps[key].states[node]
+                out.append((ent, self.rm.footprint_shapes(key), Pose(*q), ("node", ent, key, node)))
+        return out
+
+    def _exempt(self, obj_sites: dict[str, str], *sites: str | None) -> set[str]:
+        """Objects stacked below the given sites: the carried object is held above them."""
+        out = set()
+        for s in sites:
+            if s is None:
+                continue
+            ref = self._sites[s]
+            for ent, site in obj_sites.items():
+                p = self._sites[site]
+                if p.column == ref.column and p.level < ref.level:
+                    out.add(ent)
+        return out
+
+    def _blockers(self, key: str, what: tuple, states: np.ndarray, others, exempt: set[str],
+                  cache: dict) -> list[str]:
+        """Names of the others that collide with the mover at `states` (cached per item)."""
+        t0 = time.perf_counter()
+        hit = []
+        checker = self.rm.context_checker(key)
+        for name, shapes, pose, okey in others:
+            ck = (key, what, okey)
+            res = cache.get(ck)
+            if res is None:
+                self.stats.collision_checks += 1
+                parts = checker.part_hits(states, [(name, shapes, pose)])
+                res = (bool(parts.get("body")), bool(parts.get("held")))
+                cache[ck] = res
+            if res[0] or (res[1] and name not in exempt):
+                hit.append(name)
+        self.stats.collision_time_s += time.perf_counter() - t0
+        return hit
+
+    # --- actions ----------------------------------------------------------------------------------
+    def _motion(self, g: dict, m: Motion) -> Outcome:
+        cur = g.get(m.entity)
+        if cur is None or cur[0] != "node":
+            return Outcome(False, reason=f"{m.entity} has no configuration")
+        key, start = cur[1], cur[2]
+        roadmap = self.rm.roadmaps[key]
+        others = self._others(g, m.entity)
+        obj_sites = {e: v[1] for e, v in g.items() if v[0] == "site"}
+        p1, p2 = self.vocab.positions[m.start], self.vocab.positions[m.goal]
+        exempt = self._exempt(obj_sites, p1.site, p2.site) if m.roadmap == "ta" else set()
+        ctx = tuple(o[3] for o in others)
+        self._questions.add((key, start, m.goal, ctx, tuple(sorted(exempt))))
+        self.stats.connectivities_explored = len(self._questions)
+        goals, blocked_goals = set(), set()
+        for n in self.rm.position_nodes(m.goal):
+            hits = self._blockers(key, ("n", n), roadmap.states[n:n + 1], others, exempt, self._node_cache)
+            if hits:
+                blocked_goals.update(hits)
+            else:
+                goals.add(n)
+        if not goals:
+            why = f"every node of {m.goal.upper()} is blocked by {', '.join(sorted(blocked_goals)).upper()}" \
+                if blocked_goals else f"{m.goal.upper()} has no node in the roadmap yet"
+            return Outcome(False, reason=why, blocking=tuple(sorted(blocked_goals)))
+        blocked_edges: set[str] = set()
+
+        def edge_ok(i: int, j: int) -> bool:
+            a, b = (i, j) if i < j else (j, i)
+            hits = self._blockers(key, ("e", a, b), roadmap.edge_states(a, b), others, exempt, self._edge_cache)
+            blocked_edges.update(hits)
+            return not hits
+
+        if start in goals:
+            nodes = [start]
+        else:
+            nodes = roadmap.shortest_path(start, goals, edge_ok)
+        if nodes is None:
+            if not any(roadmap.same_component(start, n) for n in goals):
+                why = f"no roadmap path: {m.goal.upper()} is not in the component of the start"
+            else:
+                why = f"every path to {m.goal.upper()} is blocked by {', '.join(sorted(blocked_edges)).upper()}"
+            return Outcome(False, reason=why, blocking=tuple(sorted(blocked_edges)))
+        path = roadmap.path_states(nodes)
+        g[m.entity] = ("node", key, nodes[-1])
+        return Outcome(True, tuple(sorted(g.items())), motion=MotionRecord(m.entity, m.roadmap, key, tuple(nodes), path))
+
+    def _compose(self, g: dict, c: Compose) -> Outcome:
+        cur, osite = g.get(c.robot), g.get(c.obj)
+        if cur is None or osite is None or cur[0] != "node" or osite[0] != "site":
+            return Outcome(False, reason="composition of entities that are not in place")
+        q = self.rm.roadmaps[cur[1]].states[cur[2]]
+        target = self.vocab.positions[c.composite_pos]
+        if not self.rm.is_grasp(c.robot, c.obj, q, osite[1]) or target.site != osite[1]:
+            return Outcome(False, reason=f"{c.robot.upper()} is not at a grasp of {c.obj.upper()} at {osite[1]}")
+        key = self.rm.key_of(c.composite)
+        node = self.rm.node_of(key, q)
+        if node is None or node not in self.rm.position_nodes(c.composite_pos):
+            return Outcome(False, reason=f"the grasp is not a node of {c.composite_pos.upper()}")
+        g.pop(c.robot)
+        g.pop(c.obj)
+        others = self._others(g, c.composite)
+        obj_sites = {e: v[1] for e, v in g.items() if v[0] == "site"}
+        exempt = self._exempt(obj_sites, osite[1])
+        hits = self._blockers(key, ("n", node), self.rm.roadmaps[key].states[node:node + 1], others, exempt,
+                              self._node_cache)
+        if hits:
+            return Outcome(False, reason=f"taking {c.obj.upper()} collides with {', '.join(hits).upper()}",
+                           blocking=tuple(hits))
+        g[c.composite] = ("node", key, node)
+        return Outcome(True, tuple(sorted(g.items())))
+
+    def _decompose(self, g: dict, d: Decompose) -> Outcome:
+        cur = g.get(d.composite)
+        if cur is None or cur[0] != "node":
+            return Outcome(False, reason=f"{d.composite} has no configuration")
+        q = self.rm.roadmaps[cur[1]].states[cur[2]]
+        site = self.vocab.positions[d.obj_pos].site
+        if not self.rm.is_grasp(d.robot, d.obj, q, site):
+            return Outcome(False, reason=f"{d.obj.upper()} is not held above {site}")
+        key = self.rm.key_of(d.robot)
+        node = self.rm.node_of(key, q)
+        if node is None or node not in self.rm.position_nodes(d.robot_pos):
+            return Outcome(False, reason=f"the release configuration is not a node of {d.robot_pos.upper()}")
+        g.pop(d.composite)
+        g[d.robot] = ("node", key, node)
+        g[d.obj] = ("site", site)
+        return Outcome(True, tuple(sorted(g.items())))

@@ -1,0 +1,28 @@
+"""Counters of a search, counted from its start (the paper's Table 1 columns and more)."""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+
+@dataclass
+class SearchStats:
+    cpu_time_s: float = 0.0  # process CPU time of the search (roadmap precomputation excluded)
+    wall_time_s: float = 0.0
+    steps: int = 0  # calls of extend-state
+    connectivities_explored: int = 0  # distinct (roadmap, start, target, context) path questions
+    plan_length: int = 0
+    heuristic_calls: int = 0  # real task-planner calls
+    heuristic_evaluations: int = 0
+    heuristic_repairs: int = 0
+    heuristic_time_s: float = 0.0
+    validations: int = 0
+    validations_failed: int = 0
+    collision_checks: int = 0
+    collision_time_s: float = 0.0
+    roadmap_time_s: float = 0.0  # growing roadmaps (precompute + during search)
+    roadmap_nodes: dict[str, int] = field(default_factory=dict)
+    states_generated: int = 0
+    front_size: int = 0
+
+    def as_dict(self) -> dict:
+        return asdict(self)

@@ -1,0 +1,110 @@
+"""The grounded symbolic task: states, applicable actions, successors, goal test.
+
+A symbolic state is the frozenset of its true fluent atoms; static atoms (the user's fixed facts and
+the basic vocabulary's) live in `static`. `problem_text` writes the whole task back as PDDL for the
+task planners, which see every derived object and fact.
+"""
+from __future__ import annotations
+
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import InputError
+from ..scene.model import Scene
+from .grounding import GroundAction, ground
+from .pddl_io import find_line, parse_domain, parse_problem
+from .schema import Atom, LiftedTask, Literal, lift
+from .vocabulary import Vocabulary, derive
+
+
+@dataclass
+class SymbolicTask:
+    lifted: LiftedTask
+    vocabulary: Vocabulary
+    actions: list[GroundAction]
+    static: frozenset[Atom]
+    init: frozenset[Atom]  # fluent atoms of the initial state
+    goal_pos: frozenset[Atom]
+    goal_neg: frozenset[Atom]
+
+    def __post_init__(self):
+        self._by_pre: dict[Atom, list[GroundAction]] = defaultdict(list)
+        self._no_pre: list[GroundAction] = []
+        for a in self.actions:
+            if a.pre:
+                self._by_pre[min(a.pre)].append(a)
+            else:
+                self._no_pre.append(a)
+
+    def applicable(self, state: frozenset[Atom]) -> list[GroundAction]:
+        out = [a for a in self._no_pre if a.applicable(state)]
+        for atom in state:
+            out += [a for a in self._by_pre.get(atom, ()) if a.applicable(state)]
+        return sorted(out, key=lambda a: (a.name, a.args))
+
+    def is_goal(self, state: frozenset[Atom]) -> bool:
+        return self.goal_pos <= state and not (self.goal_neg & state)
+
+    def show(self, name: str) -> str:
+        return self.lifted.names.show(name)
+
+    def action(self, name: str, args: tuple[str, ...]) -> GroundAction | None:
+        key = (name.lower(), tuple(a.lower() for a in args))
+        if not hasattr(self, "_by_key"):
+            self._by_key = {(a.name, a.args): a for a in self.actions}
+        return self._by_key.get(key)
+
+    # --- PDDL text for the task planners -------------------------------------------------------
+    def domain_text(self) -> str:
+        return self.lifted.domain_text
+
+    def problem_text(self, state: frozenset[Atom] | None = None) -> str:
+        state = self.init if state is None else state
+        lt = self.lifted
+        objs = {o: t for o, t in lt.objects.items() if o not in lt.constants}
+        objs.update(self.vocabulary.new_objects)
+        by_type: dict[str, list[str]] = defaultdict(list)
+        for o, t in sorted(objs.items()):
+            by_type[t].append(o)
+        lines = [f"(define (problem {lt.names.show(lt.domain_name)}-task)", f"  (:domain {lt.domain_name})", "  (:objects"]
+        lines += [f"    {' '.join(os)} - {t}" for t, os in sorted(by_type.items())]
+        lines += ["  )", "  (:init"]
+        lines += [f"    ({' '.join(a)})" for a in sorted(self.static | state)]
+        lines += ["  )", "  (:goal (and"]
+        lines += [f"    {_lit(l)}" for l in lt.goal]
+        lines += ["  )))"]
+        return "\n".join(lines) + "\n"
+
+
+def _lit(l: Literal) -> str:
+    s = f"({' '.join((l.pred,) + l.args)})"
+    return s if l.positive else f"(not {s})"
+
+
+def load_task(domain_file: str | Path, problem_file: str | Path, scene: Scene) -> SymbolicTask:
+    """Parse, derive the basic vocabulary from the scene, ground; all user errors are InputErrors."""
+    domain_file, problem_file = Path(domain_file), Path(problem_file)
+    domain, dtext = parse_domain(domain_file)
+    problem, ptext = parse_problem(problem_file)
+    lifted = lift(domain, dtext, domain_file, problem, ptext, problem_file)
+    vocab = derive(scene, lifted)
+    for name, t in vocab.new_objects.items():
+        lifted.objects[name] = t
+    init_all = set(lifted.init) | vocab.facts | vocab.initial_on
+    actions, static = ground(lifted, init_all)
+    if not actions:
+        raise InputError("no action of the domain is applicable in any reachable state: check the "
+                         "preconditions against the derived facts (`asymov check` lists them)",
+                         file=domain_file, line=find_line(dtext, ":action"))
+    fluent = frozenset(a for a in init_all if a not in static)
+    goal_pos = frozenset((l.pred,) + l.args for l in lifted.goal if l.positive)
+    goal_neg = frozenset((l.pred,) + l.args for l in lifted.goal if not l.positive)
+    static = frozenset(static)
+    unreachable = [g for g in goal_pos if g not in static and not any(g in a.add for a in actions) and g not in fluent]
+    if unreachable:
+        g = unreachable[0]
+        raise InputError(f"goal atom ({' '.join(lifted.names.show(x) for x in g)}) can never become true",
+                         file=problem_file, line=find_line(ptext, g[0]))
+    goal_pos = frozenset(g for g in goal_pos if g not in static)
+    return SymbolicTask(lifted, vocab, actions, static, fluent, goal_pos, goal_neg)

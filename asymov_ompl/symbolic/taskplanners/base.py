@@ -1,0 +1,152 @@
+"""The interface between the search and a classical task planner, plus PDDL :init rewriting.
+
+The search asks for a plan from many symbolic states of one problem (same domain, objects and
+goal), so a backend is prepared once and then solved from a set of true atoms.
+"""
+from __future__ import annotations
+
+import abc
+import re
+import time
+
+Atom = tuple[str, ...]  # lower-case predicate then arguments: ("on", "r", "p-r-ti-start")
+Action = tuple[str, ...]  # lower-case action name then arguments: ("transit", "r", "p1", "p2")
+Plan = list[Action]
+
+
+class TaskPlanner(abc.ABC):
+    """One classical planner backend."""
+
+    name: str = "?"
+
+    @abc.abstractmethod
+    def prepare(self, domain_text: str, problem_text: str) -> None:
+        """Take the domain and a full problem (every object and static fact); called once."""
+
+    @abc.abstractmethod
+    def solve(self, init: frozenset[Atom]) -> Plan | None:
+        """A plan from the state whose true atoms are `init` (statics included), or None when the
+        planner proves there is none. Raises BackendError when it cannot tell."""
+
+    def close(self) -> None:
+        """Release what the backend holds (nothing by default)."""
+
+    def __enter__(self) -> TaskPlanner:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class CachedTaskPlanner(TaskPlanner):
+    """Memoises `solve` by state: the search revisits states, and a backend call costs a process."""
+
+    def __init__(self, backend: TaskPlanner):
+        self.backend = backend
+        self.name = backend.name
+        self.calls = 0  # real backend calls
+        self.cache_hits = 0
+        self.time_s = 0.0  # wall time spent in backend calls
+        self._cache: dict[frozenset[Atom], tuple[Action, ...] | None] = {}
+
+    def prepare(self, domain_text: str, problem_text: str) -> None:
+        self._cache.clear()
+        self.backend.prepare(domain_text, problem_text)
+
+    def solve(self, init: frozenset[Atom]) -> Plan | None:
+        key = frozenset(init)
+        if key in self._cache:
+            self.cache_hits += 1
+        else:
+            start = time.perf_counter()
+            try:
+                plan = self.backend.solve(key)
+            finally:
+                self.calls += 1
+                self.time_s += time.perf_counter() - start
+            self._cache[key] = None if plan is None else tuple(plan)
+        plan = self._cache[key]
+        return None if plan is None else list(plan)  # a copy: callers may edit it
+
+    def close(self) -> None:
+        self.backend.close()
+
+
+# --- PDDL text helpers ---------------------------------------------------------------------------
+
+_INIT_START = re.compile(r"\(\s*:init\b", re.IGNORECASE)
+
+
+def _strip_comments(text: str) -> str:
+    """PDDL comments run from ';' to the end of the line (PDDL has no strings to protect)."""
+    return re.sub(r";[^\n]*", "", text)
+
+
+def _closing_paren(text: str, start: int) -> int:
+    """Index just past the parenthesis that closes the one at `start`."""
+    depth = 0
+    for i in range(start, len(text)):
+        if text[i] == "(":
+            depth += 1
+        elif text[i] == ")":
+            depth -= 1
+            if depth == 0:
+                return i + 1
+    raise ValueError("unbalanced parentheses in the PDDL problem")
+
+
+def _init_block(text: str) -> tuple[int, int]:
+    """(start, end) of the `(:init ...)` block of comment-free problem text."""
+    match = _INIT_START.search(text)
+    if match is None:
+        raise ValueError("the PDDL problem has no (:init ...) block")
+    return match.start(), _closing_paren(text, match.start())
+
+
+def _parse_sexps(text: str) -> list:
+    """Nested lists of lower-case tokens for a run of s-expressions."""
+    stack: list[list] = [[]]
+    for token in re.findall(r"[()]|[^\s()]+", text):
+        if token == "(":
+            stack.append([])
+        elif token == ")":
+            if len(stack) == 1:
+                raise ValueError("unbalanced parentheses in the PDDL problem")
+            done = stack.pop()
+            stack[-1].append(done)
+        else:
+            stack[-1].append(token.lower())
+    if len(stack) != 1:
+        raise ValueError("unbalanced parentheses in the PDDL problem")
+    return stack[0]
+
+
+def _render(sexp) -> str:
+    return "(" + " ".join(_render(x) if isinstance(x, list) else x for x in sexp) + ")"
+
+
+def _init_entries(problem_text: str) -> list:
+    text = _strip_comments(problem_text)
+    start, end = _init_block(text)
+    (block,) = _parse_sexps(text[start:end])
+    return block[1:]  # drop ":init"
+
+
+def init_atoms(problem_text: str) -> frozenset[Atom]:
+    """The true ground atoms of a problem's :init (numeric assignments left out)."""
+    return frozenset(tuple(e) for e in _init_entries(problem_text)
+                     if e and e[0] not in ("=", "not") and all(isinstance(x, str) for x in e))
+
+
+def problem_with_init(problem_text: str, init: frozenset[Atom]) -> str:
+    """The problem with its :init replaced by `init`, comments stripped.
+
+    Numeric assignments `(= (f ...) v)` of the original :init are kept: atoms carry no numbers,
+    and in the classical use they are static (action costs).
+    """
+    text = _strip_comments(problem_text)
+    start, end = _init_block(text)
+    numeric = [_render(e) for e in _init_entries(problem_text) if e and e[0] == "="]
+    lines = ["(" + " ".join(atom) + ")" for atom in sorted(init)] + numeric
+    block = "(:init\n    " + "\n    ".join(lines) + ")" if lines else "(:init)"
+    return text[:start] + block + text[end:]

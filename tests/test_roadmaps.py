@@ -1,0 +1,208 @@
+"""PRM roadmaps: growth, determinism, stable ids, lazy queries, sampled curves, cache."""
+import json
+import logging
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from ompl import base as ob
+
+from asymov_ompl.geometry.collision import Footprint, StaticChecker
+from asymov_ompl.roadmaps import cache
+from asymov_ompl.roadmaps.roadmap import Roadmap
+from asymov_ompl.roadmaps.spaces import make_space
+from asymov_ompl.scene.model import Obstacle, Pose, RoadmapSettings, Robot, Shape, Workspace
+
+ROOT = Path(__file__).resolve().parents[1]
+WS = Workspace(0.0, 12.0, 0.0, 8.0)
+SETTINGS = RoadmapSettings()
+
+
+def forklift(space="reeds-shepp", radius=0.8):
+    return Robot("R", "r", space, radius, (Shape("box", (1.0, 0.6, 0.5), at=Pose(0.3, 0.0)),), Pose(6.0, 1.2))
+
+
+def make_roadmap(robot=None, obstacles=(), settings=SETTINGS, name="R-transit"):
+    robot = robot or forklift()
+    chk = StaticChecker(WS, list(obstacles), Footprint({"body": robot.footprint}))
+    return Roadmap(name, make_space(robot, WS), chk.is_valid, settings), chk
+
+
+def wrap(a):
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def test_make_space_kinds():
+    for kind, cls in (("reeds-shepp", ob.ReedsSheppStateSpace), ("dubins", ob.DubinsStateSpace),
+                      ("se2", ob.SE2StateSpace)):
+        sp = make_space(forklift(kind), WS)
+        assert isinstance(sp.space, cls) and sp.dim == 3
+        assert sp.normalize((1.0, 2.0, math.pi)) == (1.0, 2.0, -math.pi)  # yaw in [-pi, pi)
+    rs = make_space(forklift(), WS)
+    a, b = (1.0, 1.0, 0.0), (4.0, 2.0, 1.0)
+    curve = rs.interpolate_batch(a, b, 0.05)
+    assert tuple(curve[0]) == a and np.allclose(curve[-1], b)
+    assert len(curve) == math.ceil(rs.distance(a, b) / 0.05) + 1
+
+
+def test_grow_to_and_by_reach_the_milestone_counts():
+    rm, _ = make_roadmap()
+    assert rm.grow_to(200) == 200 and rm.milestone_count == 200
+    assert rm.grow_by(50) == 50 and rm.milestone_count == 250
+    assert 0 < rm.num_nodes <= 250 and rm.num_edges > rm.num_nodes
+    assert rm.expand_by(20) >= 20
+    assert rm.states.shape == (rm.num_nodes, 3)
+    assert len(set(rm.components.tolist())) < rm.num_nodes / 2
+
+
+_SCRIPT = """
+import json, sys
+from asymov_ompl.roadmaps.roadmap import set_seed
+set_seed(int(sys.argv[1]))
+sys.path.insert(0, sys.argv[2])
+from test_roadmaps import make_roadmap
+def main():
+    rm, _ = make_roadmap()
+    rm.grow_to(120)
+    rm.add_configurations([(3.0, 3.0, 0.5)])
+    rm.expand_by(10)
+    a = rm.to_arrays()
+    print(json.dumps({k: v.tolist() for k, v in a.items()}))
+main()
+"""
+
+
+def test_growth_is_deterministic_for_a_seed():
+    """OMPL's seed must be set before any sampler exists, hence fresh processes."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+
+    def run(seed):
+        out = subprocess.run([sys.executable, "-c", _SCRIPT, str(seed), str(ROOT / "tests")], env=env,
+                             capture_output=True, text=True, check=True, timeout=120)
+        return json.loads(out.stdout.strip().splitlines()[-1])
+
+    a, b, c = run(7), run(7), run(8)
+    assert a == b
+    assert a["states"] != c["states"]
+
+
+def test_add_configurations_ids_stay_stable():
+    rm, chk = make_roadmap()
+    lone = (3.0, 3.0, 0.5)
+    (i,) = rm.add_configurations([lone])  # empty roadmap: an isolated milestone OMPL does not export
+    assert i == 0 and rm.num_nodes == 1 and rm.neighbors(0) == {}
+    rm.grow_to(150)
+    configs = [(2.0, 2.0, 0.0), (9.0, 6.0, 3.0), (-1.0, 2.0, 0.0), (6.0, 7.9, 0.0), (2.0, 2.0, 0.0)]
+    ids = rm.add_configurations(configs)
+    assert ids[2] is None and ids[3] is None  # out of bounds / through the wall
+    assert ids[0] == ids[4] is not None and ids[1] is not None
+    before = rm.states.copy()
+    rm.grow_by(150)
+    rm.expand_by(20)
+    assert np.array_equal(rm.states[: len(before)], before)
+    assert rm.node_id(configs[0]) == ids[0] and rm.node_id(configs[1]) == ids[1] and rm.node_id(lone) == 0
+    assert rm.neighbors(0)  # growth reached the lone configuration
+    assert rm.add_configurations([configs[1]]) == [ids[1]]  # no duplicate milestone
+
+
+def _free_query(rm):
+    rm.grow_to(300)
+    a, b = rm.add_configurations([(1.5, 1.5, 0.0), (10.0, 6.0, 2.0)])
+    return a, b
+
+
+def test_shortest_path_and_lazy_edge_rejection():
+    rm, _ = make_roadmap()
+    a, b = _free_query(rm)
+    path = rm.shortest_path(a, {b})
+    assert path[0] == a and path[-1] == b
+    assert all(v in rm.neighbors(u) for u, v in zip(path, path[1:]))
+    bad = {path[1], path[2]} if len(path) > 2 else {path[0], path[1]}
+    calls = []
+
+    def edge_ok(i, j):
+        calls.append((i, j))
+        return {i, j} != bad
+
+    other = rm.shortest_path(a, {b}, edge_ok)
+    assert other is not None and other[0] == a and other[-1] == b
+    assert all({u, v} != bad for u, v in zip(other, other[1:]))
+    assert rm.path_length(other) >= rm.path_length(path) - 1e-9
+    assert len(calls) < 4 * len(other)  # only candidate paths were checked
+    assert rm.shortest_path(a, {b}, lambda i, j: False) is None
+    assert rm.shortest_path(a, {a, b}) == [a]
+    assert rm.same_component(a, b)
+
+
+def test_path_states_are_dense_and_respect_the_turning_radius():
+    rm, chk = make_roadmap()
+    a, b = _free_query(rm)
+    path = rm.shortest_path(a, {b})
+    q = rm.path_states(path)
+    assert np.array_equal(q[0], rm.states[a]) and np.allclose(q[-1], rm.states[b])
+    step = np.hypot(*np.diff(q[:, :2], axis=0).T)
+    assert step.max() <= rm.resolution + 1e-6
+    assert chk.all_valid(q)
+    # Reeds-Shepp: per arc-length step ds (= edge length / steps) the heading turns by <= ds / r.
+    # (Chords are no measure of arc length across a cusp, where the robot comes back.)
+    sharpest = 0.0
+    for u, v in zip(path, path[1:]):
+        e = rm.edge_states(u, v)
+        ds = rm.neighbors(u)[v] / (len(e) - 1)
+        assert ds <= rm.resolution + 1e-9
+        sharpest = max(sharpest, np.abs(wrap(np.diff(e[:, 2]))).max() / ds)
+        assert sharpest <= 1 / 0.8 * (1 + 1e-6)
+        assert np.hypot(*np.diff(e[:, :2], axis=0).T).max() <= ds * (1 + 1e-6) + 1e-9
+    assert sharpest > 0.99 / 0.8  # the optimal curves do turn at the minimum radius
+    e = rm.edge_states(path[1], path[0])
+    assert np.array_equal(e, rm.edge_states(path[0], path[1])[::-1])
+
+
+def test_cache_round_trip_and_digest(tmp_path, caplog):
+    rm, chk = make_roadmap()
+    a, b = _free_query(rm)
+    robot, obstacle = forklift(), Obstacle("o", (Shape("cylinder", radius=0.5),), Pose(6.0, 4.0))
+    key = cache.digest(robot.footprint, [obstacle], WS, "reeds-shepp", 0.8, SETTINGS, 7)
+    assert key != cache.digest(robot.footprint, [obstacle], WS, "reeds-shepp", 0.9, SETTINGS, 7)
+    assert key != cache.digest(robot.footprint, [obstacle], WS, "reeds-shepp", 0.8, SETTINGS, 8)
+    moved = Obstacle("o", (Shape("cylinder", radius=0.5),), Pose(6.0, 4.1))
+    assert key != cache.digest(robot.footprint, [moved], WS, "reeds-shepp", 0.8, SETTINGS, 7)
+    assert key == cache.digest(robot.footprint, (obstacle,), WS, "reeds-shepp", 0.8, SETTINGS, 7)
+
+    path = cache.save(rm, tmp_path, key)
+    assert path.name == f"R-transit-{key[:16]}.npz"
+    space = make_space(robot, WS)
+    back = cache.load(tmp_path, "R-transit", key, space, chk.is_valid, SETTINGS)
+    orig, got = rm.to_arrays(), back.to_arrays()
+    assert all(np.array_equal(orig[k], got[k]) for k in orig)
+    assert back.shortest_path(a, {b}) == rm.shortest_path(a, {b})
+    assert np.array_equal(back.path_states(rm.shortest_path(a, {b})), rm.path_states(rm.shortest_path(a, {b})))
+
+    # growth after a reload: cached nodes become milestones again, ids unchanged
+    n = back.num_nodes
+    back.grow_by(50)
+    assert back.milestone_count >= n + 50 and np.array_equal(back.states[:n], orig["states"])
+    assert back.num_edges >= len(orig["edges"])
+
+    # another key, a corrupt file, a file of another digest: ignored with a warning
+    assert cache.load(tmp_path, "R-transit", "0" * 64, space, chk.is_valid, SETTINGS) is None
+    path.write_bytes(b"not an npz")
+    with caplog.at_level(logging.WARNING):
+        assert cache.load(tmp_path, "R-transit", key, space, chk.is_valid, SETTINGS) is None
+    assert "ignoring roadmap cache" in caplog.text
+    other = cache.save(rm, tmp_path, "f" * 64)
+    other.rename(path)
+    assert cache.load(tmp_path, "R-transit", key, space, chk.is_valid, SETTINGS) is None
+
+
+@pytest.mark.parametrize("kind", ["dubins", "se2"])
+def test_other_spaces_answer_queries(kind):
+    rm, chk = make_roadmap(forklift(kind))
+    a, b = _free_query(rm)
+    path = rm.shortest_path(a, {b})
+    assert path and path[0] == a and path[-1] == b
+    assert chk.all_valid(rm.path_states(path))
