@@ -138,6 +138,12 @@ def test_shortest_path_and_lazy_edge_rejection():
     assert rm.same_component(a, b)
 
 
+def _has_cusp(e):
+    d = np.diff(e[:, :2], axis=0)
+    fwd = d[:, 0] * np.cos(e[:-1, 2]) + d[:, 1] * np.sin(e[:-1, 2])
+    return bool((fwd > 0).any() and (fwd < 0).any())
+
+
 def test_path_states_are_dense_and_respect_the_turning_radius():
     rm, chk = make_roadmap()
     a, b = _free_query(rm)
@@ -147,19 +153,36 @@ def test_path_states_are_dense_and_respect_the_turning_radius():
     step = np.hypot(*np.diff(q[:, :2], axis=0).T)
     assert step.max() <= rm.resolution + 1e-6
     assert chk.all_valid(q)
-    # Reeds-Shepp: per arc-length step ds (= edge length / steps) the heading turns by <= ds / r.
-    # (Chords are no measure of arc length across a cusp, where the robot comes back.)
+    # Reeds-Shepp: the heading turns by at most chord / r per step, on this path and on many
+    # edges, cusps included (they are samples: a step across one has a short chord for a long arc)
+    curves = [q] + [rm.edge_states(u, v) for u, v in rm.to_arrays()["edges"][:300].tolist()]
+    assert sum(_has_cusp(e) for e in curves) > 20
     sharpest = 0.0
-    for u, v in zip(path, path[1:]):
-        e = rm.edge_states(u, v)
-        ds = rm.neighbors(u)[v] / (len(e) - 1)
-        assert ds <= rm.resolution + 1e-9
-        sharpest = max(sharpest, np.abs(wrap(np.diff(e[:, 2]))).max() / ds)
-        assert sharpest <= 1 / 0.8 * (1 + 1e-6)
-        assert np.hypot(*np.diff(e[:, :2], axis=0).T).max() <= ds * (1 + 1e-6) + 1e-9
-    assert sharpest > 0.99 / 0.8  # the optimal curves do turn at the minimum radius
+    for e in curves:
+        chord = np.hypot(*np.diff(e[:, :2], axis=0).T)
+        assert (chord > 1e-12).all()
+        sharpest = max(sharpest, (np.abs(wrap(np.diff(e[:, 2]))) / chord).max())
+    assert 0.99 / 0.8 < sharpest <= 1.01 / 0.8  # and the optimal curves do turn at the minimum radius
     e = rm.edge_states(path[1], path[0])
     assert np.array_equal(e, rm.edge_states(path[0], path[1])[::-1])
+
+
+def test_reeds_shepp_samples_include_cusps():
+    """Short random local paths, one with two cusps inside one sample step: no sample step
+    turns tighter than the turning radius (chord-based, as a trajectory reader sees it)."""
+    rs = make_space(forklift(), WS)
+    rng = np.random.default_rng(0)
+    pairs = [((8.696123012994452, 3.1125253632968266, 1.2037174178469554),
+              (8.62710287097808, 2.979432019727726, 0.9839929658233313))]
+    for _ in range(500):
+        a = (rng.uniform(3, 9), rng.uniform(2, 6), rng.uniform(-math.pi, math.pi))
+        pairs.append((a, (a[0] + rng.normal(0, 0.6), a[1] + rng.normal(0, 0.6), rng.uniform(-math.pi, math.pi))))
+    for a, b in pairs:
+        e = rs.interpolate_batch(a, b, 0.05)
+        chord = np.hypot(*np.diff(e[:, :2], axis=0).T)
+        assert (np.abs(wrap(np.diff(e[:, 2]))) <= chord / 0.8 * 1.01 + 1e-6).all(), (a, b)
+        assert chord.max() <= 0.05 + 1e-9
+    assert len(rs.interpolate_batch(*pairs[0], 0.05)) == 5 + 2  # both cusps added
 
 
 def test_cache_round_trip_and_digest(tmp_path, caplog):
@@ -172,10 +195,14 @@ def test_cache_round_trip_and_digest(tmp_path, caplog):
     moved = Obstacle("o", (Shape("cylinder", radius=0.5),), Pose(6.0, 4.1))
     assert key != cache.digest(robot.footprint, [moved], WS, "reeds-shepp", 0.8, SETTINGS, 7)
     assert key == cache.digest(robot.footprint, (obstacle,), WS, "reeds-shepp", 0.8, SETTINGS, 7)
+    fp, space = Footprint({"body": robot.footprint}), make_space(robot, WS)
+    assert cache.digest(fp, space, SETTINGS) == cache.digest(Footprint({"body": list(robot.footprint)}),
+                                                             make_space(forklift(), WS), SETTINGS)
+    assert cache.digest(fp, space, SETTINGS) != cache.digest(fp, make_space(forklift(radius=1.0), WS), SETTINGS)
+    assert cache.digest(fp, space, SETTINGS) != cache.digest(fp, space, RoadmapSettings(max_neighbors=12))
 
     path = cache.save(rm, tmp_path, key)
     assert path.name == f"R-transit-{key[:16]}.npz"
-    space = make_space(robot, WS)
     back = cache.load(tmp_path, "R-transit", key, space, chk.is_valid, SETTINGS)
     orig, got = rm.to_arrays(), back.to_arrays()
     assert all(np.array_equal(orig[k], got[k]) for k in orig)
@@ -197,6 +224,11 @@ def test_cache_round_trip_and_digest(tmp_path, caplog):
     other = cache.save(rm, tmp_path, "f" * 64)
     other.rename(path)
     assert cache.load(tmp_path, "R-transit", key, space, chk.is_valid, SETTINGS) is None
+    arrays = rm.to_arrays()
+    arrays["edges"][0, 1] = len(arrays["states"])  # right key, an edge to a node that does not exist
+    np.savez(path, digest=np.array(key), name=np.array("R-transit"), format=np.array(cache.FORMAT), **arrays)
+    assert cache.load(tmp_path, "R-transit", key, space, chk.is_valid, SETTINGS) is None
+    assert caplog.text.count("ignoring roadmap cache") == 3
 
 
 @pytest.mark.parametrize("kind", ["dubins", "se2"])

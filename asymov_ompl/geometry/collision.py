@@ -36,6 +36,10 @@ class Footprint:
         """Radius of a disc about the body origin that holds every part."""
         return max(sh.bounding_radius() for _, sh in self.shapes())
 
+    def signature(self) -> dict:
+        """What shapes a roadmap of this body (for cache keys)."""
+        return {"parts": self.parts}
+
 
 def border_walls(ws: Workspace) -> list[coal.CollisionObject]:
     """Four boxes just outside the workspace, thick enough that no footprint whose reference
@@ -52,9 +56,9 @@ class StaticChecker:
     """Validity of a footprint configuration against static obstacles and the border.
 
     The fast path of the PRM (called once per sampled state and per edge step). A clearance grid
-    answers first: where the distance to the static world exceeds the footprint's bounding radius
-    the configuration is free whatever the yaw (most of an open scene). Elsewhere coal decides,
-    with a DynamicAABBTree broadphase over the static world and one reusable object per shape.
+    answers first: when every shape's bounding disc lies where the distance to the static world
+    exceeds its radius, the configuration is free (most of an open scene). Elsewhere coal
+    decides, with a DynamicAABBTree broadphase over the static world and one object per shape.
     """
 
     def __init__(self, workspace: Workspace, obstacles: Sequence[Obstacle], footprint: Footprint,
@@ -68,23 +72,27 @@ class StaticChecker:
         self._parts = [(sh.at.x, sh.at.y, sh.at.yaw, Placer(coal.CollisionObject(coal_geometry(sh))))
                        for _, sh in footprint.shapes()]
         self._cb = coal.CollisionCallBackDefault()
-        # clearance grid: cell (i, j) is free when every point of it is farther than the
-        # footprint's radius from the world (centre clearance minus the half diagonal)
+        # clearance grid: per cell, a lower bound of the distance from any of its points to the
+        # static world (the centre's clearance minus the half diagonal), flat, row = x index
         ws = workspace
-        cell = max(cell, math.sqrt((ws.xmax - ws.xmin) * (ws.ymax - ws.ymin) / 4e6))  # <= 4M cells
+        cell = max(cell, math.sqrt((ws.xmax - ws.xmin) * (ws.ymax - ws.ymin) / 1e6))  # <= 1M cells
         self._x0, self._y0, self._inv = ws.xmin, ws.ymin, 1.0 / cell
         self._nx = max(1, math.ceil((ws.xmax - ws.xmin) / cell))
         self._ny = max(1, math.ceil((ws.ymax - ws.ymin) / cell))
         gx, gy = np.meshgrid(ws.xmin + cell * (np.arange(self._nx) + 0.5),
                              ws.ymin + cell * (np.arange(self._ny) + 0.5), indexing="ij")
-        clear = clearance(gx, gy, workspace, obstacles) - cell * math.sqrt(0.5)
-        self._free = (clear > footprint.bounding_radius() + 1e-9).ravel().tobytes()
+        self._clear = (clearance(gx, gy, workspace, obstacles) - cell * math.sqrt(0.5) - 1e-9).ravel().tolist()
+        self._discs = [(sh.at.x, sh.at.y, shape_radius(sh)) for _, sh in footprint.shapes()]
 
     def is_valid(self, x: float, y: float, yaw: float) -> bool:
-        i, j = int((x - self._x0) * self._inv), int((y - self._y0) * self._inv)
-        if 0 <= i < self._nx and 0 <= j < self._ny and self._free[i * self._ny + j]:
-            return True
         c, s = math.cos(yaw), math.sin(yaw)
+        x0, y0, inv, nx, ny, clear = self._x0, self._y0, self._inv, self._nx, self._ny, self._clear
+        for ax, ay, r in self._discs:
+            i, j = int((x + c * ax - s * ay - x0) * inv), int((y + s * ax + c * ay - y0) * inv)
+            if not (0 <= i < nx and 0 <= j < ny and clear[i * ny + j] > r):
+                break
+        else:
+            return True
         cb, mgr = self._cb, self._mgr
         for ax, ay, ayaw, placer in self._parts:
             obj = placer.place(x + c * ax - s * ay, y + s * ax + c * ay, yaw + ayaw)

@@ -27,7 +27,10 @@ FORMAT = 1
 
 
 def _canonical(x):
-    """Plain JSON data for dataclasses, tuples, numpy values, paths; floats kept exact (repr)."""
+    """Plain JSON data for dataclasses, objects with a signature() (Footprint, ConfigSpace),
+    tuples, numpy values, paths; floats kept exact (JSON writes their repr)."""
+    if hasattr(x, "signature") and callable(x.signature):
+        return {"__type__": type(x).__name__, **_canonical(x.signature())}
     if dataclasses.is_dataclass(x) and not isinstance(x, type):
         return {"__type__": type(x).__name__,
                 **{f.name: _canonical(getattr(x, f.name)) for f in dataclasses.fields(x)}}
@@ -86,13 +89,22 @@ def load(directory: str | Path, name: str, key: str, space: ConfigSpace, valid: 
             if int(z["format"]) != FORMAT or str(z["digest"]) != key or str(z["name"]) != name:
                 raise ValueError("made for another roadmap or format")
             states, edges, lengths = z["states"], z["edges"], z["lengths"]
-        n = len(states)
-        if (states.ndim != 2 or states.shape[1] != space.dim or not np.isfinite(states).all()
-                or edges.ndim != 2 or edges.shape[1] != 2 or edges.dtype.kind not in "iu"
-                or lengths.shape != edges.shape or not np.isfinite(lengths).all() or (lengths < 0).any()
-                or (len(edges) and (edges.min() < 0 or edges.max() >= n or (edges[:, 0] == edges[:, 1]).any()))):
-            raise ValueError("malformed arrays")
-        return Roadmap.from_arrays(name, space, valid, settings, states, edges, lengths)
-    except Exception as e:  # noqa: BLE001 - any unreadable cache is a cache miss
+        _check(states, edges, lengths, space.dim)
+    except Exception as e:  # noqa: BLE001 - whatever is wrong with the file, it is a cache miss
         log.warning("ignoring roadmap cache %s: %s", path, e)
         return None
+    return Roadmap.from_arrays(name, space, valid, settings, states, edges, lengths)
+
+
+def _check(states: np.ndarray, edges: np.ndarray, lengths: np.ndarray, dim: int) -> None:
+    n = len(states)
+    if states.ndim != 2 or states.shape[1] != dim or not np.isfinite(states).all():
+        raise ValueError("bad states")
+    if len(np.unique(states, axis=0)) != n:
+        raise ValueError("duplicate states")
+    if edges.ndim != 2 or edges.shape[1] != 2 or edges.dtype.kind not in "iu":
+        raise ValueError("bad edges")
+    if len(edges) and (edges.min() < 0 or edges.max() >= n or (edges[:, 0] == edges[:, 1]).any()):
+        raise ValueError("edge to a missing node")
+    if lengths.shape != edges.shape or not np.isfinite(lengths).all() or (lengths < 0).any():
+        raise ValueError("bad edge lengths")

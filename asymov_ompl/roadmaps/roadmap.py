@@ -322,7 +322,7 @@ class Roadmap:
         for q in np.asarray(states, dtype=float).tolist():
             rm._node(tuple(q))
         if rm.num_nodes != len(states):
-            raise ValueError("duplicate states in a cached roadmap")
+            raise ValueError("duplicate states")
         for (a, b), (ab, ba) in zip(np.asarray(edges).tolist(), np.asarray(lengths).tolist()):
             rm._add_edge(int(a), int(b), float(ab), float(ba))
         rm._pending = list(range(rm.num_nodes))

@@ -108,6 +108,55 @@ class SE2Space(ConfigSpace):
     def state_checker(self, valid):
         return lambda s: valid(s.getX(), s.getY(), s.getYaw())
 
+    def interpolate_batch(self, a, b, step):
+        """Reeds-Shepp samples also include every cusp (where the robot stops and reverses):
+        a sample step across a cusp has a chord much shorter than its arc, which would look like
+        a turn far tighter than the turning radius to anyone reading the trajectory."""
+        q = super().interpolate_batch(a, b, step)
+        if self.kind != "reeds-shepp" or len(q) < 2:
+            return q
+        k = len(q) - 1
+        ds = self.space.distance(self._a, self._b) / k  # arc of one step (super() left a, b in _a, _b)
+        theta = ds / self.turning_radius
+        chord = np.hypot(*np.diff(q[:, :2], axis=0).T)
+        deficit = 1.0 - chord / ds if ds > 0 else np.zeros(k)  # ~theta^2/24 on an arc, O(1) at a cusp
+        rows, last = [], 0
+        for i in np.flatnonzero(deficit > theta * theta / 12 + 1e-4).tolist():
+            ts = self._cusps(i / k, (i + 1) / k)
+            if ts:
+                rows += [q[last:i + 1], np.array([self._at(t) for t in ts])]
+                last = i + 1
+        return np.concatenate(rows + [q[last:]]) if rows else q
+
+    def _at(self, t: float) -> Config:
+        self.space.interpolate(self._a, self._b, t, self._out)
+        return self.from_state(self._out)
+
+    def _forward(self, t: float) -> bool:
+        x, y, yaw = self._at(t)
+        x2, y2, _ = self._at(t + 1e-7)
+        return (x2 - x) * math.cos(yaw) + (y2 - y) * math.sin(yaw) > 0.0
+
+    def _cusps(self, t0: float, t1: float) -> list[float]:
+        """The t in (t0, t1) where the motion along the local path _a -> _b reverses (a
+        Reeds-Shepp path has at most two; a short middle segment can put both in one step)."""
+        for m in (2, 16, 128):
+            ts = [t0 + (t1 - 1e-7 - t0) * j / m for j in range(m + 1)]
+            fw = [self._forward(t) for t in ts]
+            flips = [j for j in range(m) if fw[j] != fw[j + 1]]
+            if flips:
+                return [self._bisect(ts[j], ts[j + 1], fw[j]) for j in flips]
+        return []
+
+    def _bisect(self, lo: float, hi: float, f_lo: bool, iterations: int = 16) -> float:
+        for _ in range(iterations):
+            mid = 0.5 * (lo + hi)
+            if self._forward(mid) == f_lo:
+                lo = mid
+            else:
+                hi = mid
+        return 0.5 * (lo + hi)
+
     def outside(self) -> Config:
         return (self.workspace.xmin - 1.0, self.workspace.ymin - 1.0, 0.0)
 

@@ -1,9 +1,4 @@
-"""The `asymov` command line (docs/cli.md).
-
-Exit codes: 0 plan found (or input valid / plan valid); 1 no plan within the limits (or plan
-invalid); 2 bad input; 3 task-planner backend unusable; 4 internal error: a plan the planner found
-was rejected by the independent validator (a bug: please report it).
-"""
+"""`asymov plan`, `asymov check`, `asymov validate`."""
 from __future__ import annotations
 
 import json
@@ -12,24 +7,11 @@ from pathlib import Path
 
 import click
 
-from . import __version__
-from .errors import EXIT_BAD_INPUT, AsymovError
-
-EXIT_REJECTED = 4
+from ..errors import EXIT_BAD_INPUT, AsymovError
+from .common import EXIT_REJECTED, fail as _fail
 
 
-def _fail(exc: AsymovError):
-    click.echo(f"asymov: error: {exc}", err=True)
-    sys.exit(exc.exit_code)
-
-
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name="asymov")
-def main():
-    """Hybrid task-and-motion planning (aSyMov on OMPL and coal)."""
-
-
-@main.command()
+@click.command()
 @click.argument("domain", type=click.Path(dir_okay=False))
 @click.argument("problem", type=click.Path(dir_okay=False))
 @click.argument("scene", type=click.Path(dir_okay=False))
@@ -50,8 +32,8 @@ def main():
 def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json_path, roadmap_cache,
          precompute, expansion, quiet, verbose):
     """Plan: print the plan (one action a line) and a summary; exit 0 if found, 1 if not."""
-    from .planning import PlanOptions, run_plan
-    from .plan.plan_io import plan_text, write_json
+    from ..planning import PlanOptions, run_plan
+    from ..plan.plan_io import plan_text, write_json
 
     opt = PlanOptions(seed=seed, time_limit_s=time_limit, max_steps=max_steps, task_planner=task_planner,
                       roadmap_cache=None if roadmap_cache == "off" else roadmap_cache,
@@ -89,16 +71,16 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json
     sys.exit(1)
 
 
-@main.command()
+@click.command()
 @click.argument("domain", type=click.Path(dir_okay=False))
 @click.argument("problem", type=click.Path(dir_okay=False))
 @click.argument("scene", type=click.Path(dir_okay=False))
 @click.option("--json", "as_json", is_flag=True, help="Print the derived vocabulary as JSON.")
 def check(domain, problem, scene, as_json):
     """Lint the three files together; list the derived symbolic positions and facts."""
-    from .scene.loader import load_scene
-    from .symbolic.effects import EffectError, classify
-    from .symbolic.task import load_task
+    from ..scene.loader import load_scene
+    from ..symbolic.effects import EffectError, classify
+    from ..symbolic.task import load_task
 
     try:
         sc = load_scene(scene)
@@ -138,14 +120,14 @@ def check(domain, problem, scene, as_json):
         sys.exit(EXIT_BAD_INPUT)
 
 
-@main.command()
+@click.command()
 @click.argument("domain", type=click.Path(dir_okay=False))
 @click.argument("problem", type=click.Path(dir_okay=False))
 @click.argument("scene", type=click.Path(dir_okay=False))
 @click.argument("plan_json", type=click.Path(dir_okay=False))
 def validate(domain, problem, scene, plan_json):
     """Replay a JSON plan symbolically and geometrically; exit 0 if valid, 1 if not."""
-    from .plan.validate import validate_files
+    from ..plan.validate import validate_files
 
     try:
         report = validate_files(domain, problem, scene, plan_json)
@@ -159,6 +141,3 @@ def validate(domain, problem, scene, plan_json):
     click.echo(f"invalid: action {v.index} {v.action}{at}: {v.kind}: {v.message}")
     sys.exit(1)
 
-
-if __name__ == "__main__":
-    main()

@@ -1,0 +1,485 @@
+"""Independent plan validator: replays a plan JSON symbolically and geometrically.
+
+It shares nothing with the planner's checking path on purpose (no grounder, coal, OMPL, geometry
+or roadmaps package), so that a bug there shows up here: the symbolic replay uses the lifted
+schemas, the geometric replay exact planar tests in numpy (box-box by separating axes, box-disc
+by the closest point, disc-disc), at a finer resolution than the planner's.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..scene.loader import load_scene
+from ..scene.model import Placement, Pose, Scene, Shape
+from ..symbolic.schema import ActionSchema, Atom, Literal
+from ..symbolic.task import SymbolicTask, load_task
+from ..symbolic.vocabulary import Position
+
+POS_TOL = 1e-6  # m: continuity and endpoint tolerance
+YAW_TOL = 1e-6  # rad
+MAX_STEP = 0.25  # m between consecutive path states
+MAX_TURN = 0.5  # rad between consecutive path states
+EPS = 1e-9  # touching is not colliding
+
+
+@dataclass
+class Violation:
+    index: int  # action index (0-based); -1 for the document, len(plan) for the goal
+    action: str
+    kind: str  # 'symbolic' | 'goal' | 'continuity' | 'endpoint' | 'collision' | 'kinematics' | 'format'
+    message: str
+    time: float | None = None  # fraction of the path's states (state i of n at i / (n - 1))
+    details: dict = field(default_factory=dict)
+
+
+@dataclass
+class ValidationReport:
+    valid: bool
+    violations: list[Violation]
+    checked_states: int  # configurations checked for collision
+
+
+class _Fail(Exception):
+    """Carries the first violation out of the replay."""
+
+    def __init__(self, violation: Violation):
+        self.violation = violation
+
+
+def validate_plan(plan: dict, task: SymbolicTask, scene: Scene, resolution: float = 0.01,
+                  turning_tolerance: float = 0.05, max_step: float = MAX_STEP,
+                  max_turn: float = MAX_TURN) -> ValidationReport:
+    """Replay `plan` (the `asymov plan --json` document) from the initial state; stop at the first
+    violation."""
+    replay = _Replay(task, scene, resolution, turning_tolerance, max_step, max_turn)
+    try:
+        replay.run(plan)
+    except _Fail as f:
+        return ValidationReport(False, [f.violation], replay.checked)
+    return ValidationReport(True, [], replay.checked)
+
+
+def validate_files(domain: str | Path, problem: str | Path, scene_path: str | Path,
+                   plan_json_path: str | Path, **options) -> ValidationReport:
+    """Load the inputs and the plan JSON (unreadable JSON is an InputError naming the file)."""
+    scene = load_scene(scene_path)
+    task = load_task(domain, problem, scene)
+    path = Path(plan_json_path)
+    try:
+        plan = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as e:
+        raise InputError(f"cannot read plan file: {e}", file=path) from None
+    except json.JSONDecodeError as e:
+        raise InputError(f"invalid JSON: {e.msg} (column {e.colno})", file=path, line=e.lineno) from None
+    return validate_plan(plan, task, scene, **options)
+
+
+# --- planar geometry ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class _Part:
+    """One footprint primitive: a box (half extents) or a disc (radius), posed in its parent."""
+
+    kind: str  # 'box' | 'disc'
+    at: tuple[float, float, float]
+    half: tuple[float, float] = (0.0, 0.0)
+    radius: float = 0.0
+
+    def reach(self) -> float:
+        """Farthest point from the parent's origin (bounds how far a rotation moves it)."""
+        r = math.hypot(*self.half) if self.kind == "box" else self.radius
+        return math.hypot(self.at[0], self.at[1]) + r
+
+
+def _parts(shapes: tuple[Shape, ...], offset=(0.0, 0.0, 0.0)) -> list[_Part]:
+    out = []
+    for s in shapes:
+        at = tuple(_compose(np.array([offset]), s.at.xyyaw())[0])
+        if s.kind == "box":
+            out.append(_Part("box", at, half=(0.5 * s.size[0], 0.5 * s.size[1])))
+        else:  # cylinders and spheres are discs in the plane
+            out.append(_Part("disc", at, radius=s.radius))
+    return out
+
+
+def _wrap(a):
+    return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def _compose(q: np.ndarray, local) -> np.ndarray:
+    """Poses q (N, 3) composed with one local pose (x, y, yaw)."""
+    lx, ly, lyaw = local
+    c, s = np.cos(q[:, 2]), np.sin(q[:, 2])
+    return np.stack([q[:, 0] + c * lx - s * ly, q[:, 1] + s * lx + c * ly, q[:, 2] + lyaw], axis=1)
+
+
+def _overlap(a: _Part, qa: np.ndarray, b: _Part, qb: np.ndarray) -> np.ndarray:
+    """Do the parts overlap at world poses qa (N, 3) and qb (1, 3)? Boolean (N,)."""
+    if a.kind == "disc" and b.kind == "disc":
+        d = np.hypot(qa[:, 0] - qb[:, 0], qa[:, 1] - qb[:, 1])
+        return d < a.radius + b.radius - EPS
+    if a.kind == "disc":
+        return _box_disc(b, qb, a, qa)
+    if b.kind == "disc":
+        return _box_disc(a, qa, b, qb)
+    return _box_box(a, qa, b, qb)
+
+
+def _box_disc(box: _Part, qb: np.ndarray, disc: _Part, qd: np.ndarray) -> np.ndarray:
+    dx, dy = qd[:, 0] - qb[:, 0], qd[:, 1] - qb[:, 1]
+    c, s = np.cos(qb[:, 2]), np.sin(qb[:, 2])
+    lx, ly = c * dx + s * dy, -s * dx + c * dy  # disc centre in the box frame
+    ex = lx - np.clip(lx, -box.half[0], box.half[0])
+    ey = ly - np.clip(ly, -box.half[1], box.half[1])
+    return np.hypot(ex, ey) < disc.radius - EPS
+
+
+def _box_box(a: _Part, qa: np.ndarray, b: _Part, qb: np.ndarray) -> np.ndarray:
+    d = qb[:, :2] - qa[:, :2]
+    ya, yb = np.broadcast_arrays(qa[:, 2], qb[:, 2])
+    frames = [(np.cos(ya), np.sin(ya)), (-np.sin(ya), np.cos(ya)),
+              (np.cos(yb), np.sin(yb)), (-np.sin(yb), np.cos(yb))]
+    apart = np.zeros(np.broadcast_shapes(qa.shape[:1], qb.shape[:1]), dtype=bool)
+    for ux, uy in frames:  # separating-axis test on the four edge normals
+        ra = sum(h * np.abs(ux * vx + uy * vy) for h, (vx, vy) in zip(a.half, frames[:2]))
+        rb = sum(h * np.abs(ux * vx + uy * vy) for h, (vx, vy) in zip(b.half, frames[2:]))
+        apart |= np.abs(ux * d[:, 0] + uy * d[:, 1]) >= ra + rb - EPS
+    return ~apart
+
+
+def _outside(p: _Part, q: np.ndarray, ws) -> np.ndarray:
+    """Does the part leave the workspace rectangle at poses q (N, 3)? Boolean (N,)."""
+    if p.kind == "disc":
+        xs, ys, r = q[:, :1], q[:, 1:2], p.radius
+    else:
+        c, s = np.cos(q[:, 2:3]), np.sin(q[:, 2:3])
+        hx, hy = np.array([[1, 1, -1, -1]]) * p.half[0], np.array([[1, -1, 1, -1]]) * p.half[1]
+        xs, ys, r = q[:, :1] + c * hx - s * hy, q[:, 1:2] + s * hx + c * hy, 0.0
+    out = (xs - r < ws.xmin - EPS) | (xs + r > ws.xmax + EPS)
+    out |= (ys - r < ws.ymin - EPS) | (ys + r > ws.ymax + EPS)
+    return out.any(axis=1)
+
+
+def _xyyaw(p: Pose) -> np.ndarray:
+    return np.array([p.x, p.y, p.yaw])
+
+
+def _fmt(q) -> str:
+    return f"(x={q[0]:.4f}, y={q[1]:.4f}, yaw={q[2]:.4f})"
+
+
+# --- the replay --------------------------------------------------------------------------------
+
+class _Replay:
+    """Symbolic state plus the geometric one: configurations of the active robots and
+    compositions, poses (and sites) of the placed objects."""
+
+    def __init__(self, task: SymbolicTask, scene: Scene, resolution: float, turning_tolerance: float,
+                 max_step: float, max_turn: float):
+        self.scene, self.lifted, self.vocab = scene, task.lifted, task.vocabulary
+        self.resolution, self.tolerance = resolution, turning_tolerance
+        self.max_step, self.max_turn = max_step, max_turn
+        self.schemas: dict[str, ActionSchema] = {a.name: a for a in self.lifted.actions}
+        self.state: set[Atom] = set(task.static) | set(task.init)
+        self.config: dict[str, np.ndarray] = {}  # PDDL robot or composition -> (x, y, yaw)
+        self.site: dict[str, Placement] = {}  # PDDL object -> placement it stands on
+        for r in scene.robots:
+            self.config[r.pddl_name.lower()] = _xyyaw(r.start)
+        for o in scene.objects:
+            self.site[o.pddl_name.lower()] = scene.placement(o.initial)
+        self.checked = 0
+        self.i, self.action = -1, None  # where we are, for the messages
+
+    # violations
+    def fail(self, kind: str, message: str, time: float | None = None, **details):
+        prefix = "" if self.action is None else f"action {self.i}{self.action}: "
+        raise _Fail(Violation(self.i, (self.action or "").strip(), kind, prefix + message, time, details))
+
+    def run(self, plan) -> None:
+        if not isinstance(plan, dict) or not isinstance(plan.get("plan"), list):
+            self.fail("format", "the plan document must be a mapping with a 'plan' list")
+        if plan.get("solved") is False:
+            self.fail("format", "the plan document says solved: false; there is no plan to check")
+        for i, step in enumerate(plan["plan"]):
+            self.i, self.action = i, ""
+            self.step(step)
+        self.i, self.action = len(plan["plan"]), None
+        for lit in self.lifted.goal:
+            if not self.holds(lit, {}):
+                self.fail("goal", f"after the last action, goal {_show(lit, {})} is false")
+
+    # symbolic part
+    def holds(self, lit: Literal, binding: dict[str, str]) -> bool:
+        args = tuple(binding.get(a, a) for a in lit.args)
+        true = args[0] == args[1] if lit.pred == "=" else (lit.pred,) + args in self.state
+        return true == lit.positive
+
+    def step(self, step) -> None:
+        if not isinstance(step, dict) or not isinstance(step.get("action"), str) \
+                or not isinstance(step.get("args"), list) \
+                or not all(isinstance(a, str) for a in step["args"]):
+            self.fail("format", "a step needs 'action' (a name) and 'args' (a list of names)")
+        self.action = f" ({' '.join([step['action']] + step['args'])})"
+        schema = self.schemas.get(step["action"].lower())
+        if schema is None:
+            self.fail("format", f"'{step['action']}' is not an action of the domain")
+        args = [a.lower() for a in step["args"]]
+        if len(args) != len(schema.params):
+            self.fail("format", f"{schema.name} takes {len(schema.params)} arguments, got {len(args)}")
+        binding = {}
+        for (var, typ), arg in zip(schema.params, args):
+            have = self.lifted.objects.get(arg)
+            if have is None:
+                self.fail("symbolic", f"'{arg}' is not an object of the task")
+            if not self.lifted.is_subtype(have, typ):
+                self.fail("symbolic", f"{var} = {arg} has type {have}, not {typ}")
+            binding[var] = arg
+        for lit in schema.pre:
+            if not self.holds(lit, binding):
+                self.fail("symbolic", f"precondition {_show(lit, binding)} is false")
+        ground = lambda lits: {(l.pred,) + tuple(binding.get(a, a) for a in l.args) for l in lits}
+        delete, add = ground(schema.delete), ground(schema.add)
+        kind, *what = self.change(delete, add) or (None,)
+        motion = step.get("motion")
+        if kind == "motion" and motion is None:
+            self.fail("format", f"the action moves {what[0].upper()}, but the step has no motion")
+        if kind != "motion" and motion is not None:
+            self.fail("format", "the action moves no robot along a roadmap, so it must have no motion")
+        if kind == "motion":
+            self.motion(*what, motion)
+        elif kind == "take":
+            self.take(*what)
+        elif kind == "put":
+            self.put(*what)
+        self.state = (self.state - delete) | add
+
+    def change(self, delete: set[Atom], add: set[Atom]):
+        """What an action does geometrically, read from its `on` effects."""
+        old = {a[1]: a[2] for a in delete if a[0] == "on"}
+        new = {a[1]: a[2] for a in add if a[0] == "on"}
+        moved = [x for x in old if x in new and old[x] != new[x]]
+        gone, came = set(old) - set(new), set(new) - set(old)
+        pos = self.vocab.positions
+        if not moved and not gone and not came:
+            return None
+        if len(moved) == 1 and not gone and not came:
+            x = moved[0]
+            p1, p2 = pos.get(old[x]), pos.get(new[x])
+            if p1 and p2 and p1.roadmap == p2.roadmap and p1.roadmap in ("ti", "ta"):
+                return ("motion", x, p1, p2)
+        if not moved and len(came) == 1 and set(self.vocab.composed.get(next(iter(came)), ())) == gone:
+            return ("take", next(iter(came)))
+        if not moved and len(gone) == 1 and set(self.vocab.composed.get(next(iter(gone)), ())) == came:
+            rc = next(iter(gone))
+            return ("put", rc, pos.get(new[self.vocab.composed[rc][1]]))
+        self.fail("symbolic", f"the action changes the positions of {', '.join(sorted(old | new))} "
+                              "in a way that is neither a motion, a take nor a put")
+
+    # geometric part
+    def robot_of(self, entity: str):
+        """(scene robot, PDDL object held or None) of a robot or a composition."""
+        r, o = self.vocab.composed.get(entity, (entity, None))
+        return self.scene.robot(self.vocab.entity_of[r]), o
+
+    def reach(self, robot: str, obj: str) -> float:
+        return self.scene.grasp(robot, self.vocab.entity_of[obj]).reach
+
+    def name(self, entity: str) -> str:
+        return self.vocab.entity_of[entity]
+
+    def parts(self, entity: str) -> list[tuple[str, _Part]]:
+        """(label, part) of a robot's body and of the object it carries, in the robot frame."""
+        robot, o = self.robot_of(entity)
+        out = [(f"robot {robot.name} body", p) for p in _parts(robot.footprint)]
+        if o is not None:
+            obj = self.scene.object(self.name(o))
+            held = _parts(obj.shapes, (self.reach(robot.name, o), 0.0, 0.0))
+            out += [(f"object {obj.name} carried by robot {robot.name}", p) for p in held]
+        return out
+
+    def ahead(self, q: np.ndarray, robot: str, obj: str) -> np.ndarray:
+        return q[:2] + self.reach(robot, obj) * np.array([math.cos(q[2]), math.sin(q[2])])
+
+    def motion(self, x: str, p1: Position, p2: Position, motion) -> None:
+        self.check_motion_format(x, p2, motion)
+        path = np.array(motion["path"], dtype=float)
+        q0 = self.config[x]
+        if np.hypot(*(path[0, :2] - q0[:2])) > POS_TOL or abs(_wrap(path[0, 2] - q0[2])) > YAW_TOL:
+            self.fail("continuity", f"the path starts at {_fmt(path[0])} but {x.upper()} is at "
+                                    f"{_fmt(q0)}", 0.0, state=0)
+        n = len(path) - 1
+        step = np.diff(path, axis=0)
+        d, turn = np.hypot(step[:, 0], step[:, 1]), np.abs(_wrap(step[:, 2]))
+        jumps = np.flatnonzero((d > self.max_step) | (turn > self.max_turn))
+        # collisions first (the gravest), but only up to a jump: its interpolation means nothing
+        self.check_collisions(x, p1, p2, path, int(jumps[0]) if len(jumps) else n)
+        if len(jumps):
+            k = int(jumps[0])
+            self.fail("continuity", f"path jumps {d[k]:.3f} m and {turn[k]:.3f} rad between states {k} "
+                                    f"and {k + 1}", k / n, state=k, distance=float(d[k]), turn=float(turn[k]))
+        self.check_kinematics(x, path)
+        self.check_at(path[-1], p2)
+        self.config[x] = path[-1]
+
+    def check_motion_format(self, x: str, p2: Position, motion) -> None:
+        if not isinstance(motion, dict) or not isinstance(motion.get("path"), list) or not motion["path"]:
+            self.fail("format", "a motion needs 'robot', 'roadmap' and a non-empty 'path'")
+        if str(motion.get("robot", "")).lower() != x:
+            self.fail("format", f"the motion's robot is {motion.get('robot')!r}, but the action moves "
+                                f"{x.upper()}")
+        if str(motion.get("roadmap", "")).lower() != p2.roadmap:
+            self.fail("format", f"the motion's roadmap is {motion.get('roadmap')!r}, but the action "
+                                f"moves on {p2.roadmap.upper()}")
+        for k, q in enumerate(motion["path"]):
+            if not (isinstance(q, list) and len(q) == 3
+                    and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                            and math.isfinite(v) for v in q)):
+                self.fail("format", f"path state {k} is not 3 finite numbers: {q!r}")
+
+    def check_kinematics(self, x: str, path: np.ndarray) -> None:
+        """A car turns no tighter than its turning radius and moves along its heading; a Dubins
+        car only forwards. The bounds use the chord between states, so a path must have a state
+        at each cusp (a step across one is shorter than its arc): the planner's paths do."""
+        robot, _ = self.robot_of(x)
+        if robot.space not in ("reeds-shepp", "dubins") or robot.turning_radius <= 0:
+            return
+        n, step = len(path) - 1, np.diff(path, axis=0)
+        d, dyaw = np.hypot(step[:, 0], step[:, 1]), _wrap(step[:, 2])
+        turn, mid = np.abs(dyaw), path[:-1, 2] + 0.5 * dyaw
+        forward = step[:, 0] * np.cos(mid) + step[:, 1] * np.sin(mid)  # signed, along the heading
+        # across the heading at either end: d sin(turn / 2) on an arc
+        side = np.maximum(*(np.abs(step[:, 1] * np.cos(y) - step[:, 0] * np.sin(y))
+                            for y in (path[:-1, 2], path[1:, 2])))
+        limit = d / robot.turning_radius * (1 + self.tolerance)
+        tight = turn > limit + 1e-3
+        sideways = side > d * np.minimum(1.0, limit) + 1e-3
+        backwards = forward < -POS_TOL if robot.space == "dubins" else np.zeros(n, dtype=bool)
+        bad = np.flatnonzero(tight | sideways | backwards)
+        if not len(bad):
+            return
+        k = int(bad[0])
+        radius = float(d[k] / turn[k]) if turn[k] > 0 else math.inf
+        where = f"between states {k} and {k + 1} at {_fmt(path[k])}"
+        if tight[k]:
+            message = (f"turn of radius {radius:.3f} m {where} is tighter than robot {robot.name}'s "
+                       f"turning radius {robot.turning_radius} m")
+        elif sideways[k]:
+            message = (f"robot {robot.name} moves {side[k]:.3f} m sideways {where}: a car moves "
+                       f"along its heading")
+        else:
+            message = f"dubins robot {robot.name} reverses {where}"
+        self.fail("kinematics", message, k / n, state=k, radius=radius, sideways=float(side[k]))
+
+    def samples(self, path: np.ndarray, last: int, sweep: float) -> tuple[np.ndarray, np.ndarray]:
+        """Configurations every `resolution` (a point `sweep` from the origin moves at most that
+        far) along states 0..last, and their times."""
+        n = max(len(path) - 1, 1)
+        qs, ts = [], []
+        for k in range(last):
+            a, b = path[k], path[k + 1]
+            dyaw = float(_wrap(b[2] - a[2]))
+            m = max(1, math.ceil(max(math.hypot(*(b[:2] - a[:2])), abs(dyaw) * sweep) / self.resolution))
+            s = np.arange(m) / m
+            qs.append(np.stack([a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1]), a[2] + s * dyaw], 1))
+            ts.append((k + s) / n)
+        qs.append(path[last:last + 1])
+        ts.append(np.array([last / n]))
+        return np.concatenate(qs), np.concatenate(ts)
+
+    def others(self, x: str, p1: Position, p2: Position) -> list[tuple[str, str | None, _Part, np.ndarray]]:
+        """What the mover can hit: (label, exempt object or None, part, world pose (1, 3))."""
+        below = set()
+        for p in (p1, p2):
+            if p.site:
+                s = self.scene.placement(p.site)
+                below |= {o for o, at in self.site.items() if at.column == s.column and at.level < s.level}
+        out = []
+        for ob in self.scene.obstacles:
+            out += [(f"obstacle {ob.name}", None, p, _compose(_xyyaw(ob.pose)[None], p.at))
+                    for p in _parts(ob.shapes)]
+        for o, at in self.site.items():
+            obj = self.scene.object(self.name(o))
+            out += [(f"object {obj.name}", o if o in below else None, p,
+                     _compose(_xyyaw(at.pose)[None], p.at)) for p in _parts(obj.shapes)]
+        for e, q in self.config.items():
+            if e != x:
+                out += [(label, None, p, _compose(q[None], p.at)) for label, p in self.parts(e)]
+        return out
+
+    def check_collisions(self, x: str, p1: Position, p2: Position, path: np.ndarray, last: int) -> None:
+        parts = self.parts(x)
+        qs, ts = self.samples(path, last, max(p.reach() for _, p in parts))
+        self.checked += len(qs)
+        others = self.others(x, p1, p2)
+        first = None  # (sample, mover label, other label)
+        for label, part in parts:
+            carried = not label.endswith(" body")
+            w = _compose(qs, part.at)
+            hits = [("the workspace border", _outside(part, w, self.scene.workspace))]
+            hits += [(other, _overlap(part, w, op, oq))
+                     for other, exempt, op, oq in others if not (carried and exempt)]
+            for other, mask in hits:
+                k = int(np.argmax(mask)) if mask.any() else None
+                if k is not None and (first is None or k < first[0]):
+                    first = (k, label, other)
+        if first is not None:
+            k, label, other = first
+            what = "leaves the workspace" if other == "the workspace border" else f"hits {other}"
+            self.fail("collision", f"{label} {what} at t={ts[k]:.3f} {_fmt(qs[k])}", float(ts[k]),
+                      part=label, other=other, config=qs[k].tolist())
+
+    def check_at(self, q: np.ndarray, p: Position) -> None:
+        """The last configuration of a motion must be one of its goal position's."""
+        if p.kind == "pose":
+            robot = self.scene.robot(p.robot)
+            pose = robot.start if p.pose == "start" else next(r.pose for r in self.scene.poses
+                                                              if r.name == p.pose)
+            want = _xyyaw(pose)
+            if np.hypot(*(q[:2] - want[:2])) > POS_TOL or abs(_wrap(q[2] - want[2])) > YAW_TOL:
+                self.fail("endpoint", f"the path ends at {_fmt(q)}, not at {p.name.upper()} "
+                                      f"{_fmt(want)}", 1.0, config=q.tolist())
+            return
+        site = self.scene.placement(p.site)
+        obj = self.scene.object(p.obj).pddl_name.lower()
+        gap = float(np.hypot(*(self.ahead(q, p.robot, obj) - [site.pose.x, site.pose.y])))
+        if gap > POS_TOL:
+            self.fail("endpoint", f"the path ends at {_fmt(q)}, which is not a grasp of {p.name.upper()}:"
+                                  f" the point {self.reach(p.robot, obj)} m ahead is {gap:.4f} m from site "
+                                  f"{site.name}", 1.0, config=q.tolist(), gap=gap)
+
+    def take(self, rc: str) -> None:
+        """The robot must stand at a grasp of the object where the object is now."""
+        r, o = self.vocab.composed[rc]
+        q, site = self.config[r], self.site[o]
+        gap = float(np.hypot(*(self.ahead(q, self.name(r), o) - [site.pose.x, site.pose.y])))
+        if gap > POS_TOL:
+            self.fail("endpoint", f"robot {self.name(r)} at {_fmt(q)} does not grasp object "
+                                  f"{self.name(o)} at site {site.name}: the grasp point is {gap:.4f} m "
+                                  f"away", gap=gap)
+        self.config[rc] = self.config.pop(r)
+        del self.site[o]
+
+    def put(self, rc: str, p2: Position | None) -> None:
+        """The carried object must be over the site it is put on; it stays there."""
+        r, o = self.vocab.composed[rc]
+        if p2 is None or p2.kind != "placement":
+            self.fail("endpoint", f"object {self.name(o)} is not put on a placement of the scene")
+        q, site = self.config[rc], self.scene.placement(p2.site)
+        held = self.ahead(q, self.name(r), o)
+        gap = float(np.hypot(*(held - [site.pose.x, site.pose.y])))
+        if gap > POS_TOL:
+            self.fail("endpoint", f"object {self.name(o)} is held at (x={held[0]:.4f}, y={held[1]:.4f}), "
+                                  f"{gap:.4f} m from site {site.name} where it is put", gap=gap)
+        self.config[r] = self.config.pop(rc)
+        self.site[o] = site
+
+
+def _show(lit: Literal, binding: dict[str, str]) -> str:
+    atom = "(" + " ".join((lit.pred,) + tuple(binding.get(a, a) for a in lit.args)) + ")"
+    return atom if lit.positive else f"(not {atom})"

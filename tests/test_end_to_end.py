@@ -1,0 +1,154 @@
+"""`asymov plan` as a user runs it: GHTP-3 instance (1), reproducibility, the roadmap cache, bad input.
+
+Every run is a fresh process (OMPL's seed only takes effect before its first sampler).
+"""
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+GHTP = ROOT / "domains" / "ghtp3"
+DOMAIN, PROBLEM, SCENE1 = GHTP / "domain.pddl", GHTP / "problem.pddl", GHTP / "scene-1.yaml"
+
+
+def asymov(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "asymov_ompl.cli", *map(str, args)], capture_output=True,
+                          text=True, cwd=cwd or ROOT, timeout=600)
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("roadmaps")
+
+
+@pytest.fixture(scope="module")
+def instance1(cache, tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "out.json"
+    r = asymov("plan", DOMAIN, PROBLEM, SCENE1, "--seed", 1, "--json", out, "--roadmap-cache", cache)
+    return r, out
+
+
+def test_instance1_finds_the_optimal_28_action_plan(instance1):
+    r, out = instance1
+    assert r.returncode == 0, r.stderr
+    lines = [l for l in r.stdout.splitlines() if l.startswith("(")]
+    assert len(lines) == 28
+    # for each of the 7 Hanoi moves: transit to a grasp, take, transfer, put
+    names = [l[1:].split()[0] for l in lines]
+    assert names == ["TRANSIT", "TAKE_FROM", "TRANSFER", "STACK_ON"] * 7
+    doc = json.loads(out.read_text())
+    assert doc["solved"] is True and len(doc["plan"]) == 28
+    for key in ("cpu_time_s", "steps", "connectivities_explored", "plan_length", "heuristic_calls",
+                "heuristic_time_s"):
+        assert key in doc["stats"]
+    assert doc["stats"]["plan_length"] == 28
+    assert doc["stats"]["connectivities_explored"] >= 14  # the paper's minimum: one per motion
+
+
+def test_instance1_motions_chain_and_match_their_actions(instance1):
+    _, out = instance1
+    doc = json.loads(out.read_text())
+    last = {}
+    for step in doc["plan"]:
+        m = step["motion"]
+        if step["action"] in ("TRANSIT", "TRANSFER"):
+            assert m is not None and m["roadmap"] == ("TI" if step["action"] == "TRANSIT" else "TA")
+            assert m["robot"] == step["args"][0]
+            # the base continues from where the previous motion left it (the robot or its composition)
+            if "base" in last:
+                assert m["path"][0] == pytest.approx(last["base"], abs=1e-9)
+            for a, b in zip(m["path"], m["path"][1:]):
+                assert math.hypot(b[0] - a[0], b[1] - a[1]) <= 0.06  # dense: the planner's resolution
+            last["base"] = m["path"][-1]
+        else:
+            assert m is None
+
+
+def test_instance1_plan_passes_the_independent_validator(instance1):
+    _, out = instance1
+    r = asymov("validate", DOMAIN, PROBLEM, SCENE1, out)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert r.stdout.startswith("valid")
+
+
+def test_instance1_reuses_the_roadmap_cache(instance1, cache, tmp_path):
+    out = tmp_path / "again.json"
+    r = asymov("plan", DOMAIN, PROBLEM, SCENE1, "--seed", 1, "--json", out, "--roadmap-cache", cache)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(out.read_text())
+    assert doc["stats"]["roadmaps_from_cache"] == ["r-b/ta", "r-m/ta", "r-s/ta", "r/ti"]
+    first = json.loads(instance1[1].read_text())
+    assert doc["plan"] == first["plan"]  # same seed, same roadmaps: the same plan
+
+
+def test_seed_fixes_every_random_choice(tmp_path):
+    runs = []
+    for k in range(2):
+        out = tmp_path / f"o{k}.json"
+        r = asymov("plan", DOMAIN, PROBLEM, SCENE1, "--seed", 3, "--json", out, "--roadmap-cache", "off", "--quiet")
+        assert r.returncode == 0, r.stderr
+        runs.append(json.loads(out.read_text()))
+    assert runs[0]["plan"] == runs[1]["plan"]
+    assert runs[0]["stats"]["steps"] == runs[1]["stats"]["steps"]
+    assert runs[0]["stats"]["roadmap_nodes"] == runs[1]["stats"]["roadmap_nodes"]
+
+
+def test_pddl_syntax_error_exits_2_with_file_and_line(tmp_path):
+    bad = DOMAIN.read_text().replace("(:action TRANSFER", "(:action TRANSFER )", 1)
+    d = tmp_path / "domain.pddl"
+    d.write_text(bad)
+    r = asymov("plan", d, PROBLEM, SCENE1, "--roadmap-cache", "off")
+    assert r.returncode == 2
+    line = next(i for i, l in enumerate(bad.splitlines(), 1) if "(:action TRANSFER )" in l)
+    assert f"{d}:{line}:" in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_unknown_scene_key_exits_2_naming_the_key_path(tmp_path):
+    s = tmp_path / "scene.yaml"
+    s.write_text(SCENE1.read_text().replace("    turning_radius: 0.8", "    turning_radius: 0.8\n    wheelbase: 1.2"))
+    r = asymov("plan", DOMAIN, PROBLEM, s, "--roadmap-cache", "off")
+    assert r.returncode == 2
+    assert "robots[0].wheelbase" in r.stderr and "unknown" in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("start, what", [("{x: 0.1, y: 1.2, yaw: 0.0}", "static obstacle or outside the workspace"),
+                                         ("{x: 1.2, y: 4.0, yaw: 0.0}", "object(s) B")])
+def test_start_in_collision_is_reported(tmp_path, start, what):
+    s = tmp_path / "scene.yaml"
+    s.write_text(SCENE1.read_text().replace("start: {x: 6.0, y: 1.2, yaw: 0.0, purposes: [initial]}",
+                                            f"start: {start[:-1]}, purposes: [initial]}}"))
+    r = asymov("plan", DOMAIN, PROBLEM, s, "--roadmap-cache", "off")
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "start configuration of robot R" in r.stderr and what in r.stderr
+    assert "robots.R.start" in r.stderr
+
+
+def test_check_lists_positions_and_facts():
+    r = asymov("check", DOMAIN, PROBLEM, SCENE1)
+    assert r.returncode == 0, r.stderr
+    assert "1188 ground actions, 82 symbolic positions, 3 composed robots" in r.stdout
+    assert "P-R-TI-TA-S-STACK-1-3" in r.stdout
+    assert "(connection P-R-S-TA-TI-STACK-1-3 P-S-PL-STACK-1-3)" in r.stdout
+
+
+def test_no_plan_within_the_step_limit_exits_1(cache):
+    r = asymov("plan", DOMAIN, PROBLEM, SCENE1, "--seed", 1, "--max-steps", 3, "--roadmap-cache", cache)
+    assert r.returncode == 1
+    assert "step limit reached (3 steps)" in r.stderr
+
+
+def test_unusable_task_planner_is_a_clear_error(tmp_path):
+    import os
+
+    env = dict(os.environ, METRIC_FF=str(tmp_path / "no-such-ff"), PATH="/usr/bin:/bin")
+    r = subprocess.run([sys.executable, "-m", "asymov_ompl.cli", "plan", str(DOMAIN), str(PROBLEM), str(SCENE1),
+                        "--task-planner", "metric-ff", "--roadmap-cache", "off"],
+                       capture_output=True, text=True, cwd=ROOT, env=env, timeout=300)
+    assert r.returncode == 3
+    assert "metric-ff" in r.stderr.lower() and "Traceback" not in r.stderr
