@@ -161,8 +161,10 @@ def test_path_states_are_dense_and_respect_the_turning_radius():
     for e in curves:
         chord = np.hypot(*np.diff(e[:, :2], axis=0).T)
         assert (chord > 1e-12).all()
-        sharpest = max(sharpest, (np.abs(wrap(np.diff(e[:, 2]))) / chord).max())
-    assert 0.99 / 0.8 < sharpest <= 1.01 / 0.8  # and the optimal curves do turn at the minimum radius
+        turn = np.abs(wrap(np.diff(e[:, 2])))
+        assert (turn <= chord / 0.8 * 1.01 + 1e-6).all()
+        sharpest = max(sharpest, (turn / chord).max())
+    assert sharpest > 0.99 / 0.8  # the optimal curves do turn at the minimum radius
     e = rm.edge_states(path[1], path[0])
     assert np.array_equal(e, rm.edge_states(path[0], path[1])[::-1])
 

@@ -50,7 +50,7 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json
         doc["rejected"] = {"index": v.index, "kind": v.kind, "message": v.message}
         if json_path:
             write_json(doc, json_path)
-        click.echo(f"asymov: internal error: the plan found was rejected by the validator: action {v.index}: "
+        click.echo(f"asymov: internal error: the plan found was rejected by the validator: {v.kind}: "
                    f"{v.message}", err=True)
         sys.exit(EXIT_REJECTED)
     if json_path:
@@ -137,7 +137,6 @@ def validate(domain, problem, scene, plan_json):
         click.echo(f"valid: {report.checked_states} states checked")
         return
     v = report.violations[0]
-    at = f" at t={v.time:.3f}" if v.time is not None else ""
-    click.echo(f"invalid: action {v.index} {v.action}{at}: {v.kind}: {v.message}")
+    click.echo(f"invalid: {v.kind}: {v.message}")
     sys.exit(1)
 

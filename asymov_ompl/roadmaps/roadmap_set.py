@@ -42,6 +42,10 @@ class RoadmapSet:
         self._positions: dict[str, set[int]] = {}
         self.loaded_from_cache: list[str] = []
         self.build_time_s = 0.0
+        self.version = 0  # bumped by every change of any roadmap (connectivity answers expire)
+        self.expansions = 0
+        self.grow_time_s = 0.0
+        self._pos_comps: dict[str, frozenset[int]] = {}
         rng = np.random.default_rng(seed)
         for r in scene.robots:
             rp = r.pddl_name.lower()
@@ -115,6 +119,34 @@ class RoadmapSet:
                     if rname == robot.name:
                         out += qs
         return out
+
+    def expand(self, keys: list[str]) -> dict[str, int]:
+        """A roadmap-expansion action: grow each roadmap by its `expand_milestones`, half by
+        uniform sampling (new regions) and half by PRM expansion (random bounces from poorly
+        connected milestones, which finds narrow passages). Returns milestones added per roadmap."""
+        t0 = time.perf_counter()
+        added = {}
+        for key in keys:
+            rm, k = self.roadmaps[key], self.settings[key].expand_milestones
+            added[key] = rm.grow_by(max(1, k // 2)) + rm.expand_by(max(1, k - k // 2))
+        self.expansions += 1
+        self.version += 1
+        self._pos_comps = {}
+        self.grow_time_s += time.perf_counter() - t0
+        return added
+
+    def position_components(self, position: str) -> frozenset[int]:
+        """Connected components of the roadmap that hold a node of the position (this version)."""
+        comps = self._pos_comps.get(position)
+        if comps is None:
+            rm = self.roadmaps[self._key[self.vocab.positions[position].owner]]
+            c = rm.components
+            comps = self._pos_comps[position] = frozenset(int(c[n]) for n in self.position_nodes(position))
+        return comps
+
+    def connected(self, start: str, goal: str) -> bool:
+        """Whether some node of `start` and some node of `goal` share a component (static world)."""
+        return bool(self.position_components(start) & self.position_components(goal))
 
     def _index_positions(self) -> None:
         self._positions = {}

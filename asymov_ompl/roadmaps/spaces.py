@@ -15,6 +15,7 @@ from ompl import base as ob
 from asymov_ompl.scene.model import Robot, Workspace, wrap_angle
 
 Config = tuple[float, ...]
+CUSP_TOL = 1e-8  # m of path: how precisely Reeds-Shepp cusps are located
 
 
 class ConfigSpace:
@@ -116,7 +117,8 @@ class SE2Space(ConfigSpace):
         if self.kind != "reeds-shepp" or len(q) < 2:
             return q
         k = len(q) - 1
-        ds = self.space.distance(self._a, self._b) / k  # arc of one step (super() left a, b in _a, _b)
+        self._len = self.space.distance(self._a, self._b)  # super() left a, b in _a, _b
+        ds = self._len / k  # arc length of one step
         theta = ds / self.turning_radius
         chord = np.hypot(*np.diff(q[:, :2], axis=0).T)
         deficit = 1.0 - chord / ds if ds > 0 else np.zeros(k)  # ~theta^2/24 on an arc, O(1) at a cusp
@@ -133,23 +135,24 @@ class SE2Space(ConfigSpace):
         return self.from_state(self._out)
 
     def _forward(self, t: float) -> bool:
+        """Whether the robot moves forward just after t (over ~CUSP_TOL of path)."""
         x, y, yaw = self._at(t)
-        x2, y2, _ = self._at(t + 1e-7)
+        x2, y2, _ = self._at(t + CUSP_TOL / self._len)
         return (x2 - x) * math.cos(yaw) + (y2 - y) * math.sin(yaw) > 0.0
 
     def _cusps(self, t0: float, t1: float) -> list[float]:
         """The t in (t0, t1) where the motion along the local path _a -> _b reverses (a
         Reeds-Shepp path has at most two; a short middle segment can put both in one step)."""
         for m in (2, 16, 128):
-            ts = [t0 + (t1 - 1e-7 - t0) * j / m for j in range(m + 1)]
+            ts = [t0 + (t1 - CUSP_TOL / self._len - t0) * j / m for j in range(m + 1)]
             fw = [self._forward(t) for t in ts]
             flips = [j for j in range(m) if fw[j] != fw[j + 1]]
             if flips:
                 return [self._bisect(ts[j], ts[j + 1], fw[j]) for j in flips]
         return []
 
-    def _bisect(self, lo: float, hi: float, f_lo: bool, iterations: int = 16) -> float:
-        for _ in range(iterations):
+    def _bisect(self, lo: float, hi: float, f_lo: bool) -> float:
+        while (hi - lo) * self._len > CUSP_TOL:
             mid = 0.5 * (lo + hi)
             if self._forward(mid) == f_lo:
                 lo = mid

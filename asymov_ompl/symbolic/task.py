@@ -56,14 +56,45 @@ class SymbolicTask:
         return self._by_key.get(key)
 
     # --- PDDL text for the task planners -------------------------------------------------------
-    def domain_text(self) -> str:
-        return self.lifted.domain_text
+    def domain_text(self, constraints: dict[str, list[str]] | None = None,
+                    constants: frozenset[str] = frozenset()) -> str:
+        """The domain as PDDL; `constraints` adds preconditions (PDDL text) to named actions.
 
-    def problem_text(self, state: frozenset[Atom] | None = None) -> str:
+        The search uses this to hand geometric knowledge to the task planner: a motion found
+        impossible in some context becomes `(not (and <that ground motion> <that context>))`.
+        The objects such constraints name are declared here as `constants` (and left out of the
+        problem text) since a domain may not name the problem's objects.
+        """
+        if not constraints:
+            return self.lifted.domain_text
+        lt = self.lifted
+        all_objects = dict(lt.objects)
+        req = set(lt.requirements) | {":typing", ":negative-preconditions", ":equality", ":disjunctive-preconditions"}
+        lines = [f"(define (domain {lt.domain_name})", f"  (:requirements {' '.join(sorted(req))})", "  (:types"]
+        for t, parent in sorted(lt.types.items()):
+            lines.append(f"    {t} - {parent or 'object'}")
+        lines.append("  )")
+        consts = sorted(set(lt.constants) | set(constants))
+        if consts:
+            lines.append("  (:constants " + " ".join(f"{c} - {all_objects[c]}" for c in consts) + ")")
+        lines.append("  (:predicates")
+        for p, params in sorted(lt.predicates.items()):
+            lines.append(f"    ({p} {' '.join(f'{v} - {t}' for v, t in params)})")
+        lines.append("  )")
+        for a in lt.actions:
+            pre = [_lit(l) for l in a.pre] + list(constraints.get(a.name, []))
+            eff = [_lit(l) for l in a.add] + [_lit(l) for l in a.delete]
+            lines += [f"  (:action {a.name}",
+                      f"    :parameters ({' '.join(f'{v} - {t}' for v, t in a.params)})",
+                      f"    :precondition (and {' '.join(pre)})",
+                      f"    :effect (and {' '.join(eff)}))"]
+        return "\n".join(lines) + ")\n"
+
+    def problem_text(self, state: frozenset[Atom] | None = None, omit: frozenset[str] = frozenset()) -> str:
+        """The task as a PDDL problem from `state`; `omit`: objects the domain text declares."""
         state = self.init if state is None else state
         lt = self.lifted
-        objs = {o: t for o, t in lt.objects.items() if o not in lt.constants}
-        objs.update(self.vocabulary.new_objects)
+        objs = {o: t for o, t in lt.objects.items() if o not in lt.constants and o not in omit}
         by_type: dict[str, list[str]] = defaultdict(list)
         for o, t in sorted(objs.items()):
             by_type[t].append(o)
@@ -80,6 +111,13 @@ class SymbolicTask:
 def _lit(l: Literal) -> str:
     s = f"({' '.join((l.pred,) + l.args)})"
     return s if l.positive else f"(not {s})"
+
+
+def ground_constraint(action: GroundAction, schema_params: tuple[tuple[str, str], ...], context: frozenset) -> str:
+    """`(not (and (= ?p1 a1) ... <context atoms>))`: this ground action is impossible in that context."""
+    eqs = [f"(= {v} {a})" for (v, _t), a in zip(schema_params, action.args)]
+    ctx = [f"({' '.join(atom)})" for atom in sorted(context)]
+    return f"(not (and {' '.join(eqs + ctx)}))"
 
 
 def load_task(domain_file: str | Path, problem_file: str | Path, scene: Scene) -> SymbolicTask:

@@ -18,7 +18,7 @@ objects:
     shape: {cylinder: {radius: 0.3, height: 0.15}}
     initial: stack-1-2
   - name: B
-    shape: {cylinder: {radius: 0.7, height: 0.15}}
+    shape: {cylinder: {radius: 0.9, height: 0.15}}
     initial: stack-1-1
 stacks:
   - name: stack-1
@@ -42,7 +42,7 @@ stacks:
 grasps:
   - robot: R
     objects: [S, M, B]
-    radial: {reach: 1.6, samples: 16}
+    radial: {reach: 1.8, samples: 16}
 roadmaps:
   transit: {milestones: 600}
   transfer: {milestones: 600}

@@ -1,0 +1,277 @@
+"""Post-processing of a found plan (design: "After the goal"): drop redundant actions, then shorten
+every trajectory in its own context. The independent validator has the last word: a processed plan
+it rejects is never returned (the motion it rejects keeps its search path, or the whole plan falls
+back to the unprocessed one).
+
+Redundant actions, each change kept only if the symbolic replay (the task's ground actions from the
+initial state) still reaches the goal:
+- a run of consecutive motions of one entity that brings it back to the configuration it started
+  from (a zero-length motion, a transit there and back): dropped;
+- two consecutive motions of one entity on one roadmap: merged into the ground action that goes
+  from the first's start position to the second's goal position, when the task has one.
+
+Smoothing: OMPL's PathSimplifier on the robot's own space, checked against the static world and the
+objects and robots where they are at that step (the carried object exempt from the objects below
+its start and goal sites, docs/scene-format.md "Collision rule"), at the planner's resolution.
+"""
+from __future__ import annotations
+
+import copy
+import math
+import time
+
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from ..geometry.collision import ContextChecker, Footprint, StaticChecker
+from ..geometry.shapes import compose, shape_radius
+from ..roadmaps.spaces import make_space
+from ..scene.model import Pose, Scene
+from ..symbolic.effects import Compose, Decompose, Motion, classify
+from ..symbolic.task import SymbolicTask
+from .plan_io import show_arg
+
+SAME_TOL = 1e-6  # m and rad: "the same configuration" (the validator's endpoint tolerance)
+GAIN_TOL = 1e-6  # m: a smoothed path must be shorter by more than this to be kept
+CHECK_BUDGET = 20000  # validity checks one simplification may spend (a count, not a time: determinism)
+
+
+def path_length(path) -> float:
+    """xy length of a trajectory, metres."""
+    p = np.asarray(path, dtype=float).reshape(-1, 3)
+    return float(np.hypot(*np.diff(p[:, :2], axis=0).T).sum()) if len(p) > 1 else 0.0
+
+
+def plan_path_length(doc: dict) -> float:
+    return sum(path_length(s["motion"]["path"]) for s in doc["plan"] if s.get("motion"))
+
+
+def postprocess(doc: dict, task: SymbolicTask, scene: Scene) -> tuple[dict, dict]:
+    """A new, validated plan document (with a `postprocess` stats entry) and the stats."""
+    from .validate import validate_plan
+
+    t0 = time.perf_counter()
+    stats = {"plan_length_before": len(doc["plan"]), "path_length_before": plan_path_length(doc)}
+    steps = copy.deepcopy(doc["plan"])
+    steps, removed, merged = _reduce(steps, task)
+    originals = [s["motion"]["path"] if s["motion"] else None for s in steps]
+    steps, smoothed = _smooth(steps, task, scene)
+    new = copy.deepcopy({k: v for k, v in doc.items() if k != "plan"})
+    new["plan"] = steps
+    reverted, fallback = 0, None
+    while True:
+        report = validate_plan(new, task, scene)
+        if report.valid:
+            break
+        k = report.violations[0].index
+        if 0 <= k < len(steps) and originals[k] is not None and steps[k]["motion"]["path"] is not originals[k]:
+            steps[k]["motion"]["path"] = originals[k]  # this motion keeps its search path
+            reverted += 1
+            continue
+        fallback = report.violations[0].message
+        new = copy.deepcopy(doc)
+        break
+    stats.update({"plan_length_after": len(new["plan"]), "path_length_after": plan_path_length(new),
+                  "removed_actions": 0 if fallback else removed, "merged_motions": 0 if fallback else merged,
+                  "smoothed_motions": 0 if fallback else smoothed - reverted, "reverted_motions": reverted,
+                  "fallback": fallback is not None})
+    if fallback is not None:
+        stats["fallback_reason"] = fallback
+    stats["time_s"] = time.perf_counter() - t0
+    new.setdefault("stats", {})["plan_length"] = len(new["plan"])
+    new["postprocess"] = stats
+    return new, stats
+
+
+# --- redundant actions ------------------------------------------------------------------------
+
+def _ground(step: dict, task: SymbolicTask):
+    return task.action(step["action"], tuple(step["args"]))
+
+
+def _replays(steps: list[dict], task: SymbolicTask) -> bool:
+    """Does the action sequence apply from the initial state and reach the goal?"""
+    state = task.init
+    for s in steps:
+        a = _ground(s, task)
+        if a is None or not a.applicable(state):
+            return False
+        state = a.apply(state)
+    return task.is_goal(state)
+
+
+def _motion_of(step: dict, task: SymbolicTask) -> Motion | None:
+    a = _ground(step, task)
+    eff = classify(a, task.vocabulary) if a is not None and step.get("motion") else None
+    return eff if isinstance(eff, Motion) else None
+
+
+def _same(a, b) -> bool:
+    return (math.hypot(a[0] - b[0], a[1] - b[1]) <= SAME_TOL
+            and abs(math.remainder(a[2] - b[2], 2 * math.pi)) <= SAME_TOL)
+
+
+def _reduce(steps: list[dict], task: SymbolicTask) -> tuple[list[dict], int, int]:
+    """Apply the first change that keeps the replay valid, until none does."""
+    removed = merged = 0
+    while True:
+        change = _drop_return(steps, task) or _merge_pair(steps, task)
+        if change is None:
+            return steps, removed, merged
+        steps, kind = change
+        removed += 1 if kind == "merge" else kind
+        merged += kind == "merge"
+
+
+def _drop_return(steps, task):
+    """Drop the longest run of motions of one entity ending where it started."""
+    motions = [_motion_of(s, task) for s in steps]
+    for i, m in enumerate(motions):
+        if m is None:
+            continue
+        j = i
+        while j + 1 < len(steps) and motions[j + 1] is not None and motions[j + 1].entity == m.entity:
+            j += 1
+        for k in range(j, i - 1, -1):
+            if _same(steps[i]["motion"]["path"][0], steps[k]["motion"]["path"][-1]):
+                candidate = steps[:i] + steps[k + 1:]
+                if _replays(candidate, task):
+                    return candidate, k - i + 1
+    return None
+
+
+def _merge_pair(steps, task):
+    """Merge motions i and i+1 of one entity on one roadmap into one ground action."""
+    for i in range(len(steps) - 1):
+        m1, m2 = _motion_of(steps[i], task), _motion_of(steps[i + 1], task)
+        if m1 is None or m2 is None or m1.entity != m2.entity or m1.roadmap != m2.roadmap:
+            continue
+        a = _ground(steps[i], task)
+        args = tuple(m2.goal if x == m1.goal else x for x in a.args)
+        b = task.action(a.name, args)
+        if b is None or classify(b, task.vocabulary) != Motion(m1.entity, m1.start, m2.goal, m1.roadmap):
+            continue
+        motion = dict(steps[i]["motion"], path=steps[i]["motion"]["path"] + steps[i + 1]["motion"]["path"][1:])
+        step = {"action": steps[i]["action"], "args": [show_arg(task, x) for x in b.args], "motion": motion}
+        candidate = steps[:i] + [step] + steps[i + 2:]
+        if _replays(candidate, task):
+            return candidate, "merge"
+    return None
+
+
+# --- smoothing in context ---------------------------------------------------------------------
+
+def world_replay(steps: list[dict], task: SymbolicTask, scene: Scene):
+    """Yield (index, step, effect, config, site) with the world before each step: config = PDDL
+    robot or composed robot -> (x, y, yaw), site = PDDL object -> placement name (carried objects
+    are absent). Shared with the pictures, so both read the plan the same way."""
+    config = {r.pddl_name.lower(): tuple(r.start.xyyaw()) for r in scene.robots}
+    site = {o.pddl_name.lower(): o.initial for o in scene.objects}
+    for i, step in enumerate(steps):
+        eff = classify(_ground(step, task), task.vocabulary)
+        yield i, step, eff, dict(config), dict(site)
+        advance(step, eff, config, site, task)
+
+
+def advance(step: dict, eff, config: dict, site: dict, task: SymbolicTask) -> None:
+    """Update the world (config, site) by one step."""
+    if isinstance(eff, Motion):
+        config[eff.entity] = tuple(step["motion"]["path"][-1])
+    elif isinstance(eff, Compose):
+        config[eff.composite] = config.pop(eff.robot)
+        site.pop(eff.obj)
+    elif isinstance(eff, Decompose):
+        config[eff.robot] = config.pop(eff.composite)
+        site[eff.obj] = task.vocabulary.positions[eff.obj_pos].site
+
+
+def _smooth(steps: list[dict], task: SymbolicTask, scene: Scene) -> tuple[list[dict], int]:
+    """Shorten each motion in its context (the world replayed up to it)."""
+    smoothed = 0
+    for _, step, eff, config, site in world_replay(steps, task, scene):
+        if isinstance(eff, Motion):
+            path = _shorten(step["motion"]["path"], eff, config, site, task, scene)
+            if path is not None:
+                step["motion"] = dict(step["motion"], path=path)  # same ends: the replay goes on
+                smoothed += 1
+    return steps, smoothed
+
+
+def footprint_of(entity: str, task: SymbolicTask, scene: Scene) -> tuple[object, Footprint]:
+    """(scene robot, footprint) of a robot or a composed robot (as roadmap_set builds them)."""
+    vocab = task.vocabulary
+    if entity in vocab.composed:
+        rp, op = vocab.composed[entity]
+        robot, obj = scene.robot(vocab.entity_of[rp]), scene.object(vocab.entity_of[op])
+        grasp = scene.grasp(robot.name, obj.name)
+        return robot, Footprint.holding(robot.footprint, obj.shapes, Pose(grasp.reach, 0.0))
+    robot = scene.robot(vocab.entity_of[entity])
+    return robot, Footprint({"body": robot.footprint})
+
+
+def context_validity(m: Motion, config: dict, site: dict, task: SymbolicTask, scene: Scene):
+    """`valid(x, y, yaw)` of the mover of motion m in the world (config, site) of its step."""
+    vocab = task.vocabulary
+    _, fp = footprint_of(m.entity, task, scene)
+    others = [(o, scene.object(vocab.entity_of[o]).shapes, scene.placement(s).pose) for o, s in site.items()]
+    others += [(e, tuple(sh for _, sh in footprint_of(e, task, scene)[1].shapes()), Pose(*q))
+               for e, q in config.items() if e != m.entity]
+    exempt = set()
+    if m.roadmap == "ta":  # the carried object is held above the objects below its two sites
+        for p in (vocab.positions[m.start], vocab.positions[m.goal]):
+            ref = scene.placement(p.site)
+            exempt |= {o for o, s in site.items()
+                       if scene.placement(s).column == ref.column and scene.placement(s).level < ref.level}
+    static, context = StaticChecker(scene.workspace, scene.obstacles, fp), ContextChecker(fp)
+    parts = [(sh.at.x, sh.at.y, shape_radius(sh)) for _, sh in fp.shapes()]
+    discs = [(*compose(pose.xyyaw(), sh.at.xyyaw())[:2], shape_radius(sh)) for _, shapes, pose in others
+             for sh in shapes]
+    pairs = [(ax, ay, cx, cy, (r + rc) ** 2) for ax, ay, r in parts for cx, cy, rc in discs]
+
+    def valid(x, y, yaw):
+        if not static.is_valid(x, y, yaw):
+            return False
+        c, s = math.cos(yaw), math.sin(yaw)
+        if all((x + c * ax - s * ay - cx) ** 2 + (y + s * ax + c * ay - cy) ** 2 >= r2
+               for ax, ay, cx, cy, r2 in pairs):
+            return True  # every part's bounding disc is clear of every movable shape's
+        hits = context.part_hits(np.array([[x, y, yaw]]), others)
+        return not hits["body"] and not (hits.get("held", set()) - exempt)
+
+    return valid
+
+
+def _shorten(path, m: Motion, config, site, task, scene) -> list | None:
+    """The motion's path shortened in its context, or None when no shorter valid path was found."""
+    robot, _ = footprint_of(m.entity, task, scene)
+    valid, checks = context_validity(m, config, site, task, scene), [0]
+
+    def counted(x, y, yaw):
+        checks[0] += 1
+        return valid(x, y, yaw)
+
+    resolution = (scene.transfer if m.roadmap == "ta" else scene.transit).resolution
+    space = make_space(robot, scene.workspace)
+    si = ob.SpaceInformation(space.space)
+    si.setStateValidityChecker(space.state_checker(counted))
+    si.setStateValidityCheckingResolution(min(1.0, resolution / space.space.getMaximumExtent()))
+    si.setup()
+    geometric = og.PathGeometric(si)
+    for q in path:
+        geometric.append(space.to_state(q))
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LOG_ERROR)  # an invalid input path makes OMPL warn per step; the validator reports it
+    try:
+        og.PathSimplifier(si).simplify(geometric, ob.PlannerTerminationCondition(lambda: checks[0] > CHECK_BUDGET))
+    finally:
+        ou.setLogLevel(level)
+    waypoints = [space.from_state(s) for s in geometric.getStates()]
+    dense = [list(path[0])]
+    for a, b in zip(waypoints[:-1], waypoints[1:]):
+        dense += space.interpolate_batch(a, b, resolution)[1:].tolist()
+    dense[-1] = list(path[-1])  # the ends stay exactly where the plan had them
+    if path_length(dense) >= path_length(path) - GAIN_TOL:
+        return None
+    return [[round(float(v), 9) for v in q] for q in dense]

@@ -1,0 +1,358 @@
+"""Pictures of a plan (docs/pictures.md): small multiples like the paper's Fig. 5 (one panel per
+motion, in the world of its step) and an animation of the whole plan.
+
+Matplotlib's object API on the Agg canvas (no pyplot, no display): nothing global is touched, so
+rendering is safe inside the planner's process and in tests.
+"""
+from __future__ import annotations
+
+import math
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import to_rgba
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, Polygon, Rectangle
+from PIL import Image
+
+from ..errors import InputError
+from ..geometry.shapes import compose
+from ..scene.model import Scene, Shape
+from ..symbolic.effects import Compose, Decompose, Motion
+from ..symbolic.task import SymbolicTask
+from .postprocess import advance, footprint_of, path_length, world_replay
+
+PANEL_W = 3.4  # inches per panel of the figure
+TITLE_H = 0.32  # inches above each panel for its title
+COLS = 4  # panels per row at most
+POSES = 5  # robot footprints drawn along each motion
+ANIM_W = 6.4  # inches, width of the animation
+ANIM_TITLE_H = 0.35  # inches
+FRAME_STEP = 0.2  # m of path between animation frames (longer for a long plan)
+MAX_FRAMES = 400  # frames along the motions at most (memory: a GIF is assembled in memory)
+HOLD_FRAMES = 4  # frames showing a take or a put
+FPS = 20
+OBJECT_COLOURS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf"]
+ROBOT = "#222222"
+OBSTACLE = "#8c8c8c"
+
+
+def render_plan(doc: dict, scene: Scene, task: SymbolicTask, out: Path, dpi: int = 100) -> dict:
+    """Write `out` (.png: the figure; .gif, .mp4: the animation). Returns what was drawn:
+    {"path", "size": (w, h) pixels, "panels": [(x0, y0, x1, y1) pixel boxes, top-left origin]
+    for a figure, "frames": n for an animation}."""
+    out = Path(out)
+    ext = out.suffix.lower()
+    if ext not in (".png", ".gif", ".mp4"):
+        raise InputError(f"cannot render to '{out.suffix or out.name}': use .png (figure), .gif or .mp4 "
+                         "(animation)", file=out)
+    if ext == ".mp4" and shutil.which("ffmpeg") is None:
+        raise InputError("an .mp4 needs the ffmpeg program, which is not on PATH: install it, or write "
+                         "a .gif instead", file=out)
+    world = _World(doc, scene, task)
+    return world.figure(out, dpi) if ext == ".png" else world.animation(out, dpi, ext)
+
+
+def figure_layout(n_motions: int, scene: Scene) -> tuple[int, int, float, float]:
+    """(rows, cols, width, height in inches) of the figure: the initial state, one panel per motion,
+    the final state."""
+    n = n_motions + 2
+    cols = min(COLS, n)
+    rows = math.ceil(n / cols)
+    ws = scene.workspace
+    panel_h = PANEL_W * (ws.ymax - ws.ymin) / (ws.xmax - ws.xmin)
+    return rows, cols, cols * PANEL_W, rows * (panel_h + TITLE_H) + 0.45  # + the legend row
+
+
+class _World:
+    """The plan replayed once: for every step, the world before it (who is where)."""
+
+    def __init__(self, doc: dict, scene: Scene, task: SymbolicTask):
+        self.scene, self.task, self.vocab = scene, task, task.vocabulary
+        self.steps = list(world_replay(doc["plan"], task, scene))
+        self.colour = {o.pddl_name.lower(): OBJECT_COLOURS[i % len(OBJECT_COLOURS)]
+                       for i, o in enumerate(scene.objects)}
+        radius = max((o.radius() for o in scene.objects), default=0.0)
+        self.label_gap = radius + 0.35  # stack labels below the largest disk
+
+    # --- drawing primitives ---------------------------------------------------------------
+    def shape_patch(self, sh: Shape, parent, **style):
+        x, y, yaw = compose(tuple(parent), sh.at.xyyaw())
+        if sh.kind == "box":
+            hx, hy = 0.5 * sh.size[0], 0.5 * sh.size[1]
+            c, s = math.cos(yaw), math.sin(yaw)
+            corners = [(x + c * u - s * v, y + s * u + c * v) for u, v in ((hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy))]
+            return Polygon(corners, closed=True, **style)
+        return Circle((x, y), sh.radius, **style)
+
+    def background(self, ax):
+        ws = self.scene.workspace
+        ax.set_xlim(ws.xmin - 0.15, ws.xmax + 0.15)
+        ax.set_ylim(ws.ymin - 0.15, ws.ymax + 0.15)
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        for side in ax.spines.values():
+            side.set_visible(False)
+        ax.add_patch(Rectangle((ws.xmin, ws.ymin), ws.xmax - ws.xmin, ws.ymax - ws.ymin, facecolor="#fbfbf8",
+                               edgecolor="black", linewidth=1.2, zorder=0))
+        for o in self.scene.obstacles:
+            for sh in o.shapes:
+                ax.add_patch(self.shape_patch(sh, o.pose.xyyaw(), facecolor=OBSTACLE, edgecolor="#555555",
+                                              linewidth=0.6, zorder=1))
+        columns: dict[str, tuple[float, float]] = {}
+        for p in self.scene.placements:
+            columns.setdefault(p.column, (p.pose.x, p.pose.y))
+        for name, (x, y) in columns.items():
+            ax.plot([x], [y], marker="+", color="#999999", markersize=5, zorder=1)
+            ax.text(x, y - self.label_gap, name, ha="center", va="top", fontsize=6.5, color="#555555", zorder=1)
+
+    def objects(self, ax, site: dict, alpha: float = 1.0):
+        """The placed objects, lower levels first so that a smaller disk on top stays visible."""
+        placed = sorted(site.items(), key=lambda kv: self.scene.placement(kv[1]).level)
+        for o, s in placed:
+            obj = self.scene.object(self.vocab.entity_of[o])
+            for sh in obj.shapes:
+                ax.add_patch(self.shape_patch(sh, self.scene.placement(s).pose.xyyaw(), facecolor=self.colour[o],
+                                              edgecolor="black", linewidth=0.5, alpha=alpha, zorder=2))
+
+    def body(self, ax, entity: str, q, alpha: float = 1.0, zorder: int = 4, solid: bool = True):
+        """A robot's footprint (outline, heading tick, light fill when solid) and the object it
+        carries (filled when solid, a faint disc otherwise)."""
+        robot, fp = footprint_of(entity, self.task, self.scene)
+        held = self.vocab.composed.get(entity, (None, None))[1]
+        for part, sh in fp.shapes():
+            if part == "held":
+                face = to_rgba(self.colour[held], 1.0 if solid else 0.12 * alpha + 0.05)
+                edge = to_rgba("black", 0.8) if solid else to_rgba(self.colour[held], alpha)
+                ax.add_patch(self.shape_patch(sh, q, facecolor=face, edgecolor=edge, linewidth=0.6,
+                                              zorder=zorder + 1))
+            else:
+                face = to_rgba("#d9d9d9", 0.9) if solid else "none"
+                ax.add_patch(self.shape_patch(sh, q, facecolor=face, edgecolor=to_rgba(ROBOT, alpha),
+                                              linewidth=1.0, zorder=zorder + 2))
+        front = max(sh.at.x + (0.5 * sh.size[0] if sh.kind == "box" else sh.radius) for sh in robot.footprint)
+        c, s = math.cos(q[2]), math.sin(q[2])
+        ax.plot([q[0], q[0] + front * c], [q[1], q[1] + front * s], color=to_rgba(ROBOT, alpha), linewidth=1.0,
+                zorder=zorder + 2)
+
+    def trajectory(self, ax, path: np.ndarray, colour: str):
+        """The path of the reference point; the reversing stretches dashed."""
+        step = np.diff(path[:, :2], axis=0)
+        fwd = step[:, 0] * np.cos(path[:-1, 2]) + step[:, 1] * np.sin(path[:-1, 2]) >= 0
+        start = 0
+        for k in range(1, len(fwd) + 1):
+            if k == len(fwd) or fwd[k] != fwd[start]:
+                seg = path[start:k + 1]
+                ax.plot(seg[:, 0], seg[:, 1], color=colour, linewidth=1.3, zorder=3,
+                        linestyle="-" if fwd[start] else (0, (2.5, 1.5)))
+                start = k
+        ax.plot(*path[0, :2], marker="o", color=colour, markersize=3, zorder=3)
+
+    def others(self, ax, config: dict, mover: str | None):
+        for e, q in config.items():
+            if e != mover:
+                self.body(ax, e, q, alpha=1.0)
+
+    def title(self, i: int, step: dict, eff) -> str:
+        if isinstance(eff, Motion):
+            return f"{i}: {step['action']} {self.short_entity(eff.entity)} {self.short(eff.start)} \u2192 " \
+                   f"{self.short(eff.goal)}"
+        return f"{i}: {step['action']} {' '.join(step['args'][:3])}"
+
+    def short_entity(self, e: str) -> str:
+        return self.task.show(e).upper() if e in self.vocab.composed else self.task.show(e)
+
+    def short(self, position: str) -> str:
+        """start / a pose name / 'S@stack-1-3' (a grasp of S) / 'stack-1-3' (carried there)."""
+        p = self.vocab.positions[position]
+        if p.kind == "pose":
+            return p.pose
+        if p.kind == "grasp":
+            return f"{p.obj}@{p.site}"
+        return p.site
+
+    def path_colour(self, entity: str) -> str:
+        held = self.vocab.composed.get(entity, (None, None))[1]
+        return self.colour[held] if held else ROBOT
+
+    # --- the figure -----------------------------------------------------------------------
+    def figure(self, out: Path, dpi: int) -> dict:
+        motions = [(i, step, eff, config, site) for i, step, eff, config, site in self.steps
+                   if isinstance(eff, Motion)]
+        rows, cols, w, h = figure_layout(len(motions), self.scene)
+        fig = Figure(figsize=(w, h), dpi=dpi)
+        FigureCanvasAgg(fig)
+        legend_h = 0.45 / h
+        panel_h = (1.0 - legend_h) / rows
+        title_frac = TITLE_H / h
+        axes = []
+        for k in range(len(motions) + 2):
+            r, c = divmod(k, cols)
+            box = [c / cols + 0.004, 1.0 - (r + 1) * panel_h + 0.004, 1.0 / cols - 0.008, panel_h - title_frac - 0.004]
+            axes.append(fig.add_axes(box))
+        ax = axes[0]
+        self.background(ax)
+        self.objects(ax, self.initial_site())
+        self.others(ax, self.initial_config(), None)
+        ax.set_title("initial state", fontsize=8, loc="left")
+        for ax, (i, step, eff, config, site) in zip(axes[1:-1], motions):
+            self.background(ax)
+            self.objects(ax, site)
+            self.others(ax, config, eff.entity)
+            path = np.asarray(step["motion"]["path"], dtype=float)
+            colour = self.path_colour(eff.entity)
+            self.trajectory(ax, path, colour)
+            for j, q in enumerate(_along(path, POSES)):
+                self.body(ax, eff.entity, q, alpha=0.3 + 0.7 * j / (POSES - 1), solid=j == POSES - 1)
+            ax.set_title(self.title(i, step, eff), fontsize=7.5, loc="left")
+            ax.text(0.975, 0.035, f"{path_length(path):.1f} m", transform=ax.transAxes, ha="right", va="bottom",
+                    fontsize=6.5, color="#444444", zorder=8)
+        ax = axes[-1]
+        self.background(ax)
+        config, site = self.final()
+        self.objects(ax, site)
+        self.others(ax, config, None)
+        ax.set_title("final state", fontsize=8, loc="left")
+        handles = [Circle((0, 0), 1, facecolor=self.colour[o.pddl_name.lower()], edgecolor="black", linewidth=0.5)
+                   for o in self.scene.objects]
+        labels = [f"object {o.name}" for o in self.scene.objects]
+        from matplotlib.lines import Line2D
+
+        handles += [Line2D([], [], color=ROBOT, linewidth=1.3), Line2D([], [], color=ROBOT, linewidth=1.3,
+                                                                      linestyle=(0, (2.5, 1.5)))]
+        labels += ["path (transit; a transfer in its object's colour)", "reversing"]
+        fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=7, frameon=False,
+                   bbox_to_anchor=(0.5, 0.0), handlelength=2.2)
+        fig.savefig(out, dpi=dpi, format="png")
+        size = (round(w * dpi), round(h * dpi))
+        panels = []
+        for ax in axes:
+            x0, y0, x1, y1 = ax.get_position().extents
+            panels.append((round(x0 * size[0]), round((1 - y1) * size[1]), round(x1 * size[0]),
+                           round((1 - y0) * size[1])))
+        return {"path": out, "size": size, "panels": panels}
+
+    def final(self) -> tuple[dict, dict]:
+        """(config, site) after the last step."""
+        if not self.steps:
+            return self.initial_config(), self.initial_site()
+        _, step, eff, config, site = self.steps[-1]
+        config, site = dict(config), dict(site)
+        advance(step, eff, config, site, self.task)
+        return config, site
+
+    def initial_config(self) -> dict:
+        return {r.pddl_name.lower(): tuple(r.start.xyyaw()) for r in self.scene.robots}
+
+    def initial_site(self) -> dict:
+        return {o.pddl_name.lower(): o.initial for o in self.scene.objects}
+
+    # --- the animation --------------------------------------------------------------------
+    def frames(self, spacing: float):
+        """(title, config, site, mover, trail) per frame: about `spacing` metres apart along every
+        motion, holding a while at each take and put, and at the end."""
+        config, site = self.initial_config(), self.initial_site()
+        n = len(self.steps)
+        yield "initial state", config, site, None, None
+        for i, step, eff, config, site in self.steps:
+            title = f"{i + 1}/{n}: " + self.title(i, step, eff).split(": ", 1)[1]
+            if isinstance(eff, Motion):
+                path = np.asarray(step["motion"]["path"], dtype=float)
+                for k in _frame_indices(path, spacing):
+                    yield title, {**config, eff.entity: tuple(path[k])}, site, eff.entity, path[:k + 1]
+            elif isinstance(eff, (Compose, Decompose)):
+                for _ in range(HOLD_FRAMES):
+                    yield title, config, site, None, None
+        config, site = self.final()
+        for _ in range(2 * HOLD_FRAMES):
+            yield "final state", config, site, None, None
+
+    def animation(self, out: Path, dpi: int, ext: str) -> dict:
+        """Blitted frames: the static world is drawn once, each frame redraws only what moves
+        (a full redraw is ~10x slower)."""
+        w, h = animation_size(self.scene)
+        fig = Figure(figsize=(w, h), dpi=dpi)
+        canvas = FigureCanvasAgg(fig)
+        ax = fig.add_axes([0.01, 0.01, 0.98, 1.0 - ANIM_TITLE_H / h])
+        self.background(ax)
+        title = ax.set_title(" ", fontsize=9, loc="left")
+        canvas.draw()
+        clean = canvas.copy_from_bbox(fig.bbox)
+        total = sum(path_length(s["motion"]["path"]) for _, s, eff, _, _ in self.steps if isinstance(eff, Motion))
+        spacing = max(FRAME_STEP, total / MAX_FRAMES)
+
+        def frames():
+            for text, config, site, mover, trail in self.frames(spacing):
+                canvas.restore_region(clean)
+                before = set(ax.get_children())
+                self.objects(ax, site)
+                if trail is not None:
+                    self.trajectory(ax, trail, self.path_colour(mover))
+                self.others(ax, config, None)
+                drawn = sorted((a for a in ax.get_children() if a not in before), key=lambda a: a.get_zorder())
+                title.set_text(text)
+                for a in drawn + [title]:
+                    ax.draw_artist(a)
+                yield np.asarray(canvas.buffer_rgba())[:, :, :3].copy()
+                for a in drawn:
+                    a.remove()
+
+        count = _write_video(frames(), out, ext)
+        return {"path": out, "size": canvas.get_width_height(), "frames": count}
+
+
+def animation_size(scene: Scene) -> tuple[float, float]:
+    """(width, height) of the animation in inches (multiples of 1/4 in: exact pixel sizes)."""
+    ws = scene.workspace
+    return ANIM_W, _quarter(ANIM_W * (ws.ymax - ws.ymin) / (ws.xmax - ws.xmin) + ANIM_TITLE_H)
+
+
+def _quarter(inches: float) -> float:
+    return math.ceil(inches * 4.0 - 1e-9) / 4.0
+
+
+def _write_video(frames, out: Path, ext: str) -> int:
+    """GIF with Pillow (one palette, from the first frame: no per-frame quantisation); MP4 by
+    piping raw RGB to ffmpeg."""
+    count = 0
+    if ext == ".gif":
+        first = Image.fromarray(next(frames))
+        palette = first.quantize(colors=128, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+        rest = []
+        for f in frames:
+            rest.append(Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE))
+        palette.save(out, save_all=True, append_images=rest, duration=round(1000 / FPS), loop=0)
+        return 1 + len(rest)
+    proc = None
+    for f in frames:
+        if proc is None:
+            h, w = f.shape[:2]
+            proc = subprocess.Popen(["ffmpeg", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24",
+                                     "-s", f"{w}x{h}", "-r", str(FPS), "-i", "-", "-vf",
+                                     "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p", str(out)],
+                                    stdin=subprocess.PIPE, stderr=subprocess.PIPE)
+        proc.stdin.write(f.tobytes())
+        count += 1
+    _, err = proc.communicate()
+    if proc.returncode != 0:
+        raise InputError(f"ffmpeg could not write the video: {err.decode(errors='replace').strip()}", file=out)
+    return count
+
+
+def _along(path: np.ndarray, k: int) -> list:
+    """k configurations evenly spaced by arc length along the path, both ends included."""
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path[:, :2], axis=0).T))])
+    idx = np.searchsorted(s, np.linspace(0.0, s[-1], k)).clip(0, len(path) - 1)
+    return [path[i] for i in idx]
+
+
+def _frame_indices(path: np.ndarray, step: float) -> list[int]:
+    """Indices of the path states about `step` metres apart, the last one included."""
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path[:, :2], axis=0).T))])
+    n = max(1, math.ceil(s[-1] / step))
+    idx = sorted(set(np.searchsorted(s, np.linspace(0.0, s[-1], n + 1)).clip(0, len(path) - 1).tolist()))
+    return idx

@@ -1,0 +1,23 @@
+# A small suite for CI (about a minute on 2 cores with --jobs 2): GHTP-3 instance (1), 10 seeds.
+#   asymov bench benchmarks/ci.yaml --jobs 2 --out results/ci --check benchmarks/ci-baseline.json
+# Refresh the baseline after an intended change: run without --check, copy results/ci/summary.json.
+suite: ci
+description: GHTP-3 instance (1) over a few seeds, guarded against benchmarks/ci-baseline.json
+paper:
+  source: Cambon, Gravot, Alami, ECAI 2004, Table 1 (means of 50 runs)
+  machine: 3.2 GHz Pentium 4 HT
+runs: 10
+time_limit_s: 60
+kill_after_s: 90
+tolerances:
+  success_rate_drop: 5
+  median_time_factor: 2.0           # looser than ghtp3.yaml: CI machines share their cores
+  median_plan_length_increase: 0.10
+instances:
+  - id: 1
+    name: no obstacle, precomputed roadmaps, expansion off
+    domain: ../domains/ghtp3/domain.pddl
+    problem: ../domains/ghtp3/problem.pddl
+    scene: ../domains/ghtp3/scene-1.yaml
+    warmup: true
+    paper: {cpu_time_s: 0.266, steps: 38.5, connectivities_explored: 17.5, plan_length: 28}
