@@ -11,10 +11,12 @@ from pathlib import Path
 
 from .plan.plan_io import plan_document, plan_steps
 from .roadmaps.roadmap import set_seed
+from .roadmaps.context import ContextConnectivity
 from .roadmaps.roadmap_set import RoadmapSet
 from .scene.loader import load_scene
 from .search.geometric_state import GeometricLayer
 from .search.heuristic import PlanLengthHeuristic
+from .search.knowledge import GeometricKnowledge
 from .search.planner import HybridSearch, SearchOptions
 from .search.stats import SearchStats
 from .symbolic.taskplanners import make_task_planner
@@ -66,26 +68,19 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
     task = load_task(domain, problem, scene)
     precompute = scene.planner.precompute if opt.precompute is None else opt.precompute
     expansion = scene.planner.expansion if opt.expansion is None else opt.expansion
-    if expansion:
-        from .errors import InputError
-
-        raise InputError("roadmap expansion during the search is not available yet: set `planner: "
-                         "{precompute: true, expansion: false}` in the scene, or pass --precompute "
-                         "--no-expansion", file=scene_path, key="planner.expansion",
-                         line=scene.lines.get("planner"))
     backend = make_task_planner(opt.task_planner, **BACKEND_OPTIONS.get(opt.task_planner, {}))
     planner = CachedTaskPlanner(backend)
     try:
-        planner.prepare(task.domain_text(), task.problem_text())
         stats = SearchStats()
         roadmaps = RoadmapSet(scene, task.vocabulary, opt.seed, cache_dir_for(scene_path, opt.roadmap_cache))
         roadmaps.build(precompute)
         stats.roadmap_time_s = roadmaps.build_time_s
         geometry = GeometricLayer(scene, task, roadmaps, stats)
-        heuristic = PlanLengthHeuristic(task, planner)
+        knowledge = GeometricKnowledge(task, roadmaps, ContextConnectivity(roadmaps, scene)) if expansion else None
+        heuristic = PlanLengthHeuristic(task, planner, roadmaps, knowledge)
         search = HybridSearch(task, geometry, heuristic,
                               SearchOptions(max_steps=opt.max_steps, time_limit_s=opt.time_limit_s,
-                                            expansion=expansion, verbose=opt.verbose), rng, stats)
+                                            expansion=expansion, verbose=opt.verbose), rng, stats, knowledge)
         result = search.run()
     finally:
         backend.close()

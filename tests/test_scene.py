@@ -87,7 +87,7 @@ def test_ghtp3_scene_loads():
     scene = load_scene(ROOT / "domains/ghtp3/scene-1.yaml")
     assert [o.name for o in scene.objects] == ["S", "M", "B"]
     assert [o.initial for o in scene.objects] == ["stack-1-3", "stack-1-2", "stack-1-1"]
-    assert scene.object("B").shapes[0].radius == 0.7
+    assert scene.object("B").shapes[0].radius == 0.9
     assert len(scene.placements) == 9
     p = scene.placement("stack-2-3")
     assert (p.column, p.level, p.purposes, p.objects) == ("stack-2", 3, ("stack-2", "h3"), None)
@@ -99,7 +99,7 @@ def test_ghtp3_scene_loads():
     assert r.footprint[0].at.xyyaw() == (0.3, 0.0, 0.0)
     assert r.start.xyyaw() == (6.0, 1.2, 0.0) and r.start_purposes == ("initial",)
     g = scene.grasp("R", "M")
-    assert (g.kind, g.reach, g.samples, g.objects) == ("radial", 1.6, 16, ("S", "M", "B"))
+    assert (g.kind, g.reach, g.samples, g.objects) == ("radial", 1.8, 16, ("S", "M", "B"))
     assert scene.planner.precompute is True and scene.planner.expansion is False
     assert scene.transit.milestones == 600
     assert scene.transit.expand_milestones == RoadmapSettings().expand_milestones

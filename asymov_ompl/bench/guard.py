@@ -24,30 +24,36 @@ def load_baseline(path: str | Path) -> dict:
     return doc
 
 
-def check(summary: dict, baseline: dict, tol: Tolerances) -> tuple[list[str], list[str]]:
-    """-> (regressions, notes); each line names the instance and the amount."""
-    regressions, notes = [], []
+def check(summary: dict, baseline: dict, tol: Tolerances) -> list[tuple[str, str]]:
+    """-> [(verdict, line)], verdict 'REGRESSION', 'ok' or 'note'; each line names the instance
+    and the amount."""
+    out = []
     for id_, now in summary["instances"].items():
         base = baseline["instances"].get(id_)
         if base is None:
-            notes.append(f"({id_}): not in the baseline, not checked")
+            out.append(("note", f"({id_}) not in the baseline: not checked"))
             continue
-        drop = base["success_rate"] - now["success_rate"]
-        line = (f"({id_}) success rate {now['success_rate']:.1f}% vs baseline {base['success_rate']:.1f}%: "
-                f"{-drop:+.1f} points (tolerance -{tol.success_rate_drop:g})")
-        (regressions if drop > tol.success_rate_drop + 1e-9 else notes).append(line)
-        for metric, label, limit, show in (
-                ("cpu_time_s", "median CPU time", tol.median_time_factor, lambda r: f"x{r:.2f}"),
-                ("plan_length", "median plan length", 1 + tol.median_plan_length_increase,
-                 lambda r: f"{100 * (r - 1):+.1f}%")):
-            a, b = now["metrics"][metric]["median"], base["metrics"][metric]["median"]
-            if a is None or not b:
-                notes.append(f"({id_}) {label}: no solved runs {'now' if a is None else 'in the baseline'}")
-                continue
-            allowed = f"x{limit:g}" if metric == "cpu_time_s" else f"+{100 * (limit - 1):g}%"
-            line = f"({id_}) {label} {a:g} vs baseline {b:g}: {show(a / b)} (tolerance {allowed})"
-            (regressions if a > b * limit + 1e-12 else notes).append(line)
-    for id_ in baseline["instances"]:
-        if id_ not in summary["instances"]:
-            notes.append(f"({id_}): in the baseline, not run now")
-    return regressions, notes
+        change = now["success_rate"] - base["success_rate"]
+        out.append((_verdict(-change > tol.success_rate_drop),
+                    f"({id_}) success rate {now['success_rate']:.1f}% vs baseline {base['success_rate']:.1f}%: "
+                    f"{change:+.1f} points (tolerance -{tol.success_rate_drop:g})"))
+        a, b = (s["metrics"]["cpu_time_s"]["median"] for s in (now, base))
+        if a is not None and b:
+            out.append((_verdict(a > b * tol.median_time_factor),
+                        f"({id_}) median CPU time {a:.3f} s vs baseline {b:.3f} s: x{a / b:.2f} "
+                        f"(tolerance x{tol.median_time_factor:g})"))
+        a, b = (s["metrics"]["plan_length"]["median"] for s in (now, base))
+        if a is not None and b:
+            out.append((_verdict(a > b * (1 + tol.median_plan_length_increase)),
+                        f"({id_}) median plan length {a:g} vs baseline {b:g}: {100 * (a / b - 1):+.1f}% "
+                        f"(tolerance +{100 * tol.median_plan_length_increase:g}%)"))
+        if a is None or not b:
+            out.append(("note", f"({id_}) no solved run {'now' if a is None else 'in the baseline'}: "
+                                f"medians not compared"))
+    out += [("note", f"({id_}) in the baseline, not run now") for id_ in baseline["instances"]
+            if id_ not in summary["instances"]]
+    return out
+
+
+def _verdict(regressed: bool) -> str:
+    return "REGRESSION" if regressed else "ok"

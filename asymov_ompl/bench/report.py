@@ -176,8 +176,8 @@ def ompl_log(suite: Suite, inst: Instance, records: list[dict], meta: dict) -> s
     wall time for a run that left no statistics)."""
     props = [("instance", "TEXT", inst.id), ("instance_name", "TEXT", inst.name.replace(" = ", " "))]
     props += [(f"paper_{m}", "REAL", inst.paper[m]) for m in METRICS if m in inst.paper]
-    if suite.paper.get("machine"):
-        props.append(("paper_machine", "TEXT", suite.paper["machine"]))
+    props.append(("paper_machine", "TEXT", suite.paper.get("machine", "")))
+    props = [p for p in props if str(p[2]).strip()]  # the parser needs `name TYPE = value`
     total = sum((r["process_time_s"] or 0) + ((r.get("warmup") or {}).get("process_time_s") or 0)
                 for r in records)
     setup = (f"suite {suite.path}\ninstance ({inst.id}) {inst.name}\ndomain {inst.domain}\n"

@@ -101,7 +101,10 @@ def _judge(code: int | None, doc: dict | None, stderr: str, wall: float, limit: 
     if code is None:
         return "timeout", f"killed after {wall:.1f} s (limit {limit:g} s)"
     if code < 0:
-        name = signal.Signals(-code).name if -code in signal.Signals._value2member_map_ else str(-code)
+        try:
+            name = signal.Signals(-code).name
+        except ValueError:
+            name = str(-code)
         return "crash", f"killed by signal {name}" + (f": {last}" if last else "")
     outcome = OUTCOMES.get(code)
     if outcome == "solved" and not (doc and doc.get("solved")):

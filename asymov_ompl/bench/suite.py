@@ -5,6 +5,7 @@ so a suite can list instances whose scenes do not exist yet and still run the ot
 """
 from __future__ import annotations
 
+import re
 import shlex
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,6 +22,7 @@ SUITE_KEYS = {"suite", "description", "paper", "runs", "time_limit_s", "kill_aft
 INSTANCE_KEYS = {"id", "name", "domain", "problem", "scene", "warmup", "args", "time_limit_s",
                  "kill_after_s", "paper"}
 PAPER_KEYS = {"source", "machine", "runs"}
+WORD = re.compile(r"[A-Za-z0-9_.-]+")
 KILL_MARGIN_S = 30.0  # default kill_after_s = time_limit_s + this: start-up, roadmaps, validation
 
 
@@ -43,7 +45,6 @@ class Instance:
     time_limit_s: float
     kill_after_s: float
     paper: dict[str, float]  # Table 1 column -> the paper's figure (a mean over its runs)
-    line: int
 
 
 @dataclass(frozen=True)
@@ -57,9 +58,6 @@ class Suite:
     instances: tuple[Instance, ...]
     paper: dict[str, Any] = field(default_factory=dict)
 
-    def instance(self, id_: str) -> Instance:
-        return next(i for i in self.instances if i.id == id_)
-
 
 def load_suite(path: str | Path, select: list[str] | None = None) -> Suite:
     """Read and check a suite; keep only the `select`ed instance ids (all when None)."""
@@ -67,7 +65,7 @@ def load_suite(path: str | Path, select: list[str] | None = None) -> Suite:
     data, lines = _parse(path)
     c = _Checker(path, lines)
     c.keys(data, "", SUITE_KEYS, required=("suite", "instances"))
-    name = c.text(data, "suite")
+    name = c.word(data, "suite", "suite")
     runs = c.number(data, "runs", 50, integer=True, minimum=1)
     limit = c.number(data, "time_limit_s", 60.0)
     kill = c.number(data, "kill_after_s", None)
@@ -92,10 +90,7 @@ def load_suite(path: str | Path, select: list[str] | None = None) -> Suite:
         if not isinstance(e, dict):
             raise c.error("expected a mapping", key)
         c.keys(e, key, INSTANCE_KEYS, required=("id", "scene"))
-        id_ = e["id"]
-        if not isinstance(id_, (str, int)) or isinstance(id_, bool) or not str(id_).strip():
-            raise c.error(f"expected a name or a number, got {id_!r}", f"{key}.id")
-        id_ = str(id_)
+        id_ = c.word(e, "id", f"{key}.id")
         if id_ in seen:
             raise c.error(f"duplicate instance id '{id_}' (first on line {seen[id_]})", f"{key}.id")
         seen[id_] = c.line(key)
@@ -109,8 +104,7 @@ def load_suite(path: str | Path, select: list[str] | None = None) -> Suite:
             scene=c.file(e, {}, "scene", key),
             warmup=c.flag(e, "warmup", f"{key}.warmup"), args=args + c.strings(e, "args", f"{key}.args"),
             time_limit_s=ilimit, kill_after_s=ikill if ikill is not None else ilimit + KILL_MARGIN_S,
-            paper={m: c.number(p, m, None, key=f"{key}.paper.{m}") for m in METRICS if m in p},
-            line=c.line(key)))
+            paper={m: c.number(p, m, None, key=f"{key}.paper.{m}") for m in METRICS if m in p}))
     if select is not None:
         unknown = [s for s in select if s not in seen]
         if unknown:
@@ -217,6 +211,13 @@ class _Checker:
         if (minimum is None and v <= 0) or (minimum is not None and v < minimum):
             raise self.error(f"must be {'> 0' if minimum is None else f'>= {minimum}'}, got {v!r}", key or name)
         return v
+
+    def word(self, d: dict, name: str, key: str) -> str:
+        """A name that goes into file names and OMPL's one-word experiment names."""
+        v = d.get(name)
+        if isinstance(v, bool) or not isinstance(v, (str, int)) or not WORD.fullmatch(str(v)):
+            raise self.error(f"expected a name of letters, digits, '.', '_', '-', got {v!r}", key)
+        return str(v)
 
     def flag(self, d: dict, name: str, key: str) -> bool:
         v = d.get(name, False)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import click
 
 from .. import __version__
+from .bench import bench
 from .commands import check, plan, validate
 
 
@@ -18,5 +19,5 @@ def main():
     """Hybrid task-and-motion planning (aSyMov on OMPL and coal)."""
 
 
-for command in (plan, check, validate):
+for command in (plan, check, validate, bench):
     main.add_command(command)

@@ -1,7 +1,10 @@
 """`asymov bench SUITE`: every instance of a suite over seeds 0..runs-1, summarized (docs/bench.md)."""
 from __future__ import annotations
 
+import contextlib
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -45,24 +48,40 @@ def bench(suite, runs, jobs, out, instances, executor, address, baseline, quiet)
         meta = {**machine(), "runs": runs, "jobs": jobs or (1 if executor == "local" else None),
                 "executor": executor}
         t0 = time.perf_counter()
-        records = run_batch(make_specs(spec, runs), executor, jobs, address, None if quiet else _progress)
+        with _exit_on_sigterm():
+            records = run_batch(make_specs(spec, runs), executor, jobs, address, None if quiet else _progress)
         meta["wall_time_s"] = round(time.perf_counter() - t0, 2)
     except AsymovError as exc:
         fail(exc)
     summary = summarize(spec, records, meta)
-    written = write_outputs(Path(out), spec, records, summary)
+    try:
+        written = write_outputs(Path(out), spec, records, summary)
+    except OSError as e:
+        fail(InputError(f"cannot write the outputs: {e}", file=out))
     click.echo(table(summary), nl=False)
     if not quiet:
         click.echo(f"{len(records)} runs in {meta['wall_time_s']:.1f} s; wrote {', '.join(str(p) for p in written)}")
     if base is not None:
-        regressions, notes = check(summary, base, spec.tolerances)
-        click.echo(f"check against {baseline}: {'REGRESSION' if regressions else 'ok'}")
-        for line in regressions:
-            click.echo(f"  REGRESSION {line}")
-        for line in notes:
-            click.echo(f"  ok {line}" if " vs baseline " in line else f"  note {line}")
-        if regressions:
+        findings = check(summary, base, spec.tolerances)
+        regressed = any(v == "REGRESSION" for v, _ in findings)
+        click.echo(f"check against {baseline}: {'REGRESSION' if regressed else 'ok'}")
+        for verdict, line in sorted(findings, key=lambda f: f[0] != "REGRESSION"):
+            click.echo(f"  {verdict:10s} {line}")
+        if regressed:
             sys.exit(1)
+
+
+@contextlib.contextmanager
+def _exit_on_sigterm():
+    """The planners run in sessions of their own: on SIGTERM unwind, so the executor ends them."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _progress(record: dict, done: int, total: int) -> None:

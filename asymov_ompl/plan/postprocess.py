@@ -25,17 +25,18 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
+from ..errors import InputError
 from ..geometry.collision import ContextChecker, Footprint, StaticChecker
 from ..geometry.shapes import compose, shape_radius
 from ..roadmaps.spaces import make_space
-from ..scene.model import Pose, Scene
+from ..scene.model import Pose, Robot, Scene
 from ..symbolic.effects import Compose, Decompose, Motion, classify
 from ..symbolic.task import SymbolicTask
 from .plan_io import show_arg
 
 SAME_TOL = 1e-6  # m and rad: "the same configuration" (the validator's endpoint tolerance)
 GAIN_TOL = 1e-6  # m: a smoothed path must be shorter by more than this to be kept
-CHECK_BUDGET = 20000  # validity checks one simplification may spend (a count, not a time: determinism)
+SIMPLIFY_ROUNDS = 8  # rope shortcut + collapse rounds at most (each is deterministic)
 
 
 def path_length(path) -> float:
@@ -54,13 +55,15 @@ def postprocess(doc: dict, task: SymbolicTask, scene: Scene) -> tuple[dict, dict
 
     t0 = time.perf_counter()
     stats = {"plan_length_before": len(doc["plan"]), "path_length_before": plan_path_length(doc)}
+    if not _replays(doc["plan"], task):  # not a plan of this task: nothing to improve safely
+        return _unchanged(doc, stats, "the plan does not reach the goal in the symbolic replay", t0)
     steps = copy.deepcopy(doc["plan"])
     steps, removed, merged = _reduce(steps, task)
     originals = [s["motion"]["path"] if s["motion"] else None for s in steps]
     steps, smoothed = _smooth(steps, task, scene)
     new = copy.deepcopy({k: v for k, v in doc.items() if k != "plan"})
     new["plan"] = steps
-    reverted, fallback = 0, None
+    reverted = 0
     while True:
         report = validate_plan(new, task, scene)
         if report.valid:
@@ -70,17 +73,21 @@ def postprocess(doc: dict, task: SymbolicTask, scene: Scene) -> tuple[dict, dict
             steps[k]["motion"]["path"] = originals[k]  # this motion keeps its search path
             reverted += 1
             continue
-        fallback = report.violations[0].message
-        new = copy.deepcopy(doc)
-        break
-    stats.update({"plan_length_after": len(new["plan"]), "path_length_after": plan_path_length(new),
-                  "removed_actions": 0 if fallback else removed, "merged_motions": 0 if fallback else merged,
-                  "smoothed_motions": 0 if fallback else smoothed - reverted, "reverted_motions": reverted,
-                  "fallback": fallback is not None})
-    if fallback is not None:
-        stats["fallback_reason"] = fallback
-    stats["time_s"] = time.perf_counter() - t0
-    new.setdefault("stats", {})["plan_length"] = len(new["plan"])
+        return _unchanged(doc, stats, report.violations[0].message, t0)
+    stats.update({"plan_length_after": len(steps), "path_length_after": plan_path_length(new),
+                  "removed_actions": removed, "merged_motions": merged, "smoothed_motions": smoothed - reverted,
+                  "reverted_motions": reverted, "fallback": False, "time_s": time.perf_counter() - t0})
+    new["stats"] = dict(new.get("stats", {}), plan_length=len(steps))
+    new["postprocess"] = stats
+    return new, stats
+
+
+def _unchanged(doc: dict, stats: dict, reason: str, t0: float) -> tuple[dict, dict]:
+    """The input plan, with stats saying why post-processing gave up."""
+    stats.update({"plan_length_after": stats["plan_length_before"], "path_length_after": stats["path_length_before"],
+                  "removed_actions": 0, "merged_motions": 0, "smoothed_motions": 0, "reverted_motions": 0,
+                  "fallback": True, "fallback_reason": reason, "time_s": time.perf_counter() - t0})
+    new = copy.deepcopy(doc)
     new["postprocess"] = stats
     return new, stats
 
@@ -114,15 +121,15 @@ def _same(a, b) -> bool:
 
 
 def _reduce(steps: list[dict], task: SymbolicTask) -> tuple[list[dict], int, int]:
-    """Apply the first change that keeps the replay valid, until none does."""
+    """Apply the first change that keeps the replay valid, until none does. Returns the steps and
+    the numbers of actions removed and of merges."""
     removed = merged = 0
     while True:
         change = _drop_return(steps, task) or _merge_pair(steps, task)
         if change is None:
             return steps, removed, merged
-        steps, kind = change
-        removed += 1 if kind == "merge" else kind
-        merged += kind == "merge"
+        steps, r, m = change
+        removed, merged = removed + r, merged + m
 
 
 def _drop_return(steps, task):
@@ -138,7 +145,7 @@ def _drop_return(steps, task):
             if _same(steps[i]["motion"]["path"][0], steps[k]["motion"]["path"][-1]):
                 candidate = steps[:i] + steps[k + 1:]
                 if _replays(candidate, task):
-                    return candidate, k - i + 1
+                    return candidate, k - i + 1, 0
     return None
 
 
@@ -157,7 +164,7 @@ def _merge_pair(steps, task):
         step = {"action": steps[i]["action"], "args": [show_arg(task, x) for x in b.args], "motion": motion}
         candidate = steps[:i] + [step] + steps[i + 2:]
         if _replays(candidate, task):
-            return candidate, "merge"
+            return candidate, 1, 1
     return None
 
 
@@ -170,7 +177,11 @@ def world_replay(steps: list[dict], task: SymbolicTask, scene: Scene):
     config = {r.pddl_name.lower(): tuple(r.start.xyyaw()) for r in scene.robots}
     site = {o.pddl_name.lower(): o.initial for o in scene.objects}
     for i, step in enumerate(steps):
-        eff = classify(_ground(step, task), task.vocabulary)
+        a = _ground(step, task)
+        if a is None:
+            raise InputError(f"action {i} ({' '.join([step['action']] + step['args'])}) is not an action of "
+                             f"this domain and problem")
+        eff = classify(a, task.vocabulary)
         yield i, step, eff, dict(config), dict(site)
         advance(step, eff, config, site, task)
 
@@ -199,7 +210,7 @@ def _smooth(steps: list[dict], task: SymbolicTask, scene: Scene) -> tuple[list[d
     return steps, smoothed
 
 
-def footprint_of(entity: str, task: SymbolicTask, scene: Scene) -> tuple[object, Footprint]:
+def footprint_of(entity: str, task: SymbolicTask, scene: Scene) -> tuple[Robot, Footprint]:
     """(scene robot, footprint) of a robot or a composed robot (as roadmap_set builds them)."""
     vocab = task.vocabulary
     if entity in vocab.composed:
@@ -244,27 +255,31 @@ def context_validity(m: Motion, config: dict, site: dict, task: SymbolicTask, sc
 
 
 def _shorten(path, m: Motion, config, site, task, scene) -> list | None:
-    """The motion's path shortened in its context, or None when no shorter valid path was found."""
+    """The motion's path shortened in its context, or None when no shorter valid path was found.
+
+    PathSimplifier's rope shortcutting and vertex collapsing draw no random numbers, so the result
+    does not depend on what else used OMPL's RNG in the process (roadmaps built or loaded from the
+    cache); they are repeated while they gain (its randomised simplify() gave longer paths)."""
     robot, _ = footprint_of(m.entity, task, scene)
-    valid, checks = context_validity(m, config, site, task, scene), [0]
-
-    def counted(x, y, yaw):
-        checks[0] += 1
-        return valid(x, y, yaw)
-
     resolution = (scene.transfer if m.roadmap == "ta" else scene.transit).resolution
     space = make_space(robot, scene.workspace)
     si = ob.SpaceInformation(space.space)
-    si.setStateValidityChecker(space.state_checker(counted))
+    si.setStateValidityChecker(space.state_checker(context_validity(m, config, site, task, scene)))
     si.setStateValidityCheckingResolution(min(1.0, resolution / space.space.getMaximumExtent()))
     si.setup()
     geometric = og.PathGeometric(si)
     for q in path:
         geometric.append(space.to_state(q))
+    simplifier, best = og.PathSimplifier(si), geometric.length()
     level = ou.getLogLevel()
     ou.setLogLevel(ou.LOG_ERROR)  # an invalid input path makes OMPL warn per step; the validator reports it
     try:
-        og.PathSimplifier(si).simplify(geometric, ob.PlannerTerminationCondition(lambda: checks[0] > CHECK_BUDGET))
+        for _ in range(SIMPLIFY_ROUNDS):
+            simplifier.ropeShortcutPath(geometric)
+            simplifier.collapseCloseVertices(geometric)
+            if geometric.length() > best - GAIN_TOL:
+                break
+            best = geometric.length()
     finally:
         ou.setLogLevel(level)
     waypoints = [space.from_state(s) for s in geometric.getStates()]

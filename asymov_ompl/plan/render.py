@@ -25,8 +25,9 @@ from ..symbolic.effects import Compose, Decompose, Motion
 from ..symbolic.task import SymbolicTask
 from .postprocess import advance, footprint_of, path_length, world_replay
 
-PANEL_W = 3.4  # inches per panel of the figure
+PANEL_W = 3.5  # inches per panel of the figure
 TITLE_H = 0.32  # inches above each panel for its title
+LEGEND_H = 0.45  # inches for the legend row
 COLS = 4  # panels per row at most
 POSES = 5  # robot footprints drawn along each motion
 ANIM_W = 6.4  # inches, width of the animation
@@ -45,26 +46,33 @@ def render_plan(doc: dict, scene: Scene, task: SymbolicTask, out: Path, dpi: int
     {"path", "size": (w, h) pixels, "panels": [(x0, y0, x1, y1) pixel boxes, top-left origin]
     for a figure, "frames": n for an animation}."""
     out = Path(out)
-    ext = out.suffix.lower()
-    if ext not in (".png", ".gif", ".mp4"):
-        raise InputError(f"cannot render to '{out.suffix or out.name}': use .png (figure), .gif or .mp4 "
-                         "(animation)", file=out)
-    if ext == ".mp4" and shutil.which("ffmpeg") is None:
-        raise InputError("an .mp4 needs the ffmpeg program, which is not on PATH: install it, or write "
-                         "a .gif instead", file=out)
+    ext = output_kind(out)
     world = _World(doc, scene, task)
     return world.figure(out, dpi) if ext == ".png" else world.animation(out, dpi, ext)
 
 
+def output_kind(out: Path) -> str:
+    """The extension of a file render_plan can write, or an InputError saying what it can."""
+    ext = Path(out).suffix.lower()
+    if ext not in (".png", ".gif", ".mp4"):
+        raise InputError(f"cannot render to '{Path(out).suffix or Path(out).name}': use .png (figure), .gif or "
+                         ".mp4 (animation)", file=out)
+    if ext == ".mp4" and shutil.which("ffmpeg") is None:
+        raise InputError("an .mp4 needs the ffmpeg program, which is not on PATH: install it, or write "
+                         "a .gif instead", file=out)
+    return ext
+
+
 def figure_layout(n_motions: int, scene: Scene) -> tuple[int, int, float, float]:
     """(rows, cols, width, height in inches) of the figure: the initial state, one panel per motion,
-    the final state."""
+    the final state. Sizes are multiples of 1/4 in, so the PNG is exactly (width x dpi, height x dpi)
+    pixels (rounded down) for any dpi."""
     n = n_motions + 2
     cols = min(COLS, n)
     rows = math.ceil(n / cols)
     ws = scene.workspace
     panel_h = PANEL_W * (ws.ymax - ws.ymin) / (ws.xmax - ws.xmin)
-    return rows, cols, cols * PANEL_W, rows * (panel_h + TITLE_H) + 0.45  # + the legend row
+    return rows, cols, _quarter(cols * PANEL_W), _quarter(rows * (panel_h + TITLE_H) + LEGEND_H)
 
 
 class _World:
@@ -135,6 +143,8 @@ class _World:
                 ax.add_patch(self.shape_patch(sh, q, facecolor=face, edgecolor=to_rgba(ROBOT, alpha),
                                               linewidth=1.0, zorder=zorder + 2))
         front = max(sh.at.x + (0.5 * sh.size[0] if sh.kind == "box" else sh.radius) for sh in robot.footprint)
+        if held is not None:  # the fork: from the reference point to the held object's centre
+            front = self.scene.grasp(robot.name, self.vocab.entity_of[held]).reach
         c, s = math.cos(q[2]), math.sin(q[2])
         ax.plot([q[0], q[0] + front * c], [q[1], q[1] + front * s], color=to_rgba(ROBOT, alpha), linewidth=1.0,
                 zorder=zorder + 2)
@@ -158,10 +168,16 @@ class _World:
                 self.body(ax, e, q, alpha=1.0)
 
     def title(self, i: int, step: dict, eff) -> str:
+        """'i: ACTION' and its gist; i is the action's index in the plan JSON (from 0)."""
         if isinstance(eff, Motion):
-            return f"{i}: {step['action']} {self.short_entity(eff.entity)} {self.short(eff.start)} \u2192 " \
-                   f"{self.short(eff.goal)}"
-        return f"{i}: {step['action']} {' '.join(step['args'][:3])}"
+            gist = f"{self.short_entity(eff.entity)} {self.short(eff.start)} \u2192 {self.short(eff.goal)}"
+        elif isinstance(eff, Compose):
+            gist = f"{self.task.show(eff.robot)} takes {self.task.show(eff.obj)} at {self.short(eff.obj_pos)}"
+        elif isinstance(eff, Decompose):
+            gist = f"{self.task.show(eff.robot)} puts {self.task.show(eff.obj)} on {self.short(eff.obj_pos)}"
+        else:
+            gist = " ".join(step["args"])
+        return f"{i}: {step['action']} {gist}"
 
     def short_entity(self, e: str) -> str:
         return self.task.show(e).upper() if e in self.vocab.composed else self.task.show(e)
@@ -186,7 +202,7 @@ class _World:
         rows, cols, w, h = figure_layout(len(motions), self.scene)
         fig = Figure(figsize=(w, h), dpi=dpi)
         FigureCanvasAgg(fig)
-        legend_h = 0.45 / h
+        legend_h = LEGEND_H / h
         panel_h = (1.0 - legend_h) / rows
         title_frac = TITLE_H / h
         axes = []
@@ -228,7 +244,7 @@ class _World:
         fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=7, frameon=False,
                    bbox_to_anchor=(0.5, 0.0), handlelength=2.2)
         fig.savefig(out, dpi=dpi, format="png")
-        size = (round(w * dpi), round(h * dpi))
+        size = fig.canvas.get_width_height()
         panels = []
         for ax in axes:
             x0, y0, x1, y1 = ax.get_position().extents
@@ -256,10 +272,9 @@ class _World:
         """(title, config, site, mover, trail) per frame: about `spacing` metres apart along every
         motion, holding a while at each take and put, and at the end."""
         config, site = self.initial_config(), self.initial_site()
-        n = len(self.steps)
         yield "initial state", config, site, None, None
         for i, step, eff, config, site in self.steps:
-            title = f"{i + 1}/{n}: " + self.title(i, step, eff).split(": ", 1)[1]
+            title = self.title(i, step, eff)
             if isinstance(eff, Motion):
                 path = np.asarray(step["motion"]["path"], dtype=float)
                 for k in _frame_indices(path, spacing):

@@ -12,16 +12,23 @@ from __future__ import annotations
 
 import math
 import random
+import sys
 import time
 from collections import Counter
 from dataclasses import dataclass, field
 
-from ..symbolic.effects import classify
 from ..symbolic.grounding import GroundAction
 from ..symbolic.task import SymbolicTask
 from .geometric_state import GeometricLayer, Outcome
+from ..symbolic.effects import Motion
 from .heuristic import PlanLengthHeuristic
+from .knowledge import GeometricKnowledge
 from .stats import SearchStats
+
+
+EXPAND = "roadmap-expansion"  # the expansion action offered beside the applicable ones
+EXPANSION_BASE = 2.0  # an expansion scores this much worse than the best action of a fresh state...
+EXPANSION_PER_FAILURE = 3.0  # ...and this much better for each failed validation from the state
 
 
 @dataclass
@@ -31,7 +38,7 @@ class SearchOptions:
     temperature: float = 0.3  # softmax temperature over successor scores (plan-length units)
     epsilon: float = 0.05  # share of the choice spread uniformly over all candidate actions
     state_epsilon: float = 0.05  # chance of extending a random front state instead of the best
-    failure_penalty: float = 1.0  # added to a state's f per failed validation
+    failure_penalty: float = 0.5  # added to a state's f per failed validation
     expansion: bool = True
     verbose: bool = False
 
@@ -46,11 +53,15 @@ class Node:
     action: GroundAction | None = None
     outcome: Outcome | None = None
     failures: int = 0
+    epoch: int = 0  # the heuristic's epoch when h was computed
+    next_score: float | None = None  # score of its best action not tried yet (None: not scored, use h)
     tried: set = field(default_factory=set)
     pending: list = field(default_factory=list)  # applicable, failed validation: retry after expansion
+    pending_scores: list = field(default_factory=list)  # their scores when they were chosen
 
     def f(self, penalty: float) -> float:
-        return self.g + self.h + penalty * self.failures
+        rest = self.h if self.next_score is None else self.next_score
+        return self.g + rest + penalty * self.failures
 
 
 @dataclass
@@ -64,20 +75,16 @@ class SearchResult:
 
 class HybridSearch:
     def __init__(self, task: SymbolicTask, geometry: GeometricLayer, heuristic: PlanLengthHeuristic,
-                 options: SearchOptions, rng: random.Random, stats: SearchStats):
-        self.task, self.geometry, self.heuristic = task, geometry, heuristic
+                 options: SearchOptions, rng: random.Random, stats: SearchStats,
+                 knowledge: GeometricKnowledge | None = None):
+        self.task, self.geometry, self.heuristic, self.knowledge = task, geometry, heuristic, knowledge
         self.opt, self.rng, self.stats = options, rng, stats
-        self.effects = {}
         self.failure_reasons: Counter = Counter()
-
-    def effect(self, a: GroundAction):
-        if a not in self.effects:
-            self.effects[a] = classify(a, self.task.vocabulary)
-        return self.effects[a]
 
     def run(self) -> SearchResult:
         t0, c0 = time.perf_counter(), time.process_time()
-        root = Node(self.task.init, self.geometry.initial(), 0, self.heuristic.value(self.task.init))
+        root = Node(self.task.init, self.geometry.initial(), 0, self.heuristic.value(self.task.init),
+                    epoch=self.heuristic.epoch)
         front = [root]
         seen = {(root.sym, root.geo): root}
         goal = root if self.task.is_goal(root.sym) else None
@@ -105,9 +112,11 @@ class HybridSearch:
                     if self.task.is_goal(child.sym):
                         goal = child
             if self.opt.verbose and self.stats.steps % 10 == 0:
-                best = min(front, key=lambda n: n.h) if front else None
-                print(f"step {self.stats.steps}: front {len(front)}, best h {best.h if best else '-'}, "
-                      f"{time.perf_counter() - t0:.2f} s", file=__import__('sys').stderr)
+                best = min((n.h for n in front), default=math.inf)
+                print(f"step {self.stats.steps}: front {len(front)}, best h {best:g}, "
+                      f"{self.stats.expansions} expansions, {self.stats.validations_failed}/"
+                      f"{self.stats.validations} validations failed, {time.perf_counter() - t0:.2f} s",
+                      file=sys.stderr, flush=True)
         self.stats.wall_time_s = time.perf_counter() - t0
         self.stats.cpu_time_s = time.process_time() - c0
         self.stats.front_size = len(front)
@@ -123,44 +132,93 @@ class HybridSearch:
 
     # --- one step ----------------------------------------------------------------------------
     def _pick(self, front: list[Node]) -> Node:
-        if len(front) > 1 and self.rng.random() < self.opt.state_epsilon:
-            return self.rng.choice(front)
-        p = self.opt.failure_penalty
-        best = min(n.f(p) for n in front)
-        ties = [n for n in front if n.f(p) <= best + 1e-9]
-        low_h = min(n.h for n in ties)
-        ties = [n for n in ties if n.h <= low_h + 1e-9]  # prefer the deeper of equal-f states
-        return self.rng.choice(ties)
+        """Best f first (ties: the deeper state, then at random), sometimes a random state; a
+        state whose h predates new roadmap or blocking knowledge is re-scored before it counts."""
+        while True:
+            if len(front) > 1 and self.rng.random() < self.opt.state_epsilon:
+                node = self.rng.choice(front)
+            else:
+                p = self.opt.failure_penalty
+                best = min(n.f(p) for n in front)
+                ties = [n for n in front if n.f(p) <= best + 1e-9]
+                low_h = min(n.h for n in ties)
+                node = self.rng.choice([n for n in ties if n.h <= low_h + 1e-9])
+            if node.epoch == self.heuristic.epoch:
+                return node
+            node.h, node.epoch, node.next_score = self.heuristic.value(node.sym), self.heuristic.epoch, None
 
     def _extend(self, node: Node, front: list[Node]) -> Node | None:
         candidates = [a for a in self.task.applicable(node.sym) if a not in node.tried]
-        if not candidates:
-            front.remove(node)
-            return None
-        scores = []
-        for a in candidates:
-            succ = a.apply(node.sym)
-            scores.append(1 + self.heuristic.value(succ, parent=node.sym))
-        choice = self._choose(candidates, scores)
-        if choice is None:  # every successor is a symbolic dead end
+        scores = [1 + self.heuristic.value(a.apply(node.sym), parent=node.sym) for a in candidates]
+        expand = self.opt.expansion and bool(candidates or node.pending)
+        if expand:
+            # failures count for expansion when the action that failed was as good as any left:
+            # the roadmaps, not the choice, are what stands in the way
+            finite = [x for x in scores if math.isfinite(x)]
+            base = min(finite) if finite else (node.h if math.isfinite(node.h) else 0.0)
+            relevant = sum(1 for x in node.pending_scores if x <= base + 1e-9)
+            candidates.append(EXPAND)
+            scores.append(base + EXPANSION_BASE - EXPANSION_PER_FAILURE * relevant)
+        choice = self._choose(scores)
+        if choice is None:  # nothing left to try here (and no expansion to make it valid)
             node.tried.update(candidates)
             front.remove(node)
             return None
         a, score = candidates[choice], scores[choice]
+        # partial expansion: the state now stands for its best action not tried yet, so that
+        # its siblings are not all generated before the search looks deeper
+        node.next_score = min((x for i, x in enumerate(scores) if i != choice and candidates[i] is not EXPAND),
+                              default=math.inf)
+        if a is EXPAND:
+            self._expand(node, front)
+            return None
         node.tried.add(a)
-        effect = self.effect(a)
+        effect = self.task.effect(a)
         self.stats.validations += 1
         outcome = self.geometry.apply(node.geo, node.sym, a, effect)
         if not outcome.ok:
             self.stats.validations_failed += 1
             node.failures += 1
             node.pending.append(a)
+            node.pending_scores.append(score)
+            if self.opt.expansion:  # an expansion may make it valid: keep the state in sight
+                node.next_score = min(node.next_score, score - EXPANSION_PER_FAILURE + EXPANSION_BASE)
             self.failure_reasons[(a.text(self.task.show), outcome.reason)] += 1
+            if outcome.blocking and self.knowledge is not None and isinstance(effect, Motion):
+                sites = {e: v[1] for e, v in node.geo if v[0] == "site"}
+                self.knowledge.observe(effect, self.geometry.rm.key_of(effect.entity), outcome.blocking, sites)
             return None
         succ = a.apply(node.sym)
-        return Node(succ, outcome.geo, node.g + 1, score - 1, node, a, outcome)
+        return Node(succ, outcome.geo, node.g + 1, score - 1, node, a, outcome, epoch=self.heuristic.epoch)
 
-    def _choose(self, candidates, scores) -> int | None:
+    def _expand(self, node: Node, front: list[Node]) -> None:
+        """A roadmap-expansion action: grow the roadmaps the relaxed plan of this state relies on
+        (first those whose positions it needs are not connected, else those of the motions that
+        failed here), then give every state's failed actions another chance."""
+        rm = self.geometry.rm
+        plan = self.heuristic.plan(node.sym) or ()
+        motions = [m for m in (self.task.effect(a) for a in plan) if isinstance(m, Motion)]
+        keys = [rm.key_of(m.entity) for m in motions if not rm.connected(m.start, m.goal)]
+        if not keys:
+            best = min(node.pending_scores, default=math.inf)
+            keys = [rm.key_of(m.entity) for a, sc in zip(node.pending, node.pending_scores)
+                    if sc <= best + 1e-9 and isinstance(m := self.task.effect(a), Motion)]
+        if not keys:
+            keys = [rm.key_of(m.entity) for m in motions] or sorted(rm.roadmaps)
+        keys = list(dict.fromkeys(keys))
+        rm.expand(keys)
+        self.stats.expansions += 1
+        self.stats.roadmap_time_s = rm.build_time_s + rm.grow_time_s
+        self.heuristic.roadmaps_changed()
+        if self.knowledge is not None and self.knowledge.refresh():
+            self.heuristic.knowledge_changed()
+        for n in front:
+            if n.pending:
+                n.tried.difference_update(n.pending)
+                n.pending, n.pending_scores = [], []
+                n.next_score = None
+
+    def _choose(self, scores) -> int | None:
         finite = [i for i, s in enumerate(scores) if math.isfinite(s)]
         if not finite:
             return None

@@ -15,6 +15,7 @@ class SearchStats:
     heuristic_evaluations: int = 0
     heuristic_repairs: int = 0
     heuristic_time_s: float = 0.0
+    expansions: int = 0  # roadmap-expansion actions
     validations: int = 0
     validations_failed: int = 0
     collision_checks: int = 0

@@ -12,10 +12,14 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..scene.model import Scene
+from .effects import classify
 from .grounding import GroundAction, ground
 from .pddl_io import find_line, parse_domain, parse_problem
 from .schema import Atom, LiftedTask, Literal, lift
 from .vocabulary import Vocabulary, derive
+
+
+_MISSING = object()
 
 
 @dataclass
@@ -29,6 +33,8 @@ class SymbolicTask:
     goal_neg: frozenset[Atom]
 
     def __post_init__(self):
+        self._effects: dict = {}
+        self._by_key = {(a.name, a.args): a for a in self.actions}
         self._by_pre: dict[Atom, list[GroundAction]] = defaultdict(list)
         self._no_pre: list[GroundAction] = []
         for a in self.actions:
@@ -43,6 +49,13 @@ class SymbolicTask:
             out += [a for a in self._by_pre.get(atom, ()) if a.applicable(state)]
         return sorted(out, key=lambda a: (a.name, a.args))
 
+    def effect(self, action: GroundAction):
+        """The action's geometric effect (symbolic/effects.py), computed once per action."""
+        e = self._effects.get(action, _MISSING)
+        if e is _MISSING:
+            e = self._effects[action] = classify(action, self.vocabulary)
+        return e
+
     def is_goal(self, state: frozenset[Atom]) -> bool:
         return self.goal_pos <= state and not (self.goal_neg & state)
 
@@ -50,36 +63,31 @@ class SymbolicTask:
         return self.lifted.names.show(name)
 
     def action(self, name: str, args: tuple[str, ...]) -> GroundAction | None:
-        key = (name.lower(), tuple(a.lower() for a in args))
-        if not hasattr(self, "_by_key"):
-            self._by_key = {(a.name, a.args): a for a in self.actions}
-        return self._by_key.get(key)
+        return self._by_key.get((name.lower(), tuple(a.lower() for a in args)))
 
     # --- PDDL text for the task planners -------------------------------------------------------
-    def domain_text(self, constraints: dict[str, list[str]] | None = None,
-                    constants: frozenset[str] = frozenset()) -> str:
-        """The domain as PDDL; `constraints` adds preconditions (PDDL text) to named actions.
+    def domain_text(self, constraints: dict[str, list[str]] | None = None, predicates: tuple[str, ...] = ()) -> str:
+        """The domain as PDDL; `constraints` adds preconditions (PDDL text) to named actions and
+        `predicates` declares the predicates they use.
 
-        The search uses this to hand geometric knowledge to the task planner: a motion found
-        impossible in some context becomes `(not (and <that ground motion> <that context>))`.
-        The objects such constraints name are declared here as `constants` (and left out of the
-        problem text) since a domain may not name the problem's objects.
+        The search uses this to hand geometric knowledge to the task planner (search/knowledge.py).
         """
-        if not constraints:
+        if not constraints and not predicates:
             return self.lifted.domain_text
+        constraints = constraints or {}
         lt = self.lifted
-        all_objects = dict(lt.objects)
-        req = set(lt.requirements) | {":typing", ":negative-preconditions", ":equality", ":disjunctive-preconditions"}
+        req = set(lt.requirements) | {":typing", ":negative-preconditions", ":equality", ":existential-preconditions"}
         lines = [f"(define (domain {lt.domain_name})", f"  (:requirements {' '.join(sorted(req))})", "  (:types"]
         for t, parent in sorted(lt.types.items()):
             lines.append(f"    {t} - {parent or 'object'}")
         lines.append("  )")
-        consts = sorted(set(lt.constants) | set(constants))
+        consts = sorted(lt.constants)
         if consts:
-            lines.append("  (:constants " + " ".join(f"{c} - {all_objects[c]}" for c in consts) + ")")
+            lines.append("  (:constants " + " ".join(f"{c} - {lt.objects[c]}" for c in consts) + ")")
         lines.append("  (:predicates")
         for p, params in sorted(lt.predicates.items()):
             lines.append(f"    ({p} {' '.join(f'{v} - {t}' for v, t in params)})")
+        lines += [f"    {p}" for p in predicates]
         lines.append("  )")
         for a in lt.actions:
             pre = [_lit(l) for l in a.pre] + list(constraints.get(a.name, []))
@@ -90,18 +98,18 @@ class SymbolicTask:
                       f"    :effect (and {' '.join(eff)}))"]
         return "\n".join(lines) + ")\n"
 
-    def problem_text(self, state: frozenset[Atom] | None = None, omit: frozenset[str] = frozenset()) -> str:
-        """The task as a PDDL problem from `state`; `omit`: objects the domain text declares."""
+    def problem_text(self, state: frozenset[Atom] | None = None, extra: frozenset[Atom] = frozenset()) -> str:
+        """The task as a PDDL problem from `state`, with `extra` static atoms (learned facts)."""
         state = self.init if state is None else state
         lt = self.lifted
-        objs = {o: t for o, t in lt.objects.items() if o not in lt.constants and o not in omit}
+        objs = {o: t for o, t in lt.objects.items() if o not in lt.constants}
         by_type: dict[str, list[str]] = defaultdict(list)
         for o, t in sorted(objs.items()):
             by_type[t].append(o)
         lines = [f"(define (problem {lt.names.show(lt.domain_name)}-task)", f"  (:domain {lt.domain_name})", "  (:objects"]
         lines += [f"    {' '.join(os)} - {t}" for t, os in sorted(by_type.items())]
         lines += ["  )", "  (:init"]
-        lines += [f"    ({' '.join(a)})" for a in sorted(self.static | state)]
+        lines += [f"    ({' '.join(a)})" for a in sorted(self.static | state | extra)]
         lines += ["  )", "  (:goal (and"]
         lines += [f"    {_lit(l)}" for l in lt.goal]
         lines += ["  )))"]
@@ -111,13 +119,6 @@ class SymbolicTask:
 def _lit(l: Literal) -> str:
     s = f"({' '.join((l.pred,) + l.args)})"
     return s if l.positive else f"(not {s})"
-
-
-def ground_constraint(action: GroundAction, schema_params: tuple[tuple[str, str], ...], context: frozenset) -> str:
-    """`(not (and (= ?p1 a1) ... <context atoms>))`: this ground action is impossible in that context."""
-    eqs = [f"(= {v} {a})" for (v, _t), a in zip(schema_params, action.args)]
-    ctx = [f"({' '.join(atom)})" for atom in sorted(context)]
-    return f"(not (and {' '.join(eqs + ctx)}))"
 
 
 def load_task(domain_file: str | Path, problem_file: str | Path, scene: Scene) -> SymbolicTask:

@@ -1,0 +1,81 @@
+"""Plan files for other tools (docs/plan-format.md): the JSON Schema of the plan document, the IPC
+text plan that plan validators such as VAL read, and the trajectories as CSV with nominal times.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import re
+from functools import lru_cache
+from pathlib import Path
+
+import jsonschema
+
+from ..errors import InputError
+
+SCHEMA_PATH = Path(__file__).with_name("plan.schema.json")
+NOMINAL_SPEED = 0.5  # m/s along a path (xy length of the reference point): the CSV's clock
+ACTION_DURATION = 1.0  # s for an action without motion (take, put, symbolic)
+CSV_COLUMNS = ["action_index", "action", "robot", "roadmap", "t", "x", "y", "yaw"]
+
+
+@lru_cache(maxsize=1)
+def _validator() -> jsonschema.Draft202012Validator:
+    return jsonschema.Draft202012Validator(json.loads(SCHEMA_PATH.read_text(encoding="utf-8")))
+
+
+def validate_document(doc, source: str | Path | None = None) -> None:
+    """Raise an InputError naming the first offending key (e.g. `plan[3].motion.roadmap`) unless
+    `doc` is a plan document of format asymov-plan/1."""
+    err = jsonschema.exceptions.best_match(_validator().iter_errors(doc))
+    if err is None:
+        return
+    key = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in err.absolute_path).lstrip(".")
+    raise InputError(f"not an asymov-plan/1 document: {err.message}", file=source, key=key or None)
+
+
+def write_plan_file(doc: dict, path: str | Path) -> None:
+    """IPC plan: one `(ACTION ARG ...)` a line, then the unit cost (the number of actions)."""
+    lines = [f"({' '.join([s['action']] + s['args'])})" for s in doc["plan"]]
+    Path(path).write_text("\n".join(lines + [f"; cost = {len(lines)} (unit cost)"]) + "\n")
+
+
+_STEP = re.compile(r"^\s*(?:\d+(?:\.\d+)?\s*:\s*)?\(([^()]*)\)")
+
+
+def read_plan_file(path: str | Path) -> list[tuple[str, list[str]]]:
+    """(action, args) of an IPC plan file; `;` comments and `0: (...)` time stamps allowed."""
+    out = []
+    for n, line in enumerate(Path(path).read_text().splitlines(), 1):
+        text = line.split(";", 1)[0].strip()
+        if not text:
+            continue
+        m = _STEP.match(text)
+        if m is None or not m.group(1).split():
+            raise InputError(f"not a plan step: {line.strip()!r}", file=path, line=n)
+        name, *args = m.group(1).split()
+        out.append((name, args))
+    return out
+
+
+def write_trajectories_csv(doc: dict, path: str | Path) -> int:
+    """One row per path state of every motion; t in seconds on a nominal clock: NOMINAL_SPEED
+    along the paths, ACTION_DURATION per action without motion, accumulated over the plan.
+    Returns the number of rows."""
+    rows, t = 0, 0.0
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(CSV_COLUMNS)
+        for i, step in enumerate(doc["plan"]):
+            m = step.get("motion")
+            if not m:
+                t += ACTION_DURATION
+                continue
+            prev = m["path"][0]
+            for q in m["path"]:
+                t += math.hypot(q[0] - prev[0], q[1] - prev[1]) / NOMINAL_SPEED
+                prev = q
+                w.writerow([i, step["action"], m["robot"], m["roadmap"], f"{t:.6f}", *(repr(float(v)) for v in q)])
+                rows += 1
+    return rows

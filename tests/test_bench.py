@@ -1,0 +1,367 @@
+"""`asymov bench`: suite files, a batch that survives crashes and hangs, statistics, the guard, the
+OMPL log read by OMPL's own ompl_benchmark_statistics.py, a Ray cluster, and a real batch.
+
+Most tests point the suite's `command:` at a fake planner (written below) that behaves as its scene
+file says, so they take seconds; one test runs the real planner on GHTP-3 instance (1).
+"""
+from __future__ import annotations
+
+import json
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+import ompl
+from asymov_ompl.bench.executors import ExecutorError, run_batch
+from asymov_ompl.bench.guard import check
+from asymov_ompl.bench.report import summarize, table
+from asymov_ompl.bench.runner import make_specs
+from asymov_ompl.bench.suite import Tolerances, load_suite
+from asymov_ompl.cli.bench import bench
+from asymov_ompl.errors import InputError
+
+ROOT = Path(__file__).resolve().parents[1]
+STATS_SCRIPT = Path(ompl.__file__).parent / "ompl_benchmark_statistics.py"
+
+FAKE_PLANNER = r'''
+import json, os, signal, subprocess, sys, time
+args = sys.argv[1:]
+opt = lambda name: args[args.index(name) + 1]
+conf = dict((k.strip(), v.strip()) for k, v in (l.split(":", 1) for l in open(args[2]) if ":" in l))
+seed, mode = int(opt("--seed")), conf["mode"]
+if "calls" in conf:
+    with open(conf["calls"], "a") as f:
+        f.write(f"{seed} {opt('--roadmap-cache')}\n")
+def write(doc):
+    with open(opt("--json"), "w") as f:
+        json.dump(doc, f)
+if mode == "hang":
+    child = subprocess.Popen(["sleep", "600"])
+    open(conf["pidfile"], "w").write(str(child.pid))
+    time.sleep(600)
+if mode == "crash":
+    raise RuntimeError("boom")
+if mode == "segv":
+    os.kill(os.getpid(), signal.SIGSEGV)
+if mode == "bad":
+    sys.exit(print("asymov: error: scene.yaml:3: robots: not good", file=sys.stderr) or 2)
+stats = {"cpu_time_s": float(conf.get("cpu", 0.2)) * (1 + seed), "steps": 30 + seed,
+         "connectivities_explored": 15 + seed, "plan_length": int(conf.get("length", 28)),
+         "heuristic_calls": 1, "total_time_s": 0.5}
+if mode == "fail":
+    write({"solved": False, "plan": [], "stats": stats, "reason": "search exhausted after 5000 steps"})
+    sys.exit(1)
+write({"solved": True, "plan": [], "stats": stats})
+'''
+
+
+@pytest.fixture
+def fake(tmp_path):
+    """make(instances={id: scene text}, **suite keys) -> a suite file running the fake planner."""
+    script = tmp_path / "fake_planner.py"
+    script.write_text(FAKE_PLANNER)
+    for name in ("domain.pddl", "problem.pddl"):
+        (tmp_path / name).write_text("; not read\n")
+
+    def make(instances: dict[str, str], extra: str = "", per_instance: dict[str, str] | None = None) -> Path:
+        lines = ["suite: fake", f"command: [{json.dumps(sys.executable)}, {json.dumps(str(script))}]",
+                 "domain: domain.pddl", "problem: problem.pddl", "runs: 2", "time_limit_s: 5",
+                 extra, "instances:"]
+        for id_, scene in instances.items():
+            (tmp_path / f"{id_}.scene").write_text(scene)
+            lines += [f"  - id: {id_}", f"    scene: {id_}.scene"]
+            lines += [f"    {l}" for l in (per_instance or {}).get(id_, "").splitlines()]
+        path = tmp_path / "suite.yaml"
+        path.write_text("\n".join(lines) + "\n")
+        return path
+
+    return make
+
+
+# --- suite files -------------------------------------------------------------------------------
+
+def test_ghtp3_suite_lists_the_four_instances_with_the_papers_numbers():
+    import yaml
+
+    raw = yaml.safe_load((ROOT / "benchmarks" / "ghtp3.yaml").read_text())
+    paper = {str(i["id"]): i["paper"] for i in raw["instances"]}
+    assert paper == {
+        "1": {"cpu_time_s": 0.266, "steps": 38.5, "connectivities_explored": 17.5, "plan_length": 28},
+        "2": {"cpu_time_s": 9.97, "steps": 63.7, "connectivities_explored": 25.4, "plan_length": 28.8},
+        "3": {"cpu_time_s": 271.6, "steps": 243.8, "connectivities_explored": 71.2, "plan_length": 44},
+        "4": {"cpu_time_s": 298.9, "steps": 213.6, "connectivities_explored": 62.8, "plan_length": 40.16}}
+    suite = load_suite(ROOT / "benchmarks" / "ghtp3.yaml", ["1"])
+    (one,) = suite.instances
+    assert one.warmup and one.time_limit_s == 60 and one.scene == ROOT / "domains" / "ghtp3" / "scene-1.yaml"
+    assert suite.tolerances == Tolerances(5, 1.5, 0.10) and suite.runs == 50
+    assert "Pentium 4" in suite.paper["machine"]
+
+
+GOOD = """\
+suite: s
+runs: 3
+domain: d.pddl
+problem: p.pddl
+instances:
+  - id: 1
+    scene: one.yaml
+    paper: {cpu_time_s: 0.3}
+  - id: 2
+    scene: two.yaml
+"""
+
+
+@pytest.mark.parametrize("old, new, key, line, words", [
+    ("runs: 3", "runs: 0", "runs", 2, "must be >= 1"),
+    ("runs: 3", "runs: 3\nrun: 4", "run", 3, "unknown key 'run'"),
+    ("    scene: two.yaml", "    scene: two.yaml\n    warmup: yes please", "instances[1].warmup", 11,
+     "true or false"),
+    ("  - id: 2", "  - id: 1", "instances[1].id", 9, "duplicate instance id '1' (first on line 6)"),
+    ("    scene: two.yaml\n", "", "instances[1]", 9, "missing required key 'scene'"),
+    ("    paper: {cpu_time_s: 0.3}", "    paper: {cpu: 0.3}", "instances[0].paper.cpu", 8, "unknown key 'cpu'"),
+    ("    paper: {cpu_time_s: 0.3}", "    paper: {cpu_time_s: fast}", "instances[0].paper.cpu_time_s", 8,
+     "expected a number"),
+    ("scene: two.yaml", "scene: three.yaml", "instances[1].scene", 10,
+     "instance (2): scene file not found"),
+    ("problem: p.pddl", "problem: q.pddl", "problem", 4, "instance (1): problem file not found"),
+    ("runs: 3", "runs: [3", None, 3, "YAML syntax error"),
+    ("suite: s\n", "", "suite", None, "missing required key 'suite'"),
+    ("suite: s\n", "suite: my suite\n", "suite", 1, "expected a name of letters"),
+])
+def test_suite_errors_name_the_key_and_the_line(tmp_path, old, new, key, line, words):
+    for name in ("d.pddl", "p.pddl", "one.yaml", "two.yaml"):
+        (tmp_path / name).write_text("")
+    path = tmp_path / "suite.yaml"
+    path.write_text(GOOD.replace(old, new))
+    with pytest.raises(InputError) as e:
+        load_suite(path)
+    assert e.value.file == str(path) and e.value.key == key and words in e.value.message
+    if line is not None:
+        assert e.value.line == line
+
+
+def test_missing_scene_is_an_error_unless_the_instance_is_left_out(tmp_path):
+    for name in ("d.pddl", "p.pddl", "one.yaml"):
+        (tmp_path / name).write_text("")
+    path = tmp_path / "suite.yaml"
+    path.write_text(GOOD)
+    with pytest.raises(InputError, match=r"instance \(2\): scene file not found.*--instances 1"):
+        load_suite(path)
+    assert [i.id for i in load_suite(path, ["1"]).instances] == ["1"]
+    with pytest.raises(InputError, match="no instance 7 in this suite; its instances: 1, 2"):
+        load_suite(path, ["7"])
+    r = CliRunner().invoke(bench, [str(path), "--out", str(tmp_path / "out")])
+    assert r.exit_code == 2 and "scene file not found" in r.stderr and "Traceback" not in r.output
+
+
+# --- the batch: failures are records ------------------------------------------------------------
+
+def test_crash_hang_and_failure_are_recorded_and_the_batch_goes_on(fake, tmp_path):
+    pidfile = tmp_path / "child.pid"
+    suite = load_suite(fake({"ok": "mode: ok", "crash": "mode: crash", "segv": "mode: segv",
+                             "hang": f"mode: hang\npidfile: {pidfile}", "fail": "mode: fail",
+                             "bad": "mode: bad"},
+                            per_instance={"hang": "kill_after_s: 1.0"}))
+    t0 = time.perf_counter()
+    records = run_batch(make_specs(suite, 2), jobs=2)
+    assert time.perf_counter() - t0 < 20
+    got = {(r["instance"], r["seed"]): r for r in records}
+    assert len(got) == 12
+    for seed in (0, 1):
+        assert got["ok", seed]["outcome"] == "solved" and got["ok", seed]["stats"]["steps"] == 30 + seed
+        crash = got["crash", seed]
+        assert crash["outcome"] == "crash" and "RuntimeError: boom" in crash["reason"]
+        assert "Traceback" in crash["stderr"]
+        assert got["segv", seed]["outcome"] == "crash" and "SIGSEGV" in got["segv", seed]["reason"]
+        hang = got["hang", seed]
+        assert hang["outcome"] == "timeout" and "limit 1 s" in hang["reason"]
+        assert 1.0 <= hang["process_time_s"] < 5
+        assert got["fail", seed]["outcome"] == "no-plan"
+        assert got["fail", seed]["reason"] == "search exhausted after 5000 steps"
+        assert got["bad", seed]["outcome"] == "bad-input" and "robots: not good" in got["bad", seed]["reason"]
+    child = int(pidfile.read_text())  # the hung planner's own child died with its process group
+    for _ in range(100):
+        state = Path(f"/proc/{child}/stat")
+        if not state.exists() or state.read_text().split(")")[-1].split()[0] == "Z":
+            break
+        time.sleep(0.05)
+    else:
+        pytest.fail(f"process {child} of the killed run survived")
+
+
+def test_warmup_runs_each_seed_twice_on_one_cache(fake, tmp_path):
+    calls = tmp_path / "calls.txt"
+    suite = load_suite(fake({"w": f"mode: ok\ncalls: {calls}", "cold": f"mode: ok\ncalls: {tmp_path / 'c2'}"},
+                            per_instance={"w": "warmup: true"}))
+    records = run_batch(make_specs(suite, 2), jobs=2)
+    assert all(r["solved"] for r in records)
+    lines = sorted(calls.read_text().splitlines())
+    assert len(lines) == 4 and lines[0] == lines[1] and lines[2] == lines[3] and lines[1] != lines[2]
+    assert all(l.split()[1] != "off" for l in lines)
+    assert all(l.split()[1] == "off" for l in (tmp_path / "c2").read_text().splitlines())
+    assert all(r["warmup"]["outcome"] == "solved" for r in records if r["instance"] == "w")
+
+
+# --- statistics and the report -------------------------------------------------------------------
+
+def _record(instance, seed, cpu=None, steps=None, length=None, outcome="solved", reason=""):
+    stats = None if cpu is None else {"cpu_time_s": cpu, "steps": steps, "connectivities_explored": steps,
+                                      "plan_length": length}
+    return {"instance": instance, "seed": seed, "outcome": outcome, "solved": outcome == "solved",
+            "exit_code": 0, "reason": reason, "process_time_s": 1.0, "process_cpu_s": 1.0, "memory_mb": 100.0,
+            "stats": stats, "warmup": None}
+
+
+def test_summary_statistics_on_known_numbers(fake):
+    suite = load_suite(fake({"a": "mode: ok", "b": "mode: ok"},
+                            per_instance={"a": "paper: {cpu_time_s: 0.5, steps: 40}"}))
+    records = [_record("a", s, cpu, steps, 28) for s, (cpu, steps) in enumerate(
+        [(0.1, 10), (0.2, 20), (0.3, 30), (0.4, 40), (1.0, 100)])]
+    records += [_record("a", 5, outcome="timeout", reason="killed after 91.0 s (limit 90 s)"),
+                _record("b", 0, outcome="crash", reason="killed by signal SIGSEGV")]
+    summary = summarize(suite, records, {"runs": 6, "jobs": 1})
+    a = summary["instances"]["a"]
+    assert (a["runs"], a["successes"]) == (6, 5) and a["success_rate"] == pytest.approx(500 / 6)
+    cpu = a["metrics"]["cpu_time_s"]
+    assert (cpu["n"], cpu["median"], cpu["min"], cpu["max"]) == (5, 0.3, 0.1, 1.0)
+    assert (cpu["q1"], cpu["q3"]) == (pytest.approx(0.2), pytest.approx(0.4))
+    assert cpu["mean"] == pytest.approx(0.4) and cpu["ratio"] == pytest.approx(0.8)
+    assert a["metrics"]["steps"]["ratio"] == pytest.approx(1.0) and a["metrics"]["plan_length"]["ratio"] is None
+    assert a["failures"] == [{"outcome": "timeout", "reason": "killed after 91.0 s (limit 90 s)", "count": 1,
+                              "seeds": [5]}]
+    b = summary["instances"]["b"]
+    assert b["success_rate"] == 0 and b["metrics"]["cpu_time_s"]["median"] is None
+    text = table(summary)
+    rows = [line.split() for line in text.splitlines()]
+    assert ["(a)", "5/6", "83%", "CPU", "time", "(s)", "0.300", "0.200-0.400", "0.100", "1.00", "0.400", "0.500",
+            "0.80"] in rows
+    assert ["(b)", "0/1", "0%", "CPU", "time", "(s)", "-", "-", "-", "-", "-", "-", "-"] in rows
+    assert "(b) 1 x crash: killed by signal SIGSEGV  (seeds 0)" in text
+
+
+# --- the guard -----------------------------------------------------------------------------------
+
+def _summary(rate, time_s, length):
+    m = lambda x: {"median": x}
+    return {"instances": {"1": {"success_rate": rate, "metrics": {"cpu_time_s": m(time_s),
+                                                                  "plan_length": m(length)}}}}
+
+
+def test_guard_flags_each_regression_with_instance_and_amount():
+    tol, base = Tolerances(5, 1.5, 0.10), _summary(100.0, 0.2, 28)
+    assert all(v == "ok" for v, _ in check(base, base, tol))
+    assert all(v == "ok" for v, _ in check(_summary(95.0, 0.3, 30.8), base, tol))  # at the tolerances
+    found = check(_summary(90.0, 0.4, 32), base, tol)
+    bad = [line for v, line in found if v == "REGRESSION"]
+    assert bad == ["(1) success rate 90.0% vs baseline 100.0%: -10.0 points (tolerance -5)",
+                   "(1) median CPU time 0.400 s vs baseline 0.200 s: x2.00 (tolerance x1.5)",
+                   "(1) median plan length 32 vs baseline 28: +14.3% (tolerance +10%)"]
+
+
+def test_bench_check_exits_1_on_a_regression_and_0_on_an_equal_result(fake, tmp_path):
+    path = fake({"a": "mode: ok\ncpu: 0.2"}, extra="tolerances: {median_time_factor: 1.5}")
+    base = tmp_path / "base"
+    r = CliRunner().invoke(bench, [str(path), "--out", str(base), "--quiet"])
+    assert r.exit_code == 0, r.output
+    r = CliRunner().invoke(bench, [str(path), "--out", str(tmp_path / "same"), "--check",
+                                   str(base / "summary.json"), "--quiet"])
+    assert r.exit_code == 0 and "check against" in r.stdout and "REGRESSION" not in r.stdout
+    (tmp_path / "a.scene").write_text("mode: ok\ncpu: 0.4")
+    r = CliRunner().invoke(bench, [str(path), "--out", str(tmp_path / "slow"), "--check",
+                                   str(base / "summary.json"), "--quiet"])
+    assert r.exit_code == 1
+    assert "REGRESSION (a) median CPU time 0.600 s vs baseline 0.300 s: x2.00 (tolerance x1.5)" in r.stdout
+
+
+# --- the OMPL log, read by OMPL's own script ----------------------------------------------------
+
+def ompl_database(log_dir: Path, db: Path) -> sqlite3.Connection:
+    logs = sorted(map(str, log_dir.glob("*.log")))
+    r = subprocess.run([sys.executable, str(STATS_SCRIPT), "-d", str(db), *logs], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return sqlite3.connect(db)
+
+
+def test_ompl_log_round_trips_through_ompl_benchmark_statistics(fake, tmp_path):
+    path = fake({"ok": "mode: ok", "crash": "mode: crash"},
+                per_instance={"ok": "paper: {cpu_time_s: 0.266, plan_length: 28}"})
+    r = CliRunner().invoke(bench, [str(path), "--out", str(tmp_path / "out"), "--runs", "3", "--quiet"])
+    assert r.exit_code == 0, r.output
+    db = ompl_database(tmp_path / "out" / "ompl", tmp_path / "bench.db")
+    exps = dict(db.execute("SELECT name, runcount FROM experiments"))
+    assert exps == {"fake-ok": 3, "fake-crash": 3}
+    assert db.execute("SELECT paper_cpu_time_s, paper_plan_length, timelimit FROM experiments "
+                      "WHERE name='fake-ok'").fetchone() == (0.266, 28.0, 5.0)
+    rows = db.execute("SELECT e.name, r.seed, r.solved, r.time, r.steps, r.plan_length, en.description "
+                      "FROM runs r JOIN experiments e ON r.experimentid = e.id "
+                      "JOIN enums en ON en.name = 'outcome' AND en.value = r.outcome "
+                      "ORDER BY e.name, r.seed").fetchall()
+    assert [(name, seed, solved, steps, length, outcome) for name, seed, solved, _, steps, length, outcome
+            in rows[:3]] == [("fake-crash", s, 0, None, None, "crash") for s in range(3)]
+    assert all(row[3] > 0 for row in rows[:3])  # a crashed run's time: its process's wall time
+    assert rows[3:] == [("fake-ok", s, 1, pytest.approx(0.2 * (1 + s)), 30 + s, 28, "solved") for s in range(3)]
+    assert db.execute("SELECT name FROM plannerConfigs").fetchall() == [("asymov",)]
+    best = db.execute("SELECT avg_solved FROM bestPlannerConfigsPerExperiment ORDER BY avg_solved").fetchall()
+    assert best == [(0.0,), (1.0,)]
+
+
+# --- executors -----------------------------------------------------------------------------------
+
+def test_ray_missing_is_a_clear_error(fake, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)
+    specs = make_specs(load_suite(fake({"a": "mode: ok"})), 1)
+    with pytest.raises(ExecutorError, match="needs the 'ray' package: pip install ray"):
+        run_batch(specs, executor="ray")
+
+
+def test_ray_executor_on_a_local_cluster(fake, tmp_path, monkeypatch):
+    monkeypatch.setenv("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # loopback only, here and in the driver
+    ray = pytest.importorskip("ray")
+    monkeypatch.setattr(ray._private.ray_constants, "ENABLE_RAY_CLUSTER", False)  # read at import
+    path = fake({"ok": "mode: ok", "crash": "mode: crash"})
+    ctx = ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        address = ctx.address_info["gcs_address"]
+        assert address.startswith("127.0.0.1:")
+        r = subprocess.run(asymov_bench(path, "--executor", "ray", "--address", address, "--jobs", 2,
+                                        "--out", tmp_path / "out"), capture_output=True, text=True, timeout=300)
+    finally:
+        ray.shutdown()
+    assert r.returncode == 0, r.stderr
+    records = json.loads((tmp_path / "out" / "runs.json").read_text())
+    assert sorted((x["instance"], x["seed"], x["outcome"]) for x in records) == [
+        ("crash", 0, "crash"), ("crash", 1, "crash"), ("ok", 0, "solved"), ("ok", 1, "solved")]
+    assert "ray" == json.loads((tmp_path / "out" / "summary.json").read_text())["meta"]["executor"]
+
+
+def asymov_bench(*args) -> list[str]:
+    """The `asymov bench` command line; through its own module until it is registered in the group."""
+    from asymov_ompl.cli import main
+
+    if "bench" in main.commands:
+        return [sys.executable, "-m", "asymov_ompl.cli", "bench", *map(str, args)]
+    return [sys.executable, "-m", "asymov_ompl.cli.bench", *map(str, args)]
+
+
+# --- the real planner ----------------------------------------------------------------------------
+
+def test_real_batch_of_instance_1_with_two_jobs(tmp_path):
+    out = tmp_path / "out"
+    r = subprocess.run(asymov_bench(ROOT / "benchmarks" / "ci.yaml", "--runs", 2, "--jobs", 2, "--out", out),
+                       capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "[2/2] (1) seed" in r.stderr and "CPU time (s)" in r.stdout and "2/2 100%" in r.stdout
+    records = json.loads((out / "runs.json").read_text())
+    assert [(x["seed"], x["outcome"], x["stats"]["plan_length"]) for x in sorted(records, key=lambda x: x["seed"])] \
+        == [(0, "solved", 28), (1, "solved", 28)]
+    assert all(x["warmup"]["outcome"] == "solved" and x["stats"]["roadmaps_from_cache"] for x in records)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["instances"]["1"]["metrics"]["plan_length"]["ratio"] == 1.0
+    assert (out / "runs.csv").read_text().count("\n") == 3
+    db = ompl_database(out / "ompl", tmp_path / "real.db")
+    assert db.execute("SELECT COUNT(*), SUM(solved), MIN(plan_length) FROM runs").fetchone() == (2, 2, 28)
