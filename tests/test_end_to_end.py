@@ -132,7 +132,7 @@ def test_start_in_collision_is_reported(tmp_path, start, what):
 def test_check_lists_positions_and_facts():
     r = asymov("check", DOMAIN, PROBLEM, SCENE1)
     assert r.returncode == 0, r.stderr
-    assert "1188 ground actions, 82 symbolic positions, 3 composed robots" in r.stdout
+    assert "1836 ground actions, 82 symbolic positions, 3 composed robots" in r.stdout
     assert "P-R-TI-TA-S-STACK-1-3" in r.stdout
     assert "(connection P-R-S-TA-TI-STACK-1-3 P-S-PL-STACK-1-3)" in r.stdout
 

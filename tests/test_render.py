@@ -88,6 +88,15 @@ def test_the_animation_has_frames_of_the_expected_size(world, tmp_path):
     assert colours(img) > 3
 
 
+@pytest.mark.skipif(shutil.which("ffmpeg") is None, reason="no ffmpeg program")
+def test_an_mp4_when_ffmpeg_is_there(world, tmp_path):
+    doc, scene, task = world
+    info = render_plan(dict(doc, plan=doc["plan"][:1]), scene, task, tmp_path / "plan.mp4", dpi=40)
+    probe = subprocess.run(["ffprobe", "-v", "error", "-count_frames", "-show_entries", "stream=nb_read_frames",
+                            "-of", "csv=p=0", str(tmp_path / "plan.mp4")], capture_output=True, text=True)
+    assert int(probe.stdout.strip()) == info["frames"] > 1
+
+
 def test_what_cannot_be_written_is_a_clear_input_error(world, tmp_path):
     doc, scene, task = world
     with pytest.raises(InputError, match=r"\.png .*\.gif .*\.mp4"):

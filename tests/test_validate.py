@@ -54,7 +54,8 @@ def valid_plan():
         {"action": "TRANSIT", "args": ["R", "P-R-TI-START", "P-R-TI-TA-S-STACK-1-2"],
          "motion": motion("R", "TI", straight(3.0, 2.6, 3.0, 3.4, math.pi / 2))},
         {"action": "TAKE_FROM", "args": take, "motion": None},
-        {"action": "TRANSFER", "args": ["R-S", "P-R-S-TA-TI-STACK-1-2", "P-R-S-TA-TI-STACK-2-1"],
+        {"action": "TRANSFER", "args": ["R-S", "P-R-S-TA-TI-STACK-1-2", "P-R-S-TA-TI-STACK-2-1", "R", "S",
+                                        "P-S-PL-STACK-2-1", "stack-2", "floor-2", "h0", "h1"],
          "motion": motion("R-S", "TA", reverse_arc())},
         {"action": "STACK_ON", "args": put, "motion": None},
     ], "stats": {}}

@@ -36,6 +36,18 @@ class Footprint:
         """Radius of a disc about the body origin that holds every part."""
         return max(sh.bounding_radius() for _, sh in self.shapes())
 
+    def inflated(self, margin: float) -> Footprint:
+        """Every shape grown by `margin` on all sides (a box by 2*margin per side length, a disc
+        by margin in radius): it contains everything within `margin` of the footprint."""
+        if margin <= 0:
+            return self
+        grow = {}
+        for name, shapes in self.parts.items():
+            grow[name] = [Shape(sh.kind, (sh.size[0] + 2 * margin, sh.size[1] + 2 * margin, sh.size[2]),
+                                sh.radius + margin if sh.kind != "box" else sh.radius, sh.height, sh.at)
+                          for sh in shapes]
+        return Footprint(grow)
+
     def signature(self) -> dict:
         """What shapes a roadmap of this body (for cache keys)."""
         return {"parts": self.parts}

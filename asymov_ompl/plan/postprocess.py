@@ -10,9 +10,10 @@ initial state) still reaches the goal:
 - two consecutive motions of one entity on one roadmap: merged into the ground action that goes
   from the first's start position to the second's goal position, when the task has one.
 
-Smoothing: OMPL's PathSimplifier on the robot's own space, checked against the static world and the
-objects and robots where they are at that step (the carried object exempt from the objects below
-its start and goal sites, docs/scene-format.md "Collision rule"), at the planner's resolution.
+Smoothing: OMPL's PathSimplifier on the robot's own space, checked as the planner checks (the
+roadmap's footprint and step) against the static world and the objects and robots where they are at
+that step (the carried object exempt from the objects below the site it was just taken from and
+the one it is put on next, docs/scene-format.md "Collision rule").
 """
 from __future__ import annotations
 
@@ -26,8 +27,9 @@ from ompl import geometric as og
 from ompl import util as ou
 
 from ..errors import InputError
-from ..geometry.collision import ContextChecker, Footprint, StaticChecker
+from ..geometry.collision import Footprint, StaticChecker
 from ..geometry.shapes import compose, shape_radius
+from ..roadmaps.roadmap_set import RoadmapSet
 from ..roadmaps.spaces import make_space
 from ..scene.model import Pose, Robot, Scene
 from ..symbolic.effects import Compose, Decompose, Motion, classify
@@ -49,18 +51,25 @@ def plan_path_length(doc: dict) -> float:
     return sum(path_length(s["motion"]["path"]) for s in doc["plan"] if s.get("motion"))
 
 
-def postprocess(doc: dict, task: SymbolicTask, scene: Scene) -> tuple[dict, dict]:
-    """A new, validated plan document (with a `postprocess` stats entry) and the stats."""
+def postprocess(doc: dict, task: SymbolicTask, scene: Scene,
+                roadmaps: RoadmapSet | None = None) -> tuple[dict, dict]:
+    """A new, validated plan document (with a `postprocess` stats entry) and the stats. `roadmaps`
+    (the planner's, built or not) gives the footprints and check steps the planner used; without
+    it, an unbuilt RoadmapSet of the scene does."""
     from .validate import validate_plan
 
     t0 = time.perf_counter()
     stats = {"plan_length_before": len(doc["plan"]), "path_length_before": plan_path_length(doc)}
+    if not doc.get("solved"):
+        return _unchanged(doc, stats, "the document holds no solved plan", t0)
     if not _replays(doc["plan"], task):  # not a plan of this task: nothing to improve safely
         return _unchanged(doc, stats, "the plan does not reach the goal in the symbolic replay", t0)
     steps = copy.deepcopy(doc["plan"])
     steps, removed, merged = _reduce(steps, task)
     originals = [s["motion"]["path"] if s["motion"] else None for s in steps]
-    steps, smoothed = _smooth(steps, task, scene)
+    if roadmaps is None:
+        roadmaps = RoadmapSet(scene, task.vocabulary, doc["inputs"]["seed"], None)  # footprints only: no OMPL
+    steps, smoothed = _smooth(steps, task, scene, roadmaps)
     new = copy.deepcopy({k: v for k, v in doc.items() if k != "plan"})
     new["plan"] = steps
     reverted = 0
@@ -198,20 +207,43 @@ def advance(step: dict, eff, config: dict, site: dict, task: SymbolicTask) -> No
         site[eff.obj] = task.vocabulary.positions[eff.obj_pos].site
 
 
-def _smooth(steps: list[dict], task: SymbolicTask, scene: Scene) -> tuple[list[dict], int]:
+def _smooth(steps: list[dict], task: SymbolicTask, scene: Scene, roadmaps: RoadmapSet) -> tuple[list[dict], int]:
     """Shorten each motion in its context (the world replayed up to it)."""
-    smoothed = 0
-    for _, step, eff, config, site in world_replay(steps, task, scene):
+    replay = list(world_replay(steps, task, scene))
+    smoothed, statics = 0, {}  # one StaticChecker per roadmap (its clearance grid takes a while)
+    for i, step, eff, config, site in replay:
         if isinstance(eff, Motion):
-            path = _shorten(step["motion"]["path"], eff, config, site, task, scene)
+            before = replay[i - 1][2] if i > 0 else None
+            after = replay[i + 1][2] if i + 1 < len(replay) else None
+            key = roadmaps.key_of(eff.entity)
+            if key not in statics:
+                statics[key] = StaticChecker(scene.workspace, scene.obstacles, roadmaps.checked[key])
+            valid = context_validity(eff, config, site, _held_over(eff, before, after, task), task, scene,
+                                     roadmaps, statics[key])
+            path = _shorten(step["motion"]["path"], eff, valid, task, scene, roadmaps)
             if path is not None:
                 step["motion"] = dict(step["motion"], path=path)  # same ends: the replay goes on
                 smoothed += 1
     return steps, smoothed
 
 
+def _held_over(m: Motion, before, after, task: SymbolicTask) -> list[str]:
+    """The sites whose lower objects the carried object is held above during motion m (the
+    collision rule): the one it was just taken from, the one it is put on next."""
+    if m.roadmap != "ta":
+        return []
+    pos = task.vocabulary.positions
+    out = []
+    if isinstance(before, Compose) and pos[before.obj_pos].site == pos[m.start].site:
+        out.append(pos[m.start].site)
+    if isinstance(after, Decompose) and pos[after.obj_pos].site == pos[m.goal].site:
+        out.append(pos[m.goal].site)
+    return out
+
+
 def footprint_of(entity: str, task: SymbolicTask, scene: Scene) -> tuple[Robot, Footprint]:
-    """(scene robot, footprint) of a robot or a composed robot (as roadmap_set builds them)."""
+    """(scene robot, footprint) of a robot or a composed robot, as it is (not grown by the
+    planner's margin): what the pictures draw."""
     vocab = task.vocabulary
     if entity in vocab.composed:
         rp, op = vocab.composed[entity]
@@ -222,20 +254,23 @@ def footprint_of(entity: str, task: SymbolicTask, scene: Scene) -> tuple[Robot, 
     return robot, Footprint({"body": robot.footprint})
 
 
-def context_validity(m: Motion, config: dict, site: dict, task: SymbolicTask, scene: Scene):
-    """`valid(x, y, yaw)` of the mover of motion m in the world (config, site) of its step."""
+def context_validity(m: Motion, config: dict, site: dict, held_over: list[str], task: SymbolicTask,
+                     scene: Scene, roadmaps: RoadmapSet, static: StaticChecker):
+    """`valid(x, y, yaw)` of the mover of motion m in the world (config, site) of its step, as the
+    planner checks it: the roadmap's footprint, `static` (for that footprint) and the roadmap's
+    context checker, the carried object exempt from the objects below the sites in `held_over`."""
     vocab = task.vocabulary
-    _, fp = footprint_of(m.entity, task, scene)
+    key = roadmaps.key_of(m.entity)
+    fp = roadmaps.checked[key]  # the footprint as the planner checks it (grown by its margin)
     others = [(o, scene.object(vocab.entity_of[o]).shapes, scene.placement(s).pose) for o, s in site.items()]
-    others += [(e, tuple(sh for _, sh in footprint_of(e, task, scene)[1].shapes()), Pose(*q))
-               for e, q in config.items() if e != m.entity]
+    others += [(e, roadmaps.footprint_shapes(roadmaps.key_of(e)), Pose(*q)) for e, q in config.items()
+               if e != m.entity]
     exempt = set()
-    if m.roadmap == "ta":  # the carried object is held above the objects below its two sites
-        for p in (vocab.positions[m.start], vocab.positions[m.goal]):
-            ref = scene.placement(p.site)
-            exempt |= {o for o, s in site.items()
-                       if scene.placement(s).column == ref.column and scene.placement(s).level < ref.level}
-    static, context = StaticChecker(scene.workspace, scene.obstacles, fp), ContextChecker(fp)
+    for name in held_over:
+        ref = scene.placement(name)
+        exempt |= {o for o, s in site.items()
+                   if scene.placement(s).column == ref.column and scene.placement(s).level < ref.level}
+    context = roadmaps.context_checker(key)
     parts = [(sh.at.x, sh.at.y, shape_radius(sh)) for _, sh in fp.shapes()]
     discs = [(*compose(pose.xyyaw(), sh.at.xyyaw())[:2], shape_radius(sh)) for _, shapes, pose in others
              for sh in shapes]
@@ -254,17 +289,17 @@ def context_validity(m: Motion, config: dict, site: dict, task: SymbolicTask, sc
     return valid
 
 
-def _shorten(path, m: Motion, config, site, task, scene) -> list | None:
+def _shorten(path, m: Motion, valid, task, scene, roadmaps) -> list | None:
     """The motion's path shortened in its context, or None when no shorter valid path was found.
 
     PathSimplifier's rope shortcutting and vertex collapsing draw no random numbers, so the result
     does not depend on what else used OMPL's RNG in the process (roadmaps built or loaded from the
     cache); they are repeated while they gain (its randomised simplify() gave longer paths)."""
     robot, _ = footprint_of(m.entity, task, scene)
-    resolution = (scene.transfer if m.roadmap == "ta" else scene.transit).resolution
+    resolution = roadmaps.settings[roadmaps.key_of(m.entity)].resolution  # the roadmap's check step (path length)
     space = make_space(robot, scene.workspace)
     si = ob.SpaceInformation(space.space)
-    si.setStateValidityChecker(space.state_checker(context_validity(m, config, site, task, scene)))
+    si.setStateValidityChecker(space.state_checker(valid))
     si.setStateValidityCheckingResolution(min(1.0, resolution / space.space.getMaximumExtent()))
     si.setup()
     geometric = og.PathGeometric(si)

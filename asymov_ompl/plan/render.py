@@ -15,6 +15,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Polygon, Rectangle
 from PIL import Image
 
@@ -81,6 +82,7 @@ class _World:
     def __init__(self, doc: dict, scene: Scene, task: SymbolicTask):
         self.scene, self.task, self.vocab = scene, task, task.vocabulary
         self.steps = list(world_replay(doc["plan"], task, scene))
+        self.rejected = (doc.get("rejected") or {}).get("index")  # the action the validator rejected
         self.colour = {o.pddl_name.lower(): OBJECT_COLOURS[i % len(OBJECT_COLOURS)]
                        for i, o in enumerate(scene.objects)}
         radius = max((o.radius() for o in scene.objects), default=0.0)
@@ -118,14 +120,14 @@ class _World:
             ax.plot([x], [y], marker="+", color="#999999", markersize=5, zorder=1)
             ax.text(x, y - self.label_gap, name, ha="center", va="top", fontsize=6.5, color="#555555", zorder=1)
 
-    def objects(self, ax, site: dict, alpha: float = 1.0):
+    def objects(self, ax, site: dict):
         """The placed objects, lower levels first so that a smaller disk on top stays visible."""
         placed = sorted(site.items(), key=lambda kv: self.scene.placement(kv[1]).level)
         for o, s in placed:
             obj = self.scene.object(self.vocab.entity_of[o])
             for sh in obj.shapes:
                 ax.add_patch(self.shape_patch(sh, self.scene.placement(s).pose.xyyaw(), facecolor=self.colour[o],
-                                              edgecolor="black", linewidth=0.5, alpha=alpha, zorder=2))
+                                              edgecolor="black", linewidth=0.5, zorder=2))
 
     def body(self, ax, entity: str, q, alpha: float = 1.0, zorder: int = 4, solid: bool = True):
         """A robot's footprint (outline, heading tick, light fill when solid) and the object it
@@ -224,7 +226,9 @@ class _World:
             self.trajectory(ax, path, colour)
             for j, q in enumerate(_along(path, POSES)):
                 self.body(ax, eff.entity, q, alpha=0.3 + 0.7 * j / (POSES - 1), solid=j == POSES - 1)
-            ax.set_title(self.title(i, step, eff), fontsize=7.5, loc="left")
+            bad = i == self.rejected
+            ax.set_title(self.title(i, step, eff) + (" (rejected)" if bad else ""), fontsize=7.5, loc="left",
+                         color="#c00000" if bad else "black")
             ax.text(0.975, 0.035, f"{path_length(path):.1f} m", transform=ax.transAxes, ha="right", va="bottom",
                     fontsize=6.5, color="#444444", zorder=8)
         ax = axes[-1]
@@ -236,8 +240,6 @@ class _World:
         handles = [Circle((0, 0), 1, facecolor=self.colour[o.pddl_name.lower()], edgecolor="black", linewidth=0.5)
                    for o in self.scene.objects]
         labels = [f"object {o.name}" for o in self.scene.objects]
-        from matplotlib.lines import Line2D
-
         handles += [Line2D([], [], color=ROBOT, linewidth=1.3), Line2D([], [], color=ROBOT, linewidth=1.3,
                                                                       linestyle=(0, (2.5, 1.5)))]
         labels += ["path (transit; a transfer in its object's colour)", "reversing"]
@@ -348,9 +350,12 @@ def _write_video(frames, out: Path, ext: str) -> int:
             h, w = f.shape[:2]
             proc = subprocess.Popen(["ffmpeg", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24",
                                      "-s", f"{w}x{h}", "-r", str(FPS), "-i", "-", "-vf",
-                                     "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p", str(out)],
+                                     "pad=ceil(iw/2)*2:ceil(ih/2)*2:color=white", "-pix_fmt", "yuv420p", str(out)],
                                     stdin=subprocess.PIPE, stderr=subprocess.PIPE)
-        proc.stdin.write(f.tobytes())
+        try:
+            proc.stdin.write(f.tobytes())
+        except BrokenPipeError:  # ffmpeg stopped: its message follows
+            break
         count += 1
     _, err = proc.communicate()
     if proc.returncode != 0:

@@ -195,6 +195,10 @@ class _Replay:
             self.site[o.pddl_name.lower()] = scene.placement(o.initial)
         self.checked = 0
         self.i, self.action = -1, None  # where we are, for the messages
+        # the collision rule's history: a carried object is held above the stack it was just
+        # taken from, and raised above a stack only when it is put there by the next action
+        self.picked: str | None = None  # site the carried object was taken from by the last action
+        self.next_step = None
 
     # violations
     def fail(self, kind: str, message: str, time: float | None = None, **details):
@@ -206,8 +210,10 @@ class _Replay:
             self.fail("format", "the plan document must be a mapping with a 'plan' list")
         if plan.get("solved") is False:
             self.fail("format", "the plan document says solved: false; there is no plan to check")
-        for i, step in enumerate(plan["plan"]):
+        steps = plan["plan"]
+        for i, step in enumerate(steps):
             self.i, self.action = i, ""
+            self.next_step = steps[i + 1] if i + 1 < len(steps) else None
             self.step(step)
         self.i, self.action = len(plan["plan"]), None
         for lit in self.lifted.goal:
@@ -253,10 +259,12 @@ class _Replay:
             self.fail("format", "the action moves no robot along a roadmap, so it must have no motion")
         if kind == "motion":
             self.motion(*what, motion)
+            self.picked = None
         elif kind == "take":
             self.take(*what)
         elif kind == "put":
             self.put(*what)
+            self.picked = None
         self.state = (self.state - delete) | add
 
     def change(self, delete: set[Atom], add: set[Atom]):
@@ -392,13 +400,33 @@ class _Replay:
         ts.append(np.array([last / n]))
         return np.concatenate(qs), np.concatenate(ts)
 
+    def put_site(self, step, entity: str) -> str | None:
+        """The site where `step` puts down what `entity` carries, if it is that put."""
+        try:
+            schema = self.schemas[step["action"].lower()]
+            binding = {v: a.lower() for (v, _), a in zip(schema.params, step["args"])}
+            gone = {binding.get(l.args[0], l.args[0]) for l in schema.delete if l.pred == "on"}
+            came = {binding.get(l.args[0], l.args[0]): binding.get(l.args[1], l.args[1])
+                    for l in schema.add if l.pred == "on"}
+        except (KeyError, TypeError, AttributeError, IndexError):
+            return None
+        if gone != {entity} or entity not in self.vocab.composed:
+            return None
+        o = self.vocab.composed[entity][1]
+        p = self.vocab.positions.get(came.get(o, ""))
+        return p.site if p is not None and p.kind == "placement" else None
+
     def others(self, x: str, p1: Position, p2: Position) -> list[tuple[str, str | None, _Part, np.ndarray]]:
         """What the mover can hit: (label, exempt object or None, part, world pose (1, 3))."""
         below = set()
-        for p in (p1, p2):
-            if p.site:
-                s = self.scene.placement(p.site)
-                below |= {o for o, at in self.site.items() if at.column == s.column and at.level < s.level}
+        sites = []
+        if p1.site and self.picked == p1.site:
+            sites.append(p1.site)  # just taken from there
+        if p2.site and self.next_step is not None and self.put_site(self.next_step, x) == p2.site:
+            sites.append(p2.site)  # put there next
+        for site in sites:
+            s = self.scene.placement(site)
+            below |= {o for o, at in self.site.items() if at.column == s.column and at.level < s.level}
         out = []
         for ob in self.scene.obstacles:
             out += [(f"obstacle {ob.name}", None, p, _compose(_xyyaw(ob.pose)[None], p.at))
@@ -463,6 +491,7 @@ class _Replay:
                                   f"{self.name(o)} at site {site.name}: the grasp point is {gap:.4f} m "
                                   f"away", gap=gap)
         self.config[rc] = self.config.pop(r)
+        self.picked = site.name
         del self.site[o]
 
     def put(self, rc: str, p2: Position | None) -> None:

@@ -46,7 +46,7 @@ class ContextConnectivity:
         obj = self._object(entity)
         pose = self._sites[site].pose
         others = [(entity, obj.shapes, pose)]
-        reach = self.rset.footprints[key].bounding_radius() + obj.radius()
+        reach = self.rset.checked[key].bounding_radius() + obj.radius()
         checker = self.rset.context_checker(key)
         seen_e, seen_n = self._checked.setdefault(ck, (set(), set()))
         # nodes: only those near the object can touch it

@@ -8,6 +8,7 @@ and of the composition's TA roadmap, which is the connection of paper Fig. 3.
 """
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -31,7 +32,8 @@ class RoadmapSet:
     def __init__(self, scene: Scene, vocab: Vocabulary, seed: int, cache_dir: Path | None):
         self.scene, self.vocab, self.seed, self.cache_dir = scene, vocab, seed, cache_dir
         self.roadmaps: dict[str, Roadmap] = {}
-        self.footprints: dict[str, Footprint] = {}
+        self.footprints: dict[str, Footprint] = {}  # as others see the robot
+        self.checked: dict[str, Footprint] = {}  # as it is checked: grown by half the resolution
         self.settings: dict[str, RoadmapSettings] = {}
         self._checkers: dict[str, ContextChecker] = {}
         self._static: dict[str, StaticChecker] = {}
@@ -66,10 +68,22 @@ class RoadmapSet:
                     for a in angles]
 
     def _define(self, key: str, robot_name: str, fp: Footprint, settings: RoadmapSettings) -> None:
+        """A roadmap's footprint and check step. `settings.resolution` is the largest distance any
+        point of the footprint moves between two checks; checking the footprint grown by half of
+        it then covers the motion in between (every point between two checks is within half a
+        step of one of them), so no collision hides between the samples."""
+        robot = self.scene.robot(robot_name)
         self.footprints[key] = fp
-        self.settings[key] = settings
+        margin = 0.5 * settings.resolution
+        self.checked[key] = checked = fp.inflated(margin)
+        reach = checked.bounding_radius()
+        if robot.space in ("reeds-shepp", "dubins"):
+            per_metre = 1.0 + reach / robot.turning_radius  # a point at distance d moves ds (1 + d / r)
+        else:
+            per_metre = max(1.0, reach)  # SE(2) distance: |dxy| + |dyaw|
+        self.settings[key] = dataclasses.replace(settings, resolution=settings.resolution / per_metre)
         self._robot_of[key] = robot_name
-        self._static[key] = StaticChecker(self.scene.workspace, self.scene.obstacles, fp)
+        self._static[key] = StaticChecker(self.scene.workspace, self.scene.obstacles, checked)
 
     # --- building ---------------------------------------------------------------------------
     def build(self, precompute: bool) -> None:
@@ -82,7 +96,7 @@ class RoadmapSet:
             space = make_space(robot, self.scene.workspace)
             valid = self._static[key].is_valid
             configs = self._configs_of(key)
-            digest = cache.digest(space.signature(), _footprint_sig(self.footprints[key]), _world_sig(self.scene),
+            digest = cache.digest(space.signature(), _footprint_sig(self.checked[key]), _world_sig(self.scene),
                                   _settings_sig(self.settings[key]), configs, {"seed": self.seed, "precompute": precompute})
             rm = None
             if self.cache_dir is not None:
@@ -168,12 +182,18 @@ class RoadmapSet:
         """A start configuration in collision makes every plan impossible: say so up front."""
         for r in self.scene.robots:
             key = self._key[r.pddl_name.lower()]
-            if not self._static[key].is_valid(*r.start.xyyaw()):
+            where = dict(file=self.scene.path, key=f"robots.{r.name}.start", line=self.scene.lines.get(f"robots.{r.name}"))
+            exact = StaticChecker(self.scene.workspace, self.scene.obstacles, self.footprints[key])
+            if not exact.is_valid(*r.start.xyyaw()):
                 raise InputError(f"the start configuration of robot {r.name} ({r.start.x:g}, {r.start.y:g}, "
                                  f"{r.start.yaw:g}) is in collision with a static obstacle or outside the workspace",
-                                 file=self.scene.path, key=f"robots.{r.name}.start",
-                                 line=self.scene.lines.get(f"robots.{r.name}"))
-            checker = ContextChecker(self.footprints[key])
+                                 **where)
+            if not self._static[key].is_valid(*r.start.xyyaw()):
+                margin = 0.5 * self.scene.transit.resolution
+                raise InputError(f"the start configuration of robot {r.name} is closer than {margin:g} m (half "
+                                 f"the roadmap resolution, the planner's safety margin) to a static obstacle or "
+                                 f"the workspace border", **where)
+            checker = ContextChecker(self.footprints[key])  # the start itself: exact footprint
             others = [(o.name, o.shapes, self.scene.placement(o.initial).pose) for o in self.scene.objects]
             hits = checker.part_hits(np.array([r.start.xyyaw()]), others)["body"]
             if hits:
@@ -193,7 +213,7 @@ class RoadmapSet:
 
     def context_checker(self, key: str) -> ContextChecker:
         if key not in self._checkers:
-            self._checkers[key] = ContextChecker(self.footprints[key])
+            self._checkers[key] = ContextChecker(self.checked[key])
         return self._checkers[key]
 
     def footprint_shapes(self, key: str):

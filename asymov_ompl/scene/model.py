@@ -80,7 +80,7 @@ class RoadmapSettings:
     milestones: int = 600  # target milestone count for a precomputed roadmap
     expand_milestones: int = 100  # milestones added by one roadmap-expansion action
     max_neighbors: int = 10  # PRM's k nearest neighbours
-    resolution: float = 0.05  # collision-check step along edges (metres of arc)
+    resolution: float = 0.1  # largest motion of any footprint point between two collision checks (m)
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,9 @@ from ..symbolic.task import SymbolicTask
 from .stats import SearchStats
 
 Geo = tuple  # sorted ((entity, value), ...); value = ("node", roadmap key, id) | ("site", site name)
+# Two marks of the collision rule's history live in the instantiation too:
+PICKED = "~picked"  # ("picked", site): the carried object was just taken there (held above that stack)
+RAISED = "~raised"  # ("raised", site): it was raised above that stack to be put there: the put must follow
 
 
 @dataclass(frozen=True)
@@ -69,6 +72,11 @@ class GeometricLayer:
 
     def apply(self, geo: Geo, sym: frozenset, action: GroundAction, effect: GeometricEffect) -> Outcome:
         g = dict(geo)
+        raised = g.get(RAISED)
+        if raised is not None and not (isinstance(effect, Decompose)
+                                       and self.vocab.positions[effect.obj_pos].site == raised[1]):
+            return Outcome(False, reason=f"the carried object is held raised above {raised[1]} (over the objects "
+                                         f"stacked there): only putting it there can follow")
         if effect is None:
             return Outcome(True, geo)
         if isinstance(effect, Motion):
@@ -84,7 +92,7 @@ class GeometricLayer:
         """(name, shapes, pose) of every placed object and every other active robot, plus a cache key."""
         out = []
         for ent, val in sorted(g.items()):
-            if ent == mover:
+            if ent == mover or ent.startswith("~"):
                 continue
             if val[0] == "site":
                 obj = self.scene.object(self.vocab.entity_of[ent])
@@ -138,7 +146,16 @@ class GeometricLayer:
         others = self._others(g, m.entity)
         obj_sites = {e: v[1] for e, v in g.items() if v[0] == "site"}
         p1, p2 = self.vocab.positions[m.start], self.vocab.positions[m.goal]
-        exempt = self._exempt(obj_sites, p1.site, p2.site) if m.roadmap == "ta" else set()
+        exempt_goal: set[str] = set()
+        exempt: set[str] = set()
+        if m.roadmap == "ta":
+            # the collision rule: held above the stack it was just taken from, and raised above the
+            # stack it is brought to only to be put there (then the put must follow)
+            picked = g.get(PICKED)
+            if picked is not None and picked[1] == p1.site:
+                exempt = self._exempt(obj_sites, p1.site)
+            exempt_goal = self._exempt(obj_sites, p2.site) - exempt
+            exempt = exempt | exempt_goal
         ctx = tuple(o[3] for o in others)
         self._questions.add((key, start, m.goal, ctx, tuple(sorted(exempt))))
         self.stats.connectivities_explored = len(self._questions)
@@ -173,6 +190,11 @@ class GeometricLayer:
             return Outcome(False, reason=why, blocking=tuple(sorted(blocked_edges)))
         path = roadmap.path_states(nodes)
         g[m.entity] = ("node", key, nodes[-1])
+        g.pop(PICKED, None)
+        if exempt_goal:
+            over = [o for o in others if o[0] in exempt_goal]
+            if self.rm.context_checker(key).part_hits(path, [o[:3] for o in over]).get("held"):
+                g[RAISED] = ("raised", p2.site)
         return Outcome(True, tuple(sorted(g.items())), motion=MotionRecord(m.entity, m.roadmap, key, tuple(nodes), path))
 
     def _compose(self, g: dict, c: Compose) -> Outcome:
@@ -189,6 +211,7 @@ class GeometricLayer:
             return Outcome(False, reason=f"the grasp is not a node of {c.composite_pos.upper()}")
         g.pop(c.robot)
         g.pop(c.obj)
+        g[PICKED] = ("picked", osite[1])
         others = self._others(g, c.composite)
         obj_sites = {e: v[1] for e, v in g.items() if v[0] == "site"}
         exempt = self._exempt(obj_sites, osite[1])
@@ -213,6 +236,8 @@ class GeometricLayer:
         if node is None or node not in self.rm.position_nodes(d.robot_pos):
             return Outcome(False, reason=f"the release configuration is not a node of {d.robot_pos.upper()}")
         g.pop(d.composite)
+        g.pop(RAISED, None)
+        g.pop(PICKED, None)
         g[d.robot] = ("node", key, node)
         g[d.obj] = ("site", site)
         return Outcome(True, tuple(sorted(g.items())))

@@ -29,11 +29,18 @@
                        (not (= ?p1 ?p2)))
     :effect (and (not (on ?r ?p1)) (on ?r ?p2)))
 
-  ;; a robot carrying an object moves on the transfer roadmap of the composition
+  ;; a robot carrying a disk moves on the transfer roadmap of the composition, to a place where
+  ;; it can put the disk: above the top of a stack whose top disk is bigger
   (:action TRANSFER
-    :parameters (?rd - robot ?p1 ?p2 - position)
-    :precondition (and (on ?rd ?p1) (belongs-to ?p1 ?rd TA) (belongs-to ?p2 ?rd TA)
-                       (not (= ?p1 ?p2)))
+    :parameters (?rd - robot ?p1 ?p2 - position ?r - robot ?d1 - obj ?place - position
+                 ?stack - position_type ?d2 - support ?h ?h_plus - position_type)
+    :precondition (and (composed ?rd ?r ?d1)
+                       (on ?rd ?p1) (belongs-to ?p1 ?rd TA) (belongs-to ?p2 ?rd TA)
+                       (not (= ?p1 ?p2))
+                       (connection ?p2 ?place) (belongs-to ?place ?d1 PL)
+                       (has-purpose ?place ?stack) (has-purpose ?place ?h_plus)
+                       (on_top ?stack ?d2) (bigger_than ?d2 ?d1)
+                       (height ?stack ?h) (minus_height ?h_plus ?h))
     :effect (and (not (on ?rd ?p1)) (on ?rd ?p2)))
 
   ;; take the top disk of a stack: the robot and the disk compose
