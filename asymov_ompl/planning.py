@@ -40,12 +40,15 @@ class PlanOptions:
     expansion: bool | None = None  # None: the scene's planner.expansion
     verbose: bool = False
     validate: bool = True
+    postprocess: bool = True
 
 
 @dataclass
 class PlanRun:
     solved: bool
     document: dict  # the JSON plan document
+    scene: object = None
+    task: object = None
     reason: str = ""
     failures: list = field(default_factory=list)
     validation: object | None = None  # ValidationReport of the found plan
@@ -98,8 +101,14 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
     extra = {}
     if not result.solved:
         extra = {"reason": result.reason, "failures": result.failures}
+    inputs["postprocess"] = opt.postprocess
     doc = plan_document(result.solved, steps, st, inputs, extra)
-    run = PlanRun(result.solved, doc, result.reason, result.failures)
+    if result.solved and opt.postprocess:
+        from .plan.postprocess import postprocess
+
+        doc, _ = postprocess(doc, task, scene, roadmaps)
+        doc["stats"]["total_time_s"] = time.perf_counter() - t_start
+    run = PlanRun(result.solved, doc, scene, task, result.reason, result.failures)
     if result.solved and opt.validate:
         from .plan.validate import validate_plan
 

@@ -121,7 +121,7 @@ def test_unknown_purpose_names_the_scene_key(tmp_path):
 def test_missing_basic_predicate(tmp_path):
     text = DOMAIN.read_text().replace("(connection ?p1 ?p2 - position)", "")
     text = text.replace("(connection ?p1 ?p3) (connection ?p3 ?p2)", "").replace(
-        "(connection ?p3 ?p1) (connection ?p3 ?p2)", "")
+        "(connection ?p3 ?p1) (connection ?p3 ?p2)", "").replace("(connection ?p2 ?place)", "")
     d = _write(tmp_path, "d.pddl", text)
     with pytest.raises(InputError, match="basic predicate \\(connection"):
         load_task(d, PROBLEM, load_scene(SCENE))

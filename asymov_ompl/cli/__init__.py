@@ -11,6 +11,7 @@ import click
 from .. import __version__
 from .bench import bench
 from .commands import check, plan, validate
+from .render import render
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -19,5 +20,5 @@ def main():
     """Hybrid task-and-motion planning (aSyMov on OMPL and coal)."""
 
 
-for command in (plan, check, validate, bench):
+for command in (plan, check, validate, render, bench):
     main.add_command(command)

@@ -27,18 +27,30 @@ from .common import EXIT_REJECTED, fail as _fail
               help="Grow every roadmap before the search [default: the scene's planner.precompute].")
 @click.option("--expansion/--no-expansion", default=None,
               help="Roadmap-expansion actions [default: the scene's planner.expansion].")
+@click.option("--no-postprocess", is_flag=True, help="Keep the plan as the search found it (no removal of "
+              "redundant actions, no smoothing).")
+@click.option("--plan-file", type=click.Path(dir_okay=False), help="Write the IPC text plan.")
+@click.option("--trajectories-csv", type=click.Path(dir_okay=False), help="Write time-stamped trajectories.")
+@click.option("--render", "render_path", type=click.Path(dir_okay=False),
+              help="Draw the plan: .png (one panel per motion), .gif or .mp4 (animation).")
 @click.option("--quiet", is_flag=True, help="Print only the plan.")
 @click.option("--verbose", is_flag=True, help="Show search progress on stderr.")
 def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json_path, roadmap_cache,
-         precompute, expansion, quiet, verbose):
+         precompute, expansion, no_postprocess, plan_file, trajectories_csv, render_path, quiet, verbose):
     """Plan: print the plan (one action a line) and a summary; exit 0 if found, 1 if not."""
     from ..planning import PlanOptions, run_plan
     from ..plan.plan_io import plan_text, write_json
 
+    from ..plan.formats import write_plan_file, write_trajectories_csv
+    from ..plan.render import output_kind, render_plan
+
     opt = PlanOptions(seed=seed, time_limit_s=time_limit, max_steps=max_steps, task_planner=task_planner,
                       roadmap_cache=None if roadmap_cache == "off" else roadmap_cache,
-                      precompute=precompute, expansion=expansion, verbose=verbose)
+                      precompute=precompute, expansion=expansion, verbose=verbose,
+                      postprocess=not no_postprocess)
     try:
+        if render_path:
+            output_kind(Path(render_path))  # a wrong extension fails before planning
         run = run_plan(domain, problem, scene, opt)
     except AsymovError as exc:
         _fail(exc)
@@ -56,6 +68,15 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json
     if json_path:
         write_json(doc, json_path)
     if run.solved:
+        try:
+            if plan_file:
+                write_plan_file(doc, plan_file)
+            if trajectories_csv:
+                write_trajectories_csv(doc, trajectories_csv)
+            if render_path:
+                render_plan(doc, run.scene, run.task, Path(render_path))
+        except AsymovError as exc:
+            _fail(exc)
         click.echo(plan_text(doc["plan"]), nl=False)
         if not quiet:
             click.echo(f"; plan length {st['plan_length']}, {st['steps']} steps, "

@@ -241,8 +241,8 @@ class Roadmap:
                       edge_ok: Callable[[int, int], bool] | None = None) -> list[int] | None:
         """Shortest node path from start to any goal whose edges pass `edge_ok(i, j)`.
 
-        Lazy: edges are checked only on a found candidate path, a failing edge is dropped for
-        this query and the search runs again. Returns None when no goal is reachable.
+        Lazy: edges are checked only on a found candidate path (all of its edges), the failing
+        ones are dropped for this query and the search runs again. Returns None when no goal is reachable.
         """
         comp = self.components
         goals = {g for g in goals if comp[g] == comp[start]}
@@ -258,7 +258,8 @@ class Roadmap:
             path = self._astar(start, goals, h, blocked)
             if path is None:
                 return None
-            for a, b in zip(path, path[1:]):
+            ok = True
+            for a, b in zip(path, path[1:]):  # check the whole candidate: fewer searches
                 key = (a, b) if (a < b or not sym) else (b, a)
                 if key in passed:
                     continue
@@ -266,8 +267,8 @@ class Roadmap:
                     passed.add(key)
                 else:
                     blocked.add(key)
-                    break
-            else:
+                    ok = False
+            if ok:
                 return path
 
     def _statically_ok(self, a: int, b: int) -> bool:

@@ -86,22 +86,15 @@ def _bindings(schema: ActionSchema, task: LiftedTask, index: _Index, static: set
                 return False  # a static negative precondition that holds
         return True
 
-    def rec(todo: list[Literal], binding: dict[str, str]):
-        if not todo:
+    order = _join_order(positives, index)
+
+    def rec(k: int, binding: dict[str, str]):
+        if k == len(order):
             free = [v for v, _ in schema.params if v not in binding]
             yield from enumerate_free(free, binding)
             return
-        # join the literal with the fewest candidates first
-        best = None
-        for l in todo:
-            c = index.candidates(l, binding)
-            if best is None or len(c) < len(best[1]):
-                best = (l, c)
-                if not c:
-                    return
-        lit, cands = best
-        rest = [l for l in todo if l is not lit]
-        for atom in list(cands):
+        lit = order[k]
+        for atom in list(index.candidates(lit, binding)):
             new = dict(binding)
             ok = True
             for a, v in zip(lit.args, atom[1:]):
@@ -113,7 +106,7 @@ def _bindings(schema: ActionSchema, task: LiftedTask, index: _Index, static: set
                     ok = False
                     break
             if ok and check_others(new):
-                yield from rec(rest, new)
+                yield from rec(k + 1, new)
 
     def enumerate_free(free: list[str], binding):
         if not free:
@@ -125,7 +118,21 @@ def _bindings(schema: ActionSchema, task: LiftedTask, index: _Index, static: set
             yield from enumerate_free(free[1:], {**binding, v: o})
 
     del types
-    yield from rec(positives, {})
+    yield from rec(0, {})
+
+
+def _join_order(lits: list[Literal], index: _Index) -> list[Literal]:
+    """Smallest table first, then always the literal with the most variables already bound."""
+    left, bound, order = list(lits), set(), []
+    while left:
+        def key(l):
+            unbound = sum(1 for a in l.args if a.startswith("?") and a not in bound)
+            return (unbound if order else 0, len(index.by_pred.get(l.pred, ())))
+        lit = min(left, key=key)
+        left.remove(lit)
+        order.append(lit)
+        bound |= {a for a in lit.args if a.startswith("?")}
+    return order
 
 
 def ground(task: LiftedTask, init: set[Atom]) -> tuple[list[GroundAction], set[Atom]]:

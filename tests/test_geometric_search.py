@@ -1,0 +1,90 @@
+"""The search where geometry changes the plan: GHTP-3 instances (2) and (3), and a problem with no
+plan (issue 3). Each run is a fresh process (OMPL's seed only takes effect before its first sampler).
+"""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from asymov_ompl.scene.loader import load_scene
+from asymov_ompl.symbolic.task import load_task
+
+ROOT = Path(__file__).resolve().parent.parent
+GHTP = ROOT / "domains" / "ghtp3"
+DOMAIN, PROBLEM = GHTP / "domain.pddl", GHTP / "problem.pddl"
+
+
+def plan(scene, seed, out, *extra):
+    cmd = [sys.executable, "-m", "asymov_ompl.cli", "plan", str(DOMAIN), str(PROBLEM), str(scene),
+           "--seed", str(seed), "--json", str(out), "--roadmap-cache", "off", "--quiet", *map(str, extra)]
+    return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=900)
+
+
+def carries_of_b_past_occupied_stack2(doc, scene_path):
+    """(index, action) of every transfer of the big disk between a stack-1 and a stack-3 position
+    made while stack-2 holds a disk, found by replaying the plan symbolically."""
+    scene = load_scene(scene_path)
+    task = load_task(DOMAIN, PROBLEM, scene)
+    state = task.init
+    bad = []
+    for i, step in enumerate(doc["plan"]):
+        a = task.action(step["action"], tuple(step["args"]))
+        assert a is not None and a.applicable(state), step
+        if a.name == "transfer" and a.args[0] == "r-b":
+            ends = {task.vocabulary.positions[p].site.rsplit("-", 1)[0] for p in a.args[1:3]}
+            occupied = any(atom[0] == "on" and atom[2].startswith("p-") and "-pl-stack-2-" in atom[2]
+                           for atom in state)
+            if ends == {"stack-1", "stack-3"} and occupied:
+                bad.append((i, step["args"][:3]))
+        state = a.apply(state)
+    assert task.is_goal(state)
+    return bad
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_instance3_plans_around_the_obstacle(seed, tmp_path):
+    scene = GHTP / "scene-3.yaml"
+    out = tmp_path / "out.json"
+    r = plan(scene, seed, out)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(out.read_text())
+    assert doc["solved"] and len(doc["plan"]) == 44, [s["action"] for s in doc["plan"]]
+    assert carries_of_b_past_occupied_stack2(doc, scene) == []
+    st = doc["stats"]
+    assert st["expansions"] >= 1 and st["validations_failed"] >= 1  # geometry did change the plan
+    v = subprocess.run([sys.executable, "-m", "asymov_ompl.cli", "validate", str(DOMAIN), str(PROBLEM), str(scene),
+                        str(out)], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert v.returncode == 0, v.stdout
+
+
+def test_instance2_empty_roadmaps_give_the_28_action_plan(tmp_path):
+    out = tmp_path / "out.json"
+    r = plan(GHTP / "scene-2.yaml", 2, out)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(out.read_text())
+    assert len(doc["plan"]) == 28
+    assert doc["stats"]["expansions"] >= 1 and doc["inputs"]["precompute"] is False
+
+
+def test_no_plan_ends_with_exit_1_and_an_explanation(tmp_path):
+    # close the corridor of instance (3): no disk can reach stack-3 any more
+    s = (GHTP / "scene-3.yaml").read_text()
+    s = s.replace("pose: {x: 6.0, y: 1.05}\n    shape: {box: {size: [0.8, 2.1, 1.0]}}",
+                  "pose: {x: 6.0, y: 2.0}\n    shape: {box: {size: [0.8, 4.0, 1.0]}}")
+    s = s.replace("pose: {x: 6.0, y: 6.95}\n    shape: {box: {size: [0.8, 2.1, 1.0]}}",
+                  "pose: {x: 6.0, y: 6.0}\n    shape: {box: {size: [0.8, 4.0, 1.0]}}")
+    scene = tmp_path / "closed.yaml"
+    scene.write_text(s)
+    out = tmp_path / "out.json"
+    r = plan(scene, 0, out, "--max-steps", 120)
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "no plan: step limit reached (120 steps)" in r.stderr
+    doc = json.loads(out.read_text())
+    assert doc["solved"] is False and doc["plan"] == []
+    assert doc["failures"], doc
+    top = doc["failures"][0]
+    assert top["count"] >= 1 and "stack-3" in top["action"].lower()
+    assert "not in the component" in top["reason"] or "blocked" in top["reason"]
+    assert top["action"] in r.stderr
