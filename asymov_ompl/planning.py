@@ -78,8 +78,9 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
         roadmaps = RoadmapSet(scene, task.vocabulary, opt.seed, cache_dir_for(scene_path, opt.roadmap_cache))
         roadmaps.build(precompute)
         stats.roadmap_time_s = roadmaps.build_time_s
-        geometry = GeometricLayer(scene, task, roadmaps, stats)
-        knowledge = GeometricKnowledge(task, roadmaps, ContextConnectivity(roadmaps, scene)) if expansion else None
+        ctx = ContextConnectivity(roadmaps, scene)
+        geometry = GeometricLayer(scene, task, roadmaps, ctx, stats)
+        knowledge = GeometricKnowledge(task, roadmaps, ctx) if expansion else None
         heuristic = PlanLengthHeuristic(task, planner, roadmaps, knowledge)
         search = HybridSearch(task, geometry, heuristic,
                               SearchOptions(max_steps=opt.max_steps, time_limit_s=opt.time_limit_s,

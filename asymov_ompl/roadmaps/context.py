@@ -7,6 +7,8 @@ roadmap in any context are a union-find over the edges that no object of the con
 """
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from ..scene.model import Scene
@@ -22,23 +24,38 @@ class ContextConnectivity:
         self._nodes: dict[tuple, dict[int, tuple[bool, bool]]] = {}
         self._comps: dict[tuple, np.ndarray] = {}
         self._checked: dict[tuple, tuple[set, set]] = {}  # edges, nodes already checked per key
+        self._edges_of: dict[str, tuple] = {}  # key -> ((nodes, edges), pairs, lengths)
+        self.checks = 0  # precise (coal) checks made
+        self.time_s = 0.0
 
     def _object(self, entity: str):
         return self.scene.object(self.rset.vocab.entity_of[entity])
 
     def _edge_list(self, key: str) -> tuple[np.ndarray, np.ndarray]:
         rm = self.rset.roadmaps[key]
+        cached = self._edges_of.get(key)
+        if cached is not None and cached[0] == (rm.num_nodes, rm.num_edges):
+            return cached[1], cached[2]
         pairs, lengths = [], []
         for i in range(rm.num_nodes):
             for j, w in rm.neighbors(i).items():
                 if i < j:
                     pairs.append((i, j))
                     lengths.append(max(w, rm.neighbors(j)[i]))
-        return np.array(pairs, dtype=np.int64).reshape(-1, 2), np.array(lengths, dtype=float)
+        out = np.array(pairs, dtype=np.int64).reshape(-1, 2), np.array(lengths, dtype=float)
+        self._edges_of[key] = ((rm.num_nodes, rm.num_edges), *out)
+        return out
 
     def blocked(self, key: str, entity: str, site: str) -> tuple[dict, dict]:
         """Edges and nodes of roadmap `key` that object `entity` placed at `site` touches:
         {edge: (body, held)}, {node: (body, held)}, only entries that are touched."""
+        t0 = time.perf_counter()
+        try:
+            return self._blocked(key, entity, site)
+        finally:
+            self.time_s += time.perf_counter() - t0
+
+    def _blocked(self, key: str, entity: str, site: str) -> tuple[dict, dict]:
         ck = (key, entity, site)
         edges = self._edges.setdefault(ck, {})
         nodes = self._nodes.setdefault(ck, {})
@@ -56,6 +73,7 @@ class ContextConnectivity:
             if n in seen_n:
                 continue
             seen_n.add(n)
+            self.checks += 1
             hits = checker.part_hits(states[n:n + 1], others)
             res = (bool(hits.get("body")), bool(hits.get("held")))
             if any(res):
@@ -70,11 +88,51 @@ class ContextConnectivity:
                 if (i, j) in seen_e:
                     continue
                 seen_e.add((i, j))
+                self.checks += 1
                 hits = checker.part_hits(rm.edge_states(i, j), others)
                 res = (bool(hits.get("body")), bool(hits.get("held")))
                 if any(res):
                     edges[(i, j)] = res
         return edges, nodes
+
+    def _probe(self, key: str, entity: str, site: str):
+        ck = (key, entity, site)
+        obj = self._object(entity)
+        return (ck, self._edges.setdefault(ck, {}), self._nodes.setdefault(ck, {}),
+                self._checked.setdefault(ck, (set(), set())), [(entity, obj.shapes, self._sites[site].pose)])
+
+    def edge_hit(self, key: str, entity: str, site: str, i: int, j: int) -> tuple[bool, bool]:
+        """(body, held) contact of one edge (i < j) with the object at the site, checked once."""
+        ck, edges, _, (seen_e, _), others = self._probe(key, entity, site)
+        if (i, j) not in seen_e:
+            t0 = time.perf_counter()
+            seen_e.add((i, j))
+            self.checks += 1
+            hits = self.rset.context_checker(key).part_hits(self.rset.roadmaps[key].edge_states(i, j), others)
+            res = (bool(hits.get("body")), bool(hits.get("held")))
+            if any(res):
+                edges[(i, j)] = res
+            self.time_s += time.perf_counter() - t0
+        return edges.get((i, j), (False, False))
+
+    def node_hit(self, key: str, entity: str, site: str, n: int) -> tuple[bool, bool]:
+        """(body, held) contact of one node with the object at the site, checked once."""
+        ck, _, nodes, (_, seen_n), others = self._probe(key, entity, site)
+        if n not in seen_n:
+            t0 = time.perf_counter()
+            seen_n.add(n)
+            self.checks += 1
+            rm = self.rset.roadmaps[key]
+            hits = self.rset.context_checker(key).part_hits(rm.states[n:n + 1], others)
+            res = (bool(hits.get("body")), bool(hits.get("held")))
+            if any(res):
+                nodes[n] = res
+            self.time_s += time.perf_counter() - t0
+        return nodes.get(n, (False, False))
+
+    def known_edges(self, key: str, entity: str, site: str) -> dict[tuple[int, int], tuple[bool, bool]]:
+        """The edges found so far to touch the object at the site (no new checks)."""
+        return self._edges.get((key, entity, site), {})
 
     def components(self, key: str, blockers: tuple[tuple[str, str, bool], ...]) -> np.ndarray:
         """Component label of each node (-1: node blocked) with the given objects placed;

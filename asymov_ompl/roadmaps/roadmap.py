@@ -238,7 +238,8 @@ class Roadmap:
         return sum(self._adj[a][b] for a, b in zip(nodes, nodes[1:]))
 
     def shortest_path(self, start: int, goals: Iterable[int],
-                      edge_ok: Callable[[int, int], bool] | None = None) -> list[int] | None:
+                      edge_ok: Callable[[int, int], bool] | None = None,
+                      avoid: Iterable[tuple[int, int]] = ()) -> list[int] | None:
         """Shortest node path from start to any goal whose edges pass `edge_ok(i, j)`.
 
         Lazy: edges are checked only on a found candidate path (all of its edges), the failing
@@ -251,7 +252,7 @@ class Roadmap:
         if start in goals:
             return [start]
         h = self.space.lower_bound(self.states, self.states[sorted(goals)]).tolist()
-        blocked: set[tuple[int, int]] = set()
+        blocked: set[tuple[int, int]] = set(avoid)  # edges known to be blocked: skipped by the search
         passed: set[tuple[int, int]] = set()
         sym = self.space.symmetric
         while True:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..roadmaps.context import ContextConnectivity
 from ..roadmaps.roadmap_set import RoadmapSet
 from ..scene.model import Pose, Scene
 from ..symbolic.effects import Compose, Decompose, GeometricEffect, Motion
@@ -45,8 +46,10 @@ class Outcome:
 
 
 class GeometricLayer:
-    def __init__(self, scene: Scene, task: SymbolicTask, roadmaps: RoadmapSet, stats: SearchStats):
-        self.scene, self.task, self.rm, self.stats = scene, task, roadmaps, stats
+    def __init__(self, scene: Scene, task: SymbolicTask, roadmaps: RoadmapSet, ctx: ContextConnectivity,
+                 stats: SearchStats):
+        self.scene, self.task, self.rm, self.ctx, self.stats = scene, task, roadmaps, ctx, stats
+        self._lazy_checks, self._lazy_time = 0, 0.0
         self.vocab = task.vocabulary
         self._edge_cache: dict[tuple, tuple[bool, bool]] = {}
         self._node_cache: dict[tuple, tuple[bool, bool]] = {}
@@ -127,13 +130,13 @@ class GeometricLayer:
             ck = (key, what, okey)
             res = cache.get(ck)
             if res is None:
-                self.stats.collision_checks += 1
+                self._lazy_checks += 1
                 parts = checker.part_hits(states, [(name, shapes, pose)])
                 res = (bool(parts.get("body")), bool(parts.get("held")))
                 cache[ck] = res
             if res[0] or (res[1] and name not in exempt):
                 hit.append(name)
-        self.stats.collision_time_s += time.perf_counter() - t0
+        self._lazy_time += time.perf_counter() - t0
         return hit
 
     # --- actions ----------------------------------------------------------------------------------
@@ -159,9 +162,29 @@ class GeometricLayer:
         ctx = tuple(o[3] for o in others)
         self._questions.add((key, start, m.goal, ctx, tuple(sorted(exempt))))
         self.stats.connectivities_explored = len(self._questions)
+        # placed objects: edges already found blocked by an object at its site are skipped by the
+        # search; the others are checked lazily, only on candidate paths, once per object and site
+        placed = [(o[0], o[3][2], o[0] not in exempt) for o in others if o[3][0] == "site"]
+        moving = [o for o in others if o[3][0] != "site"]
+        avoid: set[tuple[int, int]] = set()
+        edge_blockers: set[str] = set()
+        for name, site, counts in placed:
+            for e, (body, held) in self.ctx.known_edges(key, name, site).items():
+                if body or (held and counts):
+                    avoid.add(e)
+        if not roadmap.space.symmetric:
+            avoid |= {(b, a) for a, b in avoid}
+        bad_nodes: dict[int, set[str]] = {}
+        for n in self.rm.position_nodes(m.goal):
+            for name, site, counts in placed:
+                body, held = self.ctx.node_hit(key, name, site, n)
+                if body or (held and counts):
+                    bad_nodes.setdefault(n, set()).add(name)
         goals, blocked_goals = set(), set()
         for n in self.rm.position_nodes(m.goal):
-            hits = self._blockers(key, ("n", n), roadmap.states[n:n + 1], others, exempt, self._node_cache)
+            hits = set(bad_nodes.get(n, ()))
+            if moving:
+                hits |= set(self._blockers(key, ("n", n), roadmap.states[n:n + 1], moving, exempt, self._node_cache))
             if hits:
                 blocked_goals.update(hits)
             else:
@@ -174,20 +197,27 @@ class GeometricLayer:
 
         def edge_ok(i: int, j: int) -> bool:
             a, b = (i, j) if i < j else (j, i)
-            hits = self._blockers(key, ("e", a, b), roadmap.edge_states(a, b), others, exempt, self._edge_cache)
+            hits = [name for name, site, counts in placed
+                    if (lambda r: r[0] or (r[1] and counts))(self.ctx.edge_hit(key, name, site, a, b))]
+            if moving:
+                hits += self._blockers(key, ("e", a, b), roadmap.edge_states(a, b), moving, exempt, self._edge_cache)
             blocked_edges.update(hits)
             return not hits
 
         if start in goals:
             nodes = [start]
         else:
-            nodes = roadmap.shortest_path(start, goals, edge_ok)
+            nodes = roadmap.shortest_path(start, goals, edge_ok, avoid)
+        self.stats.collision_checks = self.ctx.checks + self._lazy_checks
+        self.stats.collision_time_s = self.ctx.time_s + self._lazy_time
         if nodes is None:
             if not any(roadmap.same_component(start, n) for n in goals):
                 why = f"no roadmap path: {m.goal.upper()} is not in the component of the start"
             else:
-                why = f"every path to {m.goal.upper()} is blocked by {', '.join(sorted(blocked_edges)).upper()}"
-            return Outcome(False, reason=why, blocking=tuple(sorted(blocked_edges)))
+                blocking = sorted(blocked_edges | edge_blockers)
+                why = f"every path to {m.goal.upper()} is blocked by {', '.join(blocking).upper()}"
+                return Outcome(False, reason=why, blocking=tuple(blocking))
+            return Outcome(False, reason=why)
         path = roadmap.path_states(nodes)
         g[m.entity] = ("node", key, nodes[-1])
         g.pop(PICKED, None)

@@ -1,8 +1,8 @@
 """What geometric validation has learned about the relaxed problem, handed to the task planner.
 
 The relaxed problem assumes every motion possible (paper section 3). When a motion fails because
-an object in the way blocks every path, and still does after its roadmap has grown, the object is
-a confirmed blocker of that roadmap at that site. For every pair of positions of the roadmap that
+an object in the way blocks every path, and still does after its roadmap has grown by two
+expansions, the object is a confirmed blocker of that roadmap at that site. For every pair of positions of the roadmap that
 the static roadmap connects but that blocker disconnects, the task planner then gets the fact
 `(asymov-blocked ENTITY P1 P2 OBJECT OBJECT-POSITION)` and the motion actions the precondition
 "no object is where it blocks this motion". Its plans, and so the heuristic, now avoid motions the
@@ -21,6 +21,7 @@ from ..symbolic.schema import Atom
 from ..symbolic.task import SymbolicTask
 
 BLOCKED = "asymov-blocked"
+CONFIRM_GROWTH = 2  # a blocker is confirmed once its roadmap grew by this many expansions since
 
 
 @dataclass
@@ -58,7 +59,8 @@ class GeometricKnowledge:
         """After the roadmaps changed: confirm candidates that survived a growth of their roadmap
         and recompute every blocked fact. Returns whether the facts changed."""
         for ck, c in self.candidates.items():
-            if ck not in self.confirmed and self.rset.roadmaps[c.key].num_nodes > c.nodes_seen:
+            grown = self.rset.roadmaps[c.key].num_nodes - c.nodes_seen
+            if ck not in self.confirmed and grown >= CONFIRM_GROWTH * self.rset.settings[c.key].expand_milestones:
                 self.confirmed.add(ck)
         facts = set()
         for ck in sorted(self.confirmed):

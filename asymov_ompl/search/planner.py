@@ -38,7 +38,7 @@ class SearchOptions:
     temperature: float = 0.3  # softmax temperature over successor scores (plan-length units)
     epsilon: float = 0.05  # share of the choice spread uniformly over all candidate actions
     state_epsilon: float = 0.05  # chance of extending a random front state instead of the best
-    failure_penalty: float = 0.5  # added to a state's f per failed validation
+    failure_penalty: float = 0.25  # added to a state's f per failed validation
     expansion: bool = True
     verbose: bool = False
 
