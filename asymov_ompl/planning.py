@@ -107,7 +107,8 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
     if result.solved and opt.postprocess:
         from .plan.postprocess import postprocess
 
-        doc, _ = postprocess(doc, task, scene, roadmaps)
+        doc, pp = postprocess(doc, task, scene, roadmaps)
+        doc["stats"].update({k: pp[k] for k in ("plan_length_before", "path_length_before", "path_length_after")})
         doc["stats"]["total_time_s"] = time.perf_counter() - t_start
     run = PlanRun(result.solved, doc, scene, task, result.reason, result.failures)
     if result.solved and opt.validate:

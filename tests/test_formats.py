@@ -7,8 +7,6 @@ import copy
 import csv
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import jsonschema
@@ -26,14 +24,8 @@ DOMAIN, PROBLEM, SCENE1 = GHTP / "domain.pddl", GHTP / "problem.pddl", GHTP / "s
 
 
 @pytest.fixture(scope="module")
-def doc(tmp_path_factory):
-    cache = tmp_path_factory.getbasetemp() / "asymov-roadmaps"
-    out = tmp_path_factory.mktemp("formats") / "plan.json"
-    r = subprocess.run([sys.executable, "-m", "asymov_ompl.cli", "plan", DOMAIN, PROBLEM, SCENE1, "--seed", "1",
-                        "--json", str(out), "--roadmap-cache", str(cache), "--quiet"],
-                       cwd=ROOT, capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr
-    return json.loads(out.read_text())
+def doc(instance1_doc):
+    return instance1_doc
 
 
 def test_the_schema_is_a_draft_2020_12_schema():

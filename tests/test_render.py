@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -26,14 +25,8 @@ DOMAIN, PROBLEM, SCENE1 = GHTP / "domain.pddl", GHTP / "problem.pddl", GHTP / "s
 
 
 @pytest.fixture(scope="module")
-def plan_json(tmp_path_factory):
-    cache = tmp_path_factory.getbasetemp() / "asymov-roadmaps"
-    out = tmp_path_factory.mktemp("render") / "plan.json"
-    r = subprocess.run([sys.executable, "-m", "asymov_ompl.cli", "plan", DOMAIN, PROBLEM, SCENE1, "--seed", "1",
-                        "--json", str(out), "--roadmap-cache", str(cache), "--quiet"],
-                       cwd=ROOT, capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr
-    return out
+def plan_json(instance1_json):
+    return instance1_json
 
 
 @pytest.fixture(scope="module")

@@ -5,7 +5,6 @@ reverses along one arc of radius 2 about (5, 3.4) by a quarter turn, which bring
 """
 from __future__ import annotations
 
-import copy
 import json
 import math
 from pathlib import Path

@@ -40,7 +40,6 @@ class RoadmapSet:
         self._key: dict[str, str] = {}
         self._robot_of: dict[str, str] = {}  # roadmap key -> scene robot name
         self._grasps: dict[tuple[str, str, str], list[tuple[float, float, float]]] = {}
-        self._pose_configs: dict[str, tuple[float, float, float]] = {}
         self._positions: dict[str, set[int]] = {}
         self.loaded_from_cache: list[str] = []
         self.build_time_s = 0.0

@@ -17,10 +17,10 @@ import time
 from collections import Counter
 from dataclasses import dataclass, field
 
+from ..symbolic.effects import Motion
 from ..symbolic.grounding import GroundAction
 from ..symbolic.task import SymbolicTask
 from .geometric_state import GeometricLayer, Outcome
-from ..symbolic.effects import Motion
 from .heuristic import PlanLengthHeuristic
 from .knowledge import GeometricKnowledge
 from .stats import SearchStats
