@@ -350,18 +350,21 @@ def asymov_bench(*args) -> list[str]:
 
 # --- the real planner ----------------------------------------------------------------------------
 
-def test_real_batch_of_instance_1_with_two_jobs(tmp_path):
+def test_ci_suite_passes_the_regression_guard(tmp_path):
+    """What CI keeps: the small suite of benchmarks/ci.yaml, for real, checked against the shipped
+    baseline (a regression in success rate, median time or plan length fails this test)."""
     out = tmp_path / "out"
-    r = subprocess.run(asymov_bench(ROOT / "benchmarks" / "ci.yaml", "--runs", 2, "--jobs", 2, "--out", out),
-                       capture_output=True, text=True, timeout=600, cwd=tmp_path)
-    assert r.returncode == 0, r.stderr
-    assert "[2/2] (1) seed" in r.stderr and "CPU time (s)" in r.stdout and "2/2 100%" in r.stdout
+    r = subprocess.run(asymov_bench(ROOT / "benchmarks" / "ci.yaml", "--jobs", 2, "--out", out,
+                                    "--check", ROOT / "benchmarks" / "ci-baseline.json"),
+                       capture_output=True, text=True, timeout=900, cwd=tmp_path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "[10/10] (1) seed" in r.stderr and "CPU time (s)" in r.stdout and "10/10 100%" in r.stdout
     records = json.loads((out / "runs.json").read_text())
-    assert [(x["seed"], x["outcome"], x["stats"]["plan_length"]) for x in sorted(records, key=lambda x: x["seed"])] \
-        == [(0, "solved", 28), (1, "solved", 28)]
+    assert sorted(x["seed"] for x in records) == list(range(10))
+    assert all(x["outcome"] == "solved" and x["stats"]["plan_length"] == 28 for x in records)
     assert all(x["warmup"]["outcome"] == "solved" and x["stats"]["roadmaps_from_cache"] for x in records)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["instances"]["1"]["metrics"]["plan_length"]["ratio"] == 1.0
-    assert (out / "runs.csv").read_text().count("\n") == 3
+    assert (out / "runs.csv").read_text().count("\n") == 11
     db = ompl_database(out / "ompl", tmp_path / "real.db")
-    assert db.execute("SELECT COUNT(*), SUM(solved), MIN(plan_length) FROM runs").fetchone() == (2, 2, 28)
+    assert db.execute("SELECT COUNT(*), SUM(solved), MIN(plan_length) FROM runs").fetchone() == (10, 10, 28)
