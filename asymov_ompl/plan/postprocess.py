@@ -164,10 +164,20 @@ def _merge_pair(steps, task):
         m1, m2 = _motion_of(steps[i], task), _motion_of(steps[i + 1], task)
         if m1 is None or m2 is None or m1.entity != m2.entity or m1.roadmap != m2.roadmap:
             continue
-        a = _ground(steps[i], task)
-        args = tuple(m2.goal if x == m1.goal else x for x in a.args)
-        b = task.action(a.name, args)
-        if b is None or classify(b, task.vocabulary) != Motion(m1.entity, m1.start, m2.goal, m1.roadmap):
+        a, a2 = _ground(steps[i], task), _ground(steps[i + 1], task)
+        # the first's start with the second's goal: either the first's arguments with the goal
+        # replaced, or the second's with the start replaced (its other arguments may describe
+        # the goal, as GHTP's TRANSFER does)
+        want = Motion(m1.entity, m1.start, m2.goal, m1.roadmap)
+        b = None
+        for base, old, new in ((a, m1.goal, m2.goal), (a2, m2.start, m1.start)):
+            if base.name != a.name:
+                continue
+            c = task.action(base.name, tuple(new if x == old else x for x in base.args))
+            if c is not None and classify(c, task.vocabulary) == want:
+                b = c
+                break
+        if b is None:
             continue
         motion = dict(steps[i]["motion"], path=steps[i]["motion"]["path"] + steps[i + 1]["motion"]["path"][1:])
         step = {"action": steps[i]["action"], "args": [show_arg(task, x) for x in b.args], "motion": motion}
