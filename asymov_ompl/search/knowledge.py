@@ -19,6 +19,7 @@ from ..roadmaps.roadmap_set import RoadmapSet
 from ..symbolic.effects import Motion, classify
 from ..symbolic.schema import Atom
 from ..symbolic.task import SymbolicTask
+from ..symbolic.vocabulary import position_name
 
 BLOCKED = "asymov-blocked"
 CONFIRM_GROWTH = 2  # a blocker is confirmed once its roadmap grew by this many expansions since
@@ -82,7 +83,7 @@ class GeometricKnowledge:
                            if pos.owner == c.entity and pos.roadmap in ("ti", "ta"))
         site = self.rset.scene.placement(c.site)
         out = set()
-        opos = f"p-{c.obj}-pl-{c.site}".lower()
+        opos = position_name(c.obj, "pl", c.site)
         for p1 in positions:
             for p2 in positions:
                 if p1 == p2 or not self.rset.connected(p1, p2):
