@@ -14,8 +14,7 @@ def plan_steps(result, task: SymbolicTask) -> list[dict]:
         motion = None
         if outcome is not None and outcome.motion is not None:
             m = outcome.motion
-            motion = {"robot": task.show(m.entity).upper() if m.entity in task.vocabulary.new_objects
-                      else task.show(m.entity),
+            motion = {"robot": show_arg(task, m.entity),
                       "roadmap": m.roadmap.upper(),
                       "path": [[round(float(v), 9) for v in q] for q in m.path]}
         steps.append({"action": task.show(action.name), "args": [show_arg(task, a) for a in action.args],

@@ -9,7 +9,6 @@ and of the composition's TA roadmap, which is the connection of paper Fig. 3.
 from __future__ import annotations
 
 import dataclasses
-import logging
 import math
 import time
 from pathlib import Path
@@ -24,7 +23,6 @@ from . import cache
 from .roadmap import Roadmap
 from .spaces import make_space
 
-log = logging.getLogger(__name__)
 GRASP_TOL = 1e-6
 
 

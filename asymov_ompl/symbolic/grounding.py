@@ -69,7 +69,6 @@ def _subst(lit: Literal, binding: dict[str, str]) -> Atom:
 
 def _bindings(schema: ActionSchema, task: LiftedTask, index: _Index, static: set[Atom], fluents: set[str]):
     """Yield every parameter binding whose positive preconditions are in the index."""
-    types = dict(schema.params)
     positives = [lit for lit in schema.pre if lit.positive and lit.pred != "="]
     others = [lit for lit in schema.pre if not lit.positive or lit.pred == "="]
     domains = {v: set(task.objects_of(t)) for v, t in schema.params}
@@ -117,7 +116,6 @@ def _bindings(schema: ActionSchema, task: LiftedTask, index: _Index, static: set
         for o in sorted(domains[v]):
             yield from enumerate_free(free[1:], {**binding, v: o})
 
-    del types
     yield from rec(0, {})
 
 
