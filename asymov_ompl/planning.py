@@ -38,6 +38,7 @@ class PlanOptions:
     roadmap_cache: str | None = "auto"  # 'auto': beside the scene; None: no cache; else a folder
     precompute: bool | None = None  # None: the scene's planner.precompute
     expansion: bool | None = None  # None: the scene's planner.expansion
+    reinstantiation: bool = True
     verbose: bool = False
     validate: bool = True
     postprocess: bool = True
@@ -80,11 +81,12 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
         stats.roadmap_time_s = roadmaps.build_time_s
         ctx = ContextConnectivity(roadmaps, scene)
         geometry = GeometricLayer(scene, task, roadmaps, ctx, stats)
-        knowledge = GeometricKnowledge(task, roadmaps, ctx) if expansion else None
+        knowledge = GeometricKnowledge(task, roadmaps, ctx)
         heuristic = PlanLengthHeuristic(task, planner, roadmaps, knowledge)
         search = HybridSearch(task, geometry, heuristic,
                               SearchOptions(max_steps=opt.max_steps, time_limit_s=opt.time_limit_s,
-                                            expansion=expansion, verbose=opt.verbose), rng, stats, knowledge)
+                                            expansion=expansion, reinstantiation=opt.reinstantiation,
+                                            verbose=opt.verbose), rng, stats, knowledge)
         result = search.run()
     finally:
         backend.close()
@@ -98,7 +100,8 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
     st["total_time_s"] = time.perf_counter() - t_start
     st["roadmaps_from_cache"] = sorted(roadmaps.loaded_from_cache)
     inputs = {"domain": str(domain), "problem": str(problem), "scene": str(scene_path), "seed": opt.seed,
-              "task_planner": opt.task_planner, "precompute": precompute, "expansion": expansion}
+              "task_planner": opt.task_planner, "precompute": precompute, "expansion": expansion,
+              "reinstantiation": opt.reinstantiation}
     extra = {}
     if not result.solved:
         extra = {"reason": result.reason, "failures": result.failures}

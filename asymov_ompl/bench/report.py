@@ -22,8 +22,8 @@ from .suite import METRICS, Instance, Suite
 LABELS = {"cpu_time_s": "CPU time (s)", "steps": "steps", "connectivities_explored": "connectivities",
           "plan_length": "plan length", "process_time_s": "process (s)"}
 EXTRA = ("process_time_s",)  # in the JSON and CSV summaries, not in the printed table
-RUN_COLUMNS = ("instance", "seed", "outcome", "solved", "exit_code", *METRICS, "heuristic_calls",
-               "total_time_s", "process_time_s", "process_cpu_s", "memory_mb", "warmup_time_s", "reason")
+RUN_COLUMNS = ("instance", "seed", "outcome", "solved", "exit_code", *METRICS, "heuristic_calls", "expansions",
+               "reinstantiations", "total_time_s", "process_time_s", "process_cpu_s", "memory_mb", "warmup_time_s", "reason")
 SUMMARY_COLUMNS = ("instance", "name", "runs", "successes", "success_rate", "metric", "n", "median", "q1",
                    "q3", "min", "max", "mean", "paper", "ratio")
 

@@ -27,6 +27,8 @@ from .common import EXIT_REJECTED, fail as _fail
               help="Grow every roadmap before the search [default: the scene's planner.precompute].")
 @click.option("--expansion/--no-expansion", default=None,
               help="Roadmap-expansion actions [default: the scene's planner.expansion].")
+@click.option("--no-reinstantiation", is_flag=True, help="Never re-instantiate an earlier position's node "
+              "when its instance blocks a later motion (paper 4.2); for comparisons.")
 @click.option("--no-postprocess", is_flag=True, help="Keep the plan as the search found it (no removal of "
               "redundant actions, no smoothing).")
 @click.option("--plan-file", type=click.Path(dir_okay=False), help="Write the IPC text plan.")
@@ -36,7 +38,7 @@ from .common import EXIT_REJECTED, fail as _fail
 @click.option("--quiet", is_flag=True, help="Print only the plan.")
 @click.option("--verbose", is_flag=True, help="Show search progress on stderr.")
 def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json_path, roadmap_cache,
-         precompute, expansion, no_postprocess, plan_file, trajectories_csv, render_path, quiet, verbose):
+         precompute, expansion, no_reinstantiation, no_postprocess, plan_file, trajectories_csv, render_path, quiet, verbose):
     """Plan: print the plan (one action a line) and a summary; exit 0 if found, 1 if not."""
     from ..planning import PlanOptions, run_plan
     from ..plan.plan_io import plan_text, write_json
@@ -47,7 +49,7 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json
     opt = PlanOptions(seed=seed, time_limit_s=time_limit, max_steps=max_steps, task_planner=task_planner,
                       roadmap_cache=None if roadmap_cache == "off" else roadmap_cache,
                       precompute=precompute, expansion=expansion, verbose=verbose,
-                      postprocess=not no_postprocess)
+                      postprocess=not no_postprocess, reinstantiation=not no_reinstantiation)
     try:
         if render_path:
             output_kind(Path(render_path))  # a wrong extension fails before planning

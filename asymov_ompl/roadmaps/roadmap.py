@@ -272,6 +272,21 @@ class Roadmap:
             if ok:
                 return path
 
+    def reachable(self, sources: Iterable[int], blocked: set[tuple[int, int]], reverse: bool = False) -> set[int]:
+        """Nodes reachable from any source without the blocked edges (keyed as in
+        `shortest_path`); with `reverse`, the nodes from which a source is reachable."""
+        sym = self.space.symmetric
+        seen = set(sources)
+        todo = list(seen)
+        while todo:
+            u = todo.pop()
+            for v in self._adj[u]:
+                a, b = (v, u) if reverse else (u, v)
+                if v not in seen and ((a, b) if (a < b or not sym) else (b, a)) not in blocked:
+                    seen.add(v)
+                    todo.append(v)
+        return seen
+
     def _statically_ok(self, a: int, b: int) -> bool:
         """PRM checked an edge of an asymmetric space (Dubins) in one direction only."""
         ok = self._static_ok.get((a, b))

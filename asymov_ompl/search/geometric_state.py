@@ -45,6 +45,19 @@ class Outcome:
     blocking: tuple[str, ...] = ()  # objects found in the way
 
 
+@dataclass
+class _MotionContext:
+    key: str  # the mover's roadmap
+    roadmap: object
+    others: list  # (name, shapes, pose, cache key) of every other placed object and robot
+    placed: list  # (name, site, held part counts) of the placed objects
+    moving: list  # the other robots (entries of `others`)
+    exempt: set  # objects the carried one is held above
+    exempt_goal: set  # ...of them, those below the target site (raised to be put there)
+    goal_site: str | None
+    avoid_by: dict  # edges known blocked by placed objects -> the objects
+
+
 class GeometricLayer:
     def __init__(self, scene: Scene, task: SymbolicTask, roadmaps: RoadmapSet, ctx: ContextConnectivity,
                  stats: SearchStats):
@@ -73,7 +86,10 @@ class GeometricLayer:
                 geo[ent] = ("node", key, min(nodes))
         return tuple(sorted(geo.items()))
 
-    def apply(self, geo: Geo, sym: frozenset, action: GroundAction, effect: GeometricEffect) -> Outcome:
+    def apply(self, geo: Geo, sym: frozenset, action: GroundAction, effect: GeometricEffect,
+              goal_nodes: frozenset[int] | None = None) -> Outcome:
+        """Validate the action's geometric effect in the context `geo`; a motion may be told to
+        end at one of `goal_nodes` only (re-instantiation of its target position)."""
         g = dict(geo)
         raised = g.get(RAISED)
         if raised is not None and not (isinstance(effect, Decompose)
@@ -83,7 +99,7 @@ class GeometricLayer:
         if effect is None:
             return Outcome(True, geo)
         if isinstance(effect, Motion):
-            return self._motion(g, effect)
+            return self._motion(g, effect, goal_nodes)
         if isinstance(effect, Compose):
             return self._compose(g, effect)
         if isinstance(effect, Decompose):
@@ -140,12 +156,9 @@ class GeometricLayer:
         return hit
 
     # --- actions ----------------------------------------------------------------------------------
-    def _motion(self, g: dict, m: Motion) -> Outcome:
-        cur = g.get(m.entity)
-        if cur is None or cur[0] != "node":
-            return Outcome(False, reason=f"{m.entity} has no configuration")
-        key, start = cur[1], cur[2]
-        roadmap = self.rm.roadmaps[key]
+    def _setup(self, g: dict, m: Motion) -> _MotionContext:
+        """What a motion of `m.entity` from where it is now must avoid."""
+        key = g[m.entity][1]
         others = self._others(g, m.entity)
         obj_sites = {e: v[1] for e, v in g.items() if v[0] == "site"}
         p1, p2 = self.vocab.positions[m.start], self.vocab.positions[m.goal]
@@ -159,73 +172,122 @@ class GeometricLayer:
                 exempt = self._exempt(obj_sites, p1.site)
             exempt_goal = self._exempt(obj_sites, p2.site) - exempt
             exempt = exempt | exempt_goal
-        ctx = tuple(o[3] for o in others)
-        self._questions.add((key, start, m.goal, ctx, tuple(sorted(exempt))))
-        self.stats.connectivities_explored = len(self._questions)
         # placed objects: edges already found blocked by an object at its site are skipped by the
         # search; the others are checked lazily, only on candidate paths, once per object and site
         placed = [(o[0], o[3][2], o[0] not in exempt) for o in others if o[3][0] == "site"]
         moving = [o for o in others if o[3][0] != "site"]
-        avoid: set[tuple[int, int]] = set()
-        edge_blockers: set[str] = set()
+        avoid_by: dict[tuple[int, int], set[str]] = {}  # edges known blocked, by which objects
         for name, site, counts in placed:
             for e, (body, held) in self.ctx.known_edges(key, name, site).items():
                 if body or (held and counts):
-                    avoid.add(e)
-        if not roadmap.space.symmetric:
-            avoid |= {(b, a) for a, b in avoid}
-        bad_nodes: dict[int, set[str]] = {}
-        for n in self.rm.position_nodes(m.goal):
-            for name, site, counts in placed:
-                body, held = self.ctx.node_hit(key, name, site, n)
+                    avoid_by.setdefault(e, set()).add(name)
+        if not self.rm.roadmaps[key].space.symmetric:
+            for (a, b), who in list(avoid_by.items()):
+                avoid_by.setdefault((b, a), set()).update(who)
+        return _MotionContext(key, self.rm.roadmaps[key], others, placed, moving, exempt, exempt_goal, p2.site,
+                              avoid_by)
+
+    def _free_nodes(self, mc: _MotionContext, nodes) -> tuple[set[int], set[str]]:
+        """The nodes where the mover is free in the context, and the objects that block the others."""
+        free, blocked_by = set(), set()
+        for n in nodes:
+            hits = set()
+            for name, site, counts in mc.placed:
+                body, held = self.ctx.node_hit(mc.key, name, site, n)
                 if body or (held and counts):
-                    bad_nodes.setdefault(n, set()).add(name)
-        goals, blocked_goals = set(), set()
-        for n in self.rm.position_nodes(m.goal):
-            hits = set(bad_nodes.get(n, ()))
-            if moving:
-                hits |= set(self._blockers(key, ("n", n), roadmap.states[n:n + 1], moving, exempt, self._node_cache))
+                    hits.add(name)
+            if mc.moving:
+                hits |= set(self._blockers(mc.key, ("n", n), mc.roadmap.states[n:n + 1], mc.moving, mc.exempt,
+                                           self._node_cache))
             if hits:
-                blocked_goals.update(hits)
+                blocked_by |= hits
             else:
-                goals.add(n)
+                free.add(n)
+        return free, blocked_by
+
+    def alternative_starts(self, geo: Geo, m: Motion) -> list[int]:
+        """The other nodes of the motion's start position, free in this context, from which the
+        motion would be valid here: the instances its start could have been given instead. Only
+        starts that reach a free goal node around the edges known to be blocked are validated."""
+        g = dict(geo)
+        cur = g.get(m.entity)
+        if cur is None or cur[0] != "node":
+            return []
+        mc = self._setup(g, m)
+        goals, _ = self._free_nodes(mc, self.rm.position_nodes(m.goal))
+        if not goals:
+            return []
+        region = mc.roadmap.reachable(goals, set(mc.avoid_by), reverse=True)
+        starts, _ = self._free_nodes(mc, (self.rm.position_nodes(m.start) - {cur[2]}) & region)
+        out = []
+        for n in sorted(starts):
+            g[m.entity] = ("node", mc.key, n)
+            if self._motion(dict(g), m).ok:
+                out.append(n)
+        return out
+
+    def _motion(self, g: dict, m: Motion, goal_nodes: frozenset[int] | None = None) -> Outcome:
+        cur = g.get(m.entity)
+        if cur is None or cur[0] != "node":
+            return Outcome(False, reason=f"{m.entity} has no configuration")
+        start = cur[2]
+        mc = self._setup(g, m)
+        key, roadmap = mc.key, mc.roadmap
+        ctx = tuple(o[3] for o in mc.others)
+        self._questions.add((key, start, m.goal, ctx, tuple(sorted(mc.exempt))))
+        self.stats.connectivities_explored = len(self._questions)
+        targets = self.rm.position_nodes(m.goal)
+        if goal_nodes is not None:
+            targets = targets & goal_nodes
+        goals, blocked_goals = self._free_nodes(mc, targets)
         if not goals:
             why = f"every node of {m.goal.upper()} is blocked by {', '.join(sorted(blocked_goals)).upper()}" \
                 if blocked_goals else f"{m.goal.upper()} has no node in the roadmap yet"
             return Outcome(False, reason=why, blocking=tuple(sorted(blocked_goals)))
-        blocked_edges: set[str] = set()
+        found_by: dict[tuple[int, int], set[str]] = {}  # edges found blocked by this search
 
         def edge_ok(i: int, j: int) -> bool:
             a, b = (i, j) if i < j else (j, i)
-            hits = [name for name, site, counts in placed
+            hits = [name for name, site, counts in mc.placed
                     if (lambda r: r[0] or (r[1] and counts))(self.ctx.edge_hit(key, name, site, a, b))]
-            if moving:
-                hits += self._blockers(key, ("e", a, b), roadmap.edge_states(a, b), moving, exempt, self._edge_cache)
-            blocked_edges.update(hits)
+            if mc.moving:
+                hits += self._blockers(key, ("e", a, b), roadmap.edge_states(a, b), mc.moving, mc.exempt,
+                                       self._edge_cache)
+            if hits:  # keyed as the roadmap keys blocked edges
+                found_by[(a, b) if roadmap.space.symmetric else (i, j)] = set(hits)
             return not hits
 
         if start in goals:
             nodes = [start]
         else:
-            nodes = roadmap.shortest_path(start, goals, edge_ok, avoid)
+            nodes = roadmap.shortest_path(start, goals, edge_ok, set(mc.avoid_by))
         self.stats.collision_checks = self.ctx.checks + self._lazy_checks
         self.stats.collision_time_s = self.ctx.time_s + self._lazy_time
         if nodes is None:
             if not any(roadmap.same_component(start, n) for n in goals):
-                why = f"no roadmap path: {m.goal.upper()} is not in the component of the start"
-            else:
-                blocking = sorted(blocked_edges | edge_blockers)
-                why = f"every path to {m.goal.upper()} is blocked by {', '.join(blocking).upper()}"
-                return Outcome(False, reason=why, blocking=tuple(blocking))
-            return Outcome(False, reason=why)
+                return Outcome(False, reason=f"no roadmap path: {m.goal.upper()} is not in the component of the start")
+            blocking = self._cut_by(roadmap, start, {**mc.avoid_by, **found_by})
+            why = f"every path to {m.goal.upper()} is blocked by {', '.join(blocking).upper()}"
+            return Outcome(False, reason=why, blocking=tuple(blocking))
         path = roadmap.path_states(nodes)
         g[m.entity] = ("node", key, nodes[-1])
         g.pop(PICKED, None)
-        if exempt_goal:
-            over = [o for o in others if o[0] in exempt_goal]
+        if mc.exempt_goal:
+            over = [o for o in mc.others if o[0] in mc.exempt_goal]
             if self.rm.context_checker(key).part_hits(path, [o[:3] for o in over]).get("held"):
-                g[RAISED] = ("raised", p2.site)
+                g[RAISED] = ("raised", mc.goal_site)
         return Outcome(True, tuple(sorted(g.items())), motion=MotionRecord(m.entity, m.roadmap, key, tuple(nodes), path))
+
+    @staticmethod
+    def _cut_by(roadmap, start: int, blocked_by: dict[tuple[int, int], set[str]]) -> list[str]:
+        """The objects that close off the region the start can reach: those of the blocked edges
+        with one end inside it (not every object that blocks some edge somewhere)."""
+        inside = roadmap.reachable([start], set(blocked_by))
+        names: set[str] = set()
+        for (a, b), who in blocked_by.items():
+            if (a in inside) != (b in inside):
+                names |= who
+        return sorted(names)
 
     def _compose(self, g: dict, c: Compose) -> Outcome:
         cur, osite = g.get(c.robot), g.get(c.obj)

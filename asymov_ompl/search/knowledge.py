@@ -1,19 +1,26 @@
 """What geometric validation has learned about the relaxed problem, handed to the task planner.
 
 The relaxed problem assumes every motion possible (paper section 3). When a motion fails because
-an object in the way blocks every path, and still does after its roadmap has grown by two
-expansions, the object is a confirmed blocker of that roadmap at that site. For every pair of positions of the roadmap that
-the static roadmap connects but that blocker disconnects, the task planner then gets the fact
-`(asymov-blocked ENTITY P1 P2 OBJECT OBJECT-POSITION)` and the motion actions the precondition
-"no object is where it blocks this motion". Its plans, and so the heuristic, now avoid motions the
-geometry forbids in their context; the search itself never forbids an action (every applicable
-action keeps a chance to be tried: probabilistic completeness).
+objects close off every path (the roadmap connects its ends, the context does not), each such
+object at its site becomes a candidate blocker of that mover. A candidate is confirmed for a pair
+of the mover's positions only when its separation is *proven* without sampling
+(geometry/separation.py): the largest disc inside the mover's parts that meet the object can go
+between the two positions among the static obstacles, and not with the object standing at its
+site. The task planner then gets the fact `(asymov-blocked ENTITY P1 P2 OBJECT OBJECT-POSITION)`
+and the motion actions the precondition "no object is where it blocks this motion", so its plans
+(the heuristic) avoid motions that geometry forbids. A sparse roadmap never produces such a fact:
+an unproven blocker (a narrow passage not sampled yet, a body that cannot turn) stays the search's
+business, and the search itself never forbids an action (every applicable action keeps a chance
+to be tried: probabilistic completeness).
 """
 from __future__ import annotations
 
 from collections import defaultdict
 from dataclasses import dataclass
 
+import numpy as np
+
+from ..geometry.separation import SeparationGrid, as_obstacle, disc_centres, inscribed_disc
 from ..roadmaps.context import ContextConnectivity
 from ..roadmaps.roadmap_set import RoadmapSet
 from ..symbolic.effects import Motion, classify
@@ -22,7 +29,8 @@ from ..symbolic.task import SymbolicTask
 from ..symbolic.vocabulary import position_name
 
 BLOCKED = "asymov-blocked"
-CONFIRM_GROWTH = 2  # a blocker is confirmed once its roadmap grew by this many expansions since
+GRID_CELL = 0.025  # m: side of the proof's grid cells (a gap must be ~2 cells narrower than the disc)
+CONFIRM_GROWTH = 2  # expansions of its roadmap after which a passage narrower than the resolution counts
 
 
 @dataclass
@@ -39,11 +47,16 @@ class GeometricKnowledge:
         self.task, self.rset, self.ctx = task, rset, ctx
         self.vocab = task.vocabulary
         self.candidates: dict[tuple[str, str, str], Candidate] = {}
-        self.confirmed: set[tuple[str, str, str]] = set()
+        self.confirmed: set[tuple[str, str, str]] = set()  # candidates with at least one proven fact
         self.facts: frozenset[Atom] = frozenset()
         self.blocked: dict[tuple[str, str, str], frozenset[Atom]] = {}  # (entity, p1, p2) -> on-atoms
         self.version = 0  # bumped whenever `facts` change
         self._motion_params = self._find_motion_params()
+        self._proven: dict[tuple[str, str, str], frozenset[Atom]] = {}  # separations proven
+        self._narrow: dict[tuple[str, str, str], frozenset[Atom]] = {}  # ...once the disc is grown
+        self._admitted: set[tuple[str, str, str]] = set()  # narrow ones the roadmap failed long enough
+        self._grids: dict[tuple, SeparationGrid] = {}
+        self._labels: dict[tuple, set[int]] = {}
 
     # --- learning ---------------------------------------------------------------------------
     def observe(self, motion: Motion, key: str, blockers: tuple[str, ...], sites: dict[str, str]) -> None:
@@ -53,21 +66,23 @@ class GeometricKnowledge:
                 continue
             ck = (key, obj, sites[obj])
             if ck not in self.candidates:
-                self.candidates[ck] = Candidate(key, motion.entity, obj, sites[obj],
-                                                self.rset.roadmaps[key].num_nodes)
+                self.candidates[ck] = Candidate(key, motion.entity, obj, sites[obj], self.rset.roadmaps[key].num_nodes)
 
     def refresh(self) -> bool:
-        """After the roadmaps changed: confirm candidates that survived a growth of their roadmap
-        and recompute every blocked fact. Returns whether the facts changed."""
+        """Prove what the new candidates separate, admit the narrow passages whose roadmap has
+        grown enough since, and recompute the facts. Returns whether the facts changed."""
         for ck, c in self.candidates.items():
+            if ck not in self._proven:
+                self._proven[ck] = frozenset(self._facts_for(c, 0.0))
+                self._narrow[ck] = frozenset(self._facts_for(c, self._resolution(c.key))) - self._proven[ck]
+            if ck in self._admitted or not self._narrow[ck]:
+                continue
             grown = self.rset.roadmaps[c.key].num_nodes - c.nodes_seen
-            if ck not in self.confirmed and grown >= CONFIRM_GROWTH * self.rset.settings[c.key].expand_milestones:
-                self.confirmed.add(ck)
-        facts = set()
-        for ck in sorted(self.confirmed):
-            c = self.candidates[ck]
-            facts |= self._facts_for(c)
-        facts = frozenset(facts)
+            if grown >= CONFIRM_GROWTH * self.rset.settings[c.key].expand_milestones:
+                self._admitted.add(ck)
+        parts = [self._proven[ck] for ck in self._proven] + [self._narrow[ck] for ck in self._admitted]
+        self.confirmed = {ck for ck in self._proven if self._proven[ck] or ck in self._admitted}
+        facts = frozenset().union(*parts) if parts else frozenset()
         if facts == self.facts:
             return False
         self.facts = facts
@@ -78,18 +93,55 @@ class GeometricKnowledge:
         self.version += 1
         return True
 
-    def _facts_for(self, c: Candidate) -> set[Atom]:
+    # --- proofs -------------------------------------------------------------------------------
+    def _grid(self, radius: float, obj: str | None, site: str | None) -> SeparationGrid:
+        gk = (radius, obj, site)
+        if gk not in self._grids:
+            scene = self.rset.scene
+            obstacles = list(scene.obstacles)
+            if obj is not None:
+                o = scene.object(self.vocab.entity_of[obj])
+                obstacles.append(as_obstacle(obj, o.shapes, scene.placement(site).pose))
+            self._grids[gk] = SeparationGrid(scene.workspace, obstacles, radius, min(GRID_CELL, radius / 4))
+        return self._grids[gk]
+
+    def _position_labels(self, key: str, position: str, disc: tuple, obj: str | None, site: str | None) -> set[int]:
+        lk = (key, position, disc, obj, site)
+        if lk not in self._labels:
+            nodes = sorted(self.rset.position_nodes(position))
+            states = self.rset.roadmaps[key].states[nodes] if nodes else np.zeros((0, 3))
+            self._labels[lk] = self._grid(disc[0], obj, site).labels_at(disc_centres(states, disc))
+        return self._labels[lk]
+
+    def _resolution(self, key: str) -> float:
+        scene = self.rset.scene
+        return (scene.transfer if key.endswith("/ta") else scene.transit).resolution
+
+    def _facts_for(self, c: Candidate, grow: float) -> set[Atom]:
+        """The pairs of the mover's positions that the object at its site provably separates for
+        the mover's disc grown by `grow` (0: the mover itself)."""
         positions = sorted(p for p, pos in self.vocab.positions.items()
                            if pos.owner == c.entity and pos.roadmap in ("ti", "ta"))
         site = self.rset.scene.placement(c.site)
+        parts = self.rset.footprints[c.key].parts
+        discs = {held: (d[0] + grow, d[1], d[2]) for held, d in (
+            (True, inscribed_disc(parts.get("body", ()) + parts.get("held", ()))),
+            (False, inscribed_disc(parts.get("body", ()))))}  # held part exempt (held above the object)
         out = set()
         opos = position_name(c.obj, "pl", c.site)
         for p1 in positions:
             for p2 in positions:
-                if p1 == p2 or not self.rset.connected(p1, p2):
+                if p1 == p2:
                     continue
-                held = not self._exempt(site, p1, p2)
-                if not self.ctx.connected(c.key, p1, p2, ((c.obj, c.site, held),)):
+                disc = discs[not self._exempt(site, p1, p2)]
+                if disc[0] <= 0:
+                    continue
+                free_static = self._position_labels(c.key, p1, disc, None, None) & \
+                    self._position_labels(c.key, p2, disc, None, None)
+                if not free_static:  # not the object's doing (or nothing to prove)
+                    continue
+                if not (self._position_labels(c.key, p1, disc, c.obj, c.site)
+                        & self._position_labels(c.key, p2, disc, c.obj, c.site)):
                     out.add((BLOCKED, c.entity, p1, p2, c.obj, opos))
         return out
 

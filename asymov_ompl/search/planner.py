@@ -17,7 +17,7 @@ import time
 from collections import Counter
 from dataclasses import dataclass, field
 
-from ..symbolic.effects import Motion
+from ..symbolic.effects import Compose, Decompose, Motion
 from ..symbolic.grounding import GroundAction
 from ..symbolic.task import SymbolicTask
 from .geometric_state import GeometricLayer, Outcome
@@ -29,6 +29,7 @@ from .stats import SearchStats
 EXPAND = "roadmap-expansion"  # the expansion action offered beside the applicable ones
 EXPANSION_BASE = 2.0  # an expansion scores this much worse than the best action of a fresh state...
 EXPANSION_PER_FAILURE = 3.0  # ...and this much better for each failed validation from the state
+REINSTANTIATION_TRIES = 3  # other instances of an earlier target tried per failed motion
 
 
 @dataclass
@@ -40,6 +41,7 @@ class SearchOptions:
     state_epsilon: float = 0.05  # chance of extending a random front state instead of the best
     failure_penalty: float = 0.25  # added to a state's f per failed validation
     expansion: bool = True
+    reinstantiation: bool = True  # re-instantiate an earlier target whose instance blocks a motion
     verbose: bool = False
 
 
@@ -80,6 +82,8 @@ class HybridSearch:
         self.task, self.geometry, self.heuristic, self.knowledge = task, geometry, heuristic, knowledge
         self.opt, self.rng, self.stats = options, rng, stats
         self.failure_reasons: Counter = Counter()
+        self._instances: dict[tuple, set[int]] = {}  # (state, action) -> goal nodes its motion was given
+        self._reinstantiated: set[tuple] = set()  # (state, action, roadmap version) already tried
 
     def run(self) -> SearchResult:
         t0, c0 = time.perf_counter(), time.process_time()
@@ -101,15 +105,14 @@ class HybridSearch:
                 break
             node = self._pick(front)
             self.stats.steps += 1
-            child = self._extend(node, front)
-            if child is not None:
+            for child in self._extend(node, front):
                 key = (child.sym, child.geo)
                 old = seen.get(key)
                 if old is None or old.g > child.g:
                     seen[key] = child
                     front.append(child)
                     self.stats.states_generated += 1
-                    if self.task.is_goal(child.sym):
+                    if self.task.is_goal(child.sym) and goal is None:
                         goal = child
             if self.opt.verbose and self.stats.steps % 10 == 0:
                 best = min((n.h for n in front), default=math.inf)
@@ -147,7 +150,9 @@ class HybridSearch:
                 return node
             node.h, node.epoch, node.next_score = self.heuristic.value(node.sym), self.heuristic.epoch, None
 
-    def _extend(self, node: Node, front: list[Node]) -> Node | None:
+    def _extend(self, node: Node, front: list[Node]) -> list[Node]:
+        """One extend-state step; returns the new states (none, a successor, or the chain of
+        states a re-instantiation re-validated)."""
         candidates = [a for a in self.task.applicable(node.sym) if a not in node.tried]
         scores = [1 + self.heuristic.value(a.apply(node.sym), parent=node.sym) for a in candidates]
         expand = self.opt.expansion and bool(candidates or node.pending)
@@ -163,7 +168,7 @@ class HybridSearch:
         if choice is None:  # nothing left to try here (and no expansion to make it valid)
             node.tried.update(candidates)
             front.remove(node)
-            return None
+            return []
         a, score = candidates[choice], scores[choice]
         # partial expansion: the state now stands for its best action not tried yet, so that
         # its siblings are not all generated before the search looks deeper
@@ -171,7 +176,7 @@ class HybridSearch:
                               default=math.inf)
         if a is EXPAND:
             self._expand(node, front)
-            return None
+            return []
         node.tried.add(a)
         effect = self.task.effect(a)
         self.stats.validations += 1
@@ -187,9 +192,99 @@ class HybridSearch:
             if outcome.blocking and self.knowledge is not None and isinstance(effect, Motion):
                 sites = {e: v[1] for e, v in node.geo if v[0] == "site"}
                 self.knowledge.observe(effect, self.geometry.rm.key_of(effect.entity), outcome.blocking, sites)
-            return None
+                if self.knowledge.refresh():  # a proven separation: the heuristic's plans change
+                    self.heuristic.knowledge_changed()
+            if self.opt.reinstantiation and isinstance(effect, Motion):
+                return self._reinstantiate(node, a, effect, outcome, score)
+            return []
         succ = a.apply(node.sym)
-        return Node(succ, outcome.geo, node.g + 1, score - 1, node, a, outcome, epoch=self.heuristic.epoch)
+        return [Node(succ, outcome.geo, node.g + 1, score - 1, node, a, outcome, epoch=self.heuristic.epoch)]
+
+    # --- re-instantiation (paper 4.2) ------------------------------------------------------------
+    def _reinstantiate(self, node: Node, a: GroundAction, m: Motion, outcome: Outcome, score: float) -> list[Node]:
+        """The motion `a` failed from `node`. If the instance an earlier action chose is at fault
+        (another node of the mover's start position would let it pass, or a robot parked in the
+        way could stand at another node of its position), validate that earlier motion again with
+        another node of its target, then every action after it and `a`: the symbolic plan stays,
+        its geometric instantiation changes. Returns the new chain of states (empty if none)."""
+        memo = (node, a, self.geometry.rm.version)
+        if memo in self._reinstantiated:
+            return []
+        self._reinstantiated.add(memo)
+        geo = dict(node.geo)
+        targets: list[tuple[str, frozenset[int] | None]] = []
+        starts = self.geometry.alternative_starts(node.geo, m)
+        if starts:
+            key = geo[m.entity][1]
+            targets.append((m.entity, frozenset(self._config(key, n) for n in starts)))
+        for b in outcome.blocking:
+            if b in geo and geo[b][0] == "node":  # a robot in the way: anywhere else in its position
+                targets.append((b, None))
+        for entity, wanted in targets:
+            chain = self._revalidate(node, entity, wanted, a, score)
+            if chain:
+                self.stats.reinstantiations += 1
+                return chain
+        return []
+
+    def _config(self, key: str, n: int) -> tuple[float, ...]:
+        return tuple(float(v) for v in self.geometry.rm.roadmaps[key].states[n])
+
+    def _revalidate(self, node: Node, entity: str, wanted: frozenset | None, a: GroundAction,
+                    score: float) -> list[Node]:
+        """Give the motion that set `entity`'s current instance another target node (one whose
+        configuration is in `wanted`, if given) and replay the actions after it, then `a`."""
+        chain = []
+        n = node
+        while n is not None:
+            chain.append(n)
+            n = n.parent
+        chain.reverse()  # root .. node
+        ent, at = entity, None
+        for i in range(len(chain) - 1, 0, -1):  # the latest motion that set it, through takes and puts
+            eff = self.task.effect(chain[i].action)
+            if isinstance(eff, Motion) and eff.entity == ent:
+                at = i
+                break
+            if isinstance(eff, Compose) and eff.composite == ent:
+                ent = eff.robot
+            elif isinstance(eff, Decompose) and eff.robot == ent:
+                ent = eff.composite
+        if at is None:
+            return []  # its instance is the initial one
+        rm = self.geometry.rm
+        before, step = chain[at - 1], chain[at]
+        motion = self.task.effect(step.action)
+        key = rm.key_of(motion.entity)
+        cands = set(rm.position_nodes(motion.goal))
+        if wanted is not None:
+            cands &= {i for i in (rm.node_of(key, q) for q in wanted) if i is not None}
+        used = self._instances.setdefault((before, step.action), {step.outcome.motion.nodes[-1]})
+        cands -= used
+        for _ in range(REINSTANTIATION_TRIES):
+            if not cands:
+                break
+            self.stats.reinstantiation_attempts += 1
+            out = self.geometry.apply(before.geo, before.sym, step.action, motion, goal_nodes=frozenset(cands))
+            if not out.ok:
+                break
+            end = out.motion.nodes[-1]
+            used.add(end)
+            cands.discard(end)
+            new = [Node(step.sym, out.geo, before.g + 1, step.h, before, step.action, out, epoch=step.epoch)]
+            for orig in chain[at + 1:]:
+                o = self.geometry.apply(new[-1].geo, new[-1].sym, orig.action, self.task.effect(orig.action))
+                if not o.ok:
+                    break
+                new.append(Node(orig.sym, o.geo, new[-1].g + 1, orig.h, new[-1], orig.action, o, epoch=orig.epoch))
+            else:
+                last = new[-1]
+                o = self.geometry.apply(last.geo, last.sym, a, self.task.effect(a))
+                if o.ok:
+                    new.append(Node(a.apply(last.sym), o.geo, last.g + 1, score - 1, last, a, o,
+                                    epoch=self.heuristic.epoch))
+                    return new
+        return []
 
     def _expand(self, node: Node, front: list[Node]) -> None:
         """A roadmap-expansion action: grow the roadmaps the relaxed plan of this state relies on
@@ -210,8 +305,6 @@ class HybridSearch:
         self.stats.expansions += 1
         self.stats.roadmap_time_s = rm.build_time_s + rm.grow_time_s
         self.heuristic.roadmaps_changed()
-        if self.knowledge is not None and self.knowledge.refresh():
-            self.heuristic.knowledge_changed()
         for n in front:
             if n.pending:
                 n.tried.difference_update(n.pending)

@@ -18,6 +18,8 @@ class SearchStats:
     expansions: int = 0  # roadmap-expansion actions
     validations: int = 0
     validations_failed: int = 0
+    reinstantiations: int = 0  # failed motions made valid by another instance of an earlier target
+    reinstantiation_attempts: int = 0  # earlier motions re-validated with another target node
     collision_checks: int = 0
     collision_time_s: float = 0.0
     roadmap_time_s: float = 0.0  # growing roadmaps (precompute + during search)

@@ -1,0 +1,111 @@
+"""Proofs that an object separates two sets of configurations of a moving body (no sampling).
+
+The conservative grid argument: a cell of side h is "possibly free" for the centre of a disc of
+radius r when a disc of radius r - h*sqrt(2)/2 at the cell's centre is clear of the obstacles and
+inside the workspace. Every free centre lies in a possibly-free cell, and a continuous path of the
+centre only steps between 8-neighbouring cells, so a free path stays inside one 8-connected
+component of possibly-free cells. A body that contains such a disc (a robot whose box holds it, a
+robot carrying a disk) can therefore not move between configurations whose discs lie in different
+components: different components are a proof, a shared one proves nothing.
+
+The search uses it to tell the task planner only what is proven (search/knowledge.py); the test
+suite uses the same argument for the benchmark instances' claims (geometry/clearance.py).
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+
+from ..scene.model import Obstacle, Pose, Shape, Workspace
+from .collision import clearance
+
+MAX_CELLS = 400_000  # the grid is coarsened beyond this many cells (a weaker, still sound, proof)
+
+
+def inscribed_disc(shapes: Iterable[Shape]) -> tuple[float, float, float]:
+    """(radius, x, y) of the largest disc inside one of the shapes, in their parent's frame: a
+    cylinder or sphere is its own disc, a box holds one of half its smaller side at its centre."""
+    best = (0.0, 0.0, 0.0)
+    for sh in shapes:
+        r = 0.5 * min(sh.size[0], sh.size[1]) if sh.kind == "box" else sh.radius
+        if r > best[0]:
+            best = (r, sh.at.x, sh.at.y)
+    return best
+
+
+def disc_centres(configs: np.ndarray, disc: tuple[float, float, float]) -> np.ndarray:
+    """World centres (N, 2) of a body-frame disc for configurations (N, 3) = (x, y, yaw)."""
+    _, dx, dy = disc
+    c, s = np.cos(configs[:, 2]), np.sin(configs[:, 2])
+    return np.stack([configs[:, 0] + c * dx - s * dy, configs[:, 1] + s * dx + c * dy], axis=1)
+
+
+class SeparationGrid:
+    """The 8-connected components of possibly-free cells for a disc of `radius` among `obstacles`."""
+
+    def __init__(self, workspace: Workspace, obstacles: Sequence[Obstacle], radius: float, h: float):
+        ws = workspace
+        area = (ws.xmax - ws.xmin) * (ws.ymax - ws.ymin)
+        self.h = h = max(h, math.sqrt(area / MAX_CELLS))
+        self.ws = ws
+        nx = math.ceil((ws.xmax - ws.xmin) / h - 1e-9)
+        ny = math.ceil((ws.ymax - ws.ymin) / h - 1e-9)
+        xs = ws.xmin + h * (np.arange(nx) + 0.5)
+        ys = ws.ymin + h * (np.arange(ny) + 0.5)
+        gx, gy = np.meshgrid(xs, ys)
+        r = radius - h * math.sqrt(2.0) / 2.0
+        # clearance() is the distance to the border and the obstacles: >= r means the shrunk disc fits
+        free = clearance(gx, gy, ws, obstacles) >= r - 1e-9 if r > 0 else np.ones_like(gx, dtype=bool)
+        self.labels = components(free)
+
+    def labels_at(self, points: np.ndarray) -> set[int]:
+        """Components of the cells holding the points (points in no possibly-free cell: none)."""
+        ix = np.floor((points[:, 0] - self.ws.xmin) / self.h).astype(int)
+        iy = np.floor((points[:, 1] - self.ws.ymin) / self.h).astype(int)
+        ok = (ix >= 0) & (iy >= 0) & (ix < self.labels.shape[1]) & (iy < self.labels.shape[0])
+        lab = self.labels[iy[ok], ix[ok]]
+        return {int(v) for v in lab if v >= 0}
+
+
+def as_obstacle(name: str, shapes: Sequence[Shape], pose: Pose) -> Obstacle:
+    """A movable object where it stands, as a fixed obstacle of a separation proof."""
+    return Obstacle(name, tuple(shapes), pose)
+
+
+def components(free: np.ndarray) -> np.ndarray:
+    """8-connected components of the True cells: labels 0, 1, ... (-1 where False).
+
+    Union-find over the runs of each row (a run meets a run of the next row when their column
+    ranges, widened by one for the diagonals, overlap): fast in Python for any grid with few
+    runs per row."""
+    runs: list[tuple[int, int, int]] = []  # (row, first column, last column + 1)
+    by_row: list[list[int]] = []
+    padded = np.zeros((free.shape[0], free.shape[1] + 2), dtype=np.int8)
+    padded[:, 1:-1] = free
+    steps = np.diff(padded, axis=1)
+    for iy in range(free.shape[0]):
+        starts, ends = np.flatnonzero(steps[iy] == 1), np.flatnonzero(steps[iy] == -1)
+        by_row.append(list(range(len(runs), len(runs) + len(starts))))
+        runs += [(iy, int(s), int(e)) for s, e in zip(starts, ends)]
+    parent = list(range(len(runs)))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for iy in range(1, free.shape[0]):
+        for i in by_row[iy]:
+            _, s, e = runs[i]
+            for j in by_row[iy - 1]:
+                _, s2, e2 = runs[j]
+                if s2 <= e and e2 >= s:  # columns s-1 .. e overlap s2 .. e2-1
+                    parent[root(i)] = root(j)
+    labels = np.full(free.shape, -1, dtype=np.int32)
+    ids: dict[int, int] = {}
+    for i, (iy, s, e) in enumerate(runs):
+        labels[iy, s:e] = ids.setdefault(root(i), len(ids))
+    return labels

@@ -1,0 +1,102 @@
+"""What the search tells the task planner about blockers is proven, never a guess of a sparse
+roadmap (search/knowledge.py, geometry/separation.py). Scene 3's big disk cannot pass a disk on
+stack-2, but the medium disk and the robot alone pass beside the big one there (0.2 m to spare):
+a fact saying otherwise made earlier versions find 52-action plans instead of 44."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from asymov_ompl.geometry.separation import SeparationGrid, disc_centres, inscribed_disc
+from asymov_ompl.roadmaps.context import ContextConnectivity
+from asymov_ompl.roadmaps.roadmap_set import RoadmapSet
+from asymov_ompl.scene.loader import load_scene
+from asymov_ompl.scene.model import Pose, Shape
+from asymov_ompl.search.knowledge import BLOCKED, GeometricKnowledge
+from asymov_ompl.symbolic.effects import Motion
+from asymov_ompl.symbolic.task import load_task
+
+GHTP3 = Path(__file__).resolve().parents[1] / "domains" / "ghtp3"
+
+
+@pytest.fixture(scope="module", params=[3, 4], ids=["scene-3", "scene-4"])
+def knowledge(request):
+    scene = load_scene(GHTP3 / f"scene-{request.param}.yaml")
+    task = load_task(GHTP3 / "domain.pddl", GHTP3 / "problem.pddl", scene)
+    rset = RoadmapSet(scene, task.vocabulary, 0, None)
+    rset.build(precompute=False)  # the positions' nodes only: the proofs need no roadmap
+    return request.param, GeometricKnowledge(task, rset, ContextConnectivity(rset, scene))
+
+
+def learn(k, entity, obj, site):
+    start, goal = ("p-r-ti-start", "p-r-ti-start") if entity == "r" else (f"p-{entity}-ta-ti-stack-1-1",) * 2
+    k.observe(Motion(entity, start, goal, "ti" if entity == "r" else "ta"), k.rset.key_of(entity), (obj,),
+              {obj: site})
+    k.refresh()
+    return {f for f in k.facts if f[1] == entity and f[4] == obj}
+
+
+def test_a_disk_on_stack2_separates_the_big_disks_carry_in_scene3_only(knowledge):
+    n, k = knowledge
+    facts = learn(k, "r-b", "s", "stack-2-1")
+    across = (BLOCKED, "r-b", "p-r-b-ta-ti-stack-1-1", "p-r-b-ta-ti-stack-3-1", "s", "p-s-pl-stack-2-1")
+    if n == 3:
+        assert across in facts and k.allows(Motion("r-b", across[2], across[3], "ta"), frozenset()) is True
+        assert not k.allows(Motion("r-b", across[2], across[3], "ta"), frozenset({("on", "s", "p-s-pl-stack-2-1")}))
+        # brought above S to be put on it, B is held over S (the collision rule): not blocked
+        assert facts and all(not f[p].endswith(("stack-2-2", "stack-2-3")) for f in facts for p in (2, 3))
+    else:  # scene 4: B passes beside a disk on stack-2 by the tight manoeuvre: no crossing is proven
+        assert across not in facts
+        assert all("stack-2" in f[2] or "stack-2" in f[3] for f in facts)  # only B put where S stands
+
+
+@pytest.mark.parametrize("entity", ["r-m", "r-s", "r"])
+def test_nothing_is_proven_against_what_passes_beside_B(knowledge, entity):
+    _, k = knowledge
+    assert learn(k, entity, "b", "stack-2-1") == set()
+    ck = (k.rset.key_of(entity), "b", "stack-2-1")
+    assert ck in k.candidates and ck not in k.confirmed  # observed and examined, not confirmed
+
+
+def test_the_grid_proves_a_gap_narrower_than_the_disc_and_nothing_about_a_wider_one():
+    scene = load_scene(GHTP3 / "scene-3.yaml")
+    # the walls alone: a 3.8 m corridor; a disc of radius 1.85 cannot pass it, one of 1.85 - 2h can
+    blocked = SeparationGrid(scene.workspace, scene.obstacles, 1.91, 0.025)
+    passing = SeparationGrid(scene.workspace, scene.obstacles, 1.85, 0.025)
+    west, east = np.array([[3.0, 4.0]]), np.array([[9.0, 4.0]])
+    assert blocked.labels_at(west) and blocked.labels_at(east)
+    assert not blocked.labels_at(west) & blocked.labels_at(east)
+    assert passing.labels_at(west) == passing.labels_at(east)
+
+
+def test_inscribed_disc_and_its_centres():
+    box = Shape("box", (1.0, 0.6, 0.5), at=Pose(0.3, 0.0))
+    disk = Shape("cylinder", radius=0.9, height=0.15, at=Pose(1.8, 0.0))
+    assert inscribed_disc([box]) == (0.3, 0.3, 0.0)
+    assert inscribed_disc([box, disk]) == (0.9, 1.8, 0.0)
+    c = disc_centres(np.array([[1.0, 2.0, np.pi / 2]]), (0.9, 1.8, 0.0))
+    assert np.allclose(c, [[1.0, 3.8]])
+
+
+def test_a_passage_narrower_than_the_resolution_is_told_only_after_the_roadmap_grew(knowledge):
+    """Scene 4's gap beside M leaves B 0.08 m a side (0.03 beyond the 0.05 margin): possible, so
+    not proven blocked, but narrower than the 0.1 m resolution: admitted after two expansions.
+    Scene 3's medium disk beside B (0.15 beyond the margin) is never admitted."""
+    n, k = knowledge
+    if n == 4:
+        across = (BLOCKED, "r-b", "p-r-b-ta-ti-stack-1-1", "p-r-b-ta-ti-stack-3-1", "m", "p-m-pl-stack-2-1")
+        assert across not in learn(k, "r-b", "m", "stack-2-1")
+        key = k.rset.key_of("r-b")
+        k.rset.expand([key])
+        k.refresh()
+        assert across not in k.facts
+        k.rset.expand([key])
+        k.refresh()
+        assert across in k.facts
+    else:
+        key = k.rset.key_of("r-m")
+        assert learn(k, "r-m", "b", "stack-2-1") == set()
+        k.rset.expand([key])
+        k.rset.expand([key])
+        k.refresh()
+        assert not {f for f in k.facts if f[1] == "r-m" and f[4] == "b"}

@@ -1,0 +1,74 @@
+"""Re-instantiation (paper 4.2) on the doorway problem (domains/doorway): the disk must go into a
+door that it then closes, and the robot must end beyond it. The nearest instance of the disk's
+target (a grasp from the near side) traps the robot; only giving the transfer another node of
+the same position (a grasp from the far side) lets the last motion pass. The symbolic plan is the
+same either way. Each run is a fresh process (OMPL's seed only takes effect before its first sampler).
+"""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from asymov_ompl.geometry import clearance as C
+from asymov_ompl.scene.loader import load_scene
+
+ROOT = Path(__file__).resolve().parent.parent
+DOORWAY = ROOT / "domains" / "doorway"
+DOMAIN, PROBLEM, SCENE = DOORWAY / "domain.pddl", DOORWAY / "problem.pddl", DOORWAY / "scene.yaml"
+SYMBOLIC_PLAN = ["TRANSIT", "TAKE_FROM", "TRANSFER", "STACK_ON", "TRANSIT", "PARK"]
+
+
+def plan(out, *extra):
+    cmd = [sys.executable, "-m", "asymov_ompl.cli", "plan", str(DOMAIN), str(PROBLEM), str(SCENE),
+           "--json", str(out), "--roadmap-cache", "off", "--quiet", *map(str, extra)]
+    return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)
+
+
+def door_sides(scene):
+    return C.x_extent(scene, ("wall-low", "wall-high"))
+
+
+def test_the_disk_in_the_door_separates_the_robot_from_the_far_side():
+    """Proof without sampling: with D in the door no disc of the robot's half width (0.3, inside
+    its 1.0 x 0.6 box) can go from one side of the wall to the other; with the door empty the
+    robot drives straight through."""
+    scene = load_scene(SCENE)
+    robot_half_width = 0.5 * scene.robot("R").footprint[0].size[1]
+    free, xs, ys = C.disc_free_grid(scene, robot_half_width, {"D": "stack-b-1"}, 0.02)
+    assert not C.sides_connected(free, xs, ys, *door_sides(scene))
+    free, xs, ys = C.disc_free_grid(scene, robot_half_width, {"D": "stack-a-1"}, 0.02)
+    assert C.sides_connected(free, xs, ys, *door_sides(scene))
+    parts = C.composition_parts(scene, "R")
+    path = C.straight_witness(C.grown(parts, 0.5 * scene.transit.resolution), 4.0, *door_sides(scene), step=0.01)
+    assert C.path_hits(scene, parts, path, {"D": "stack-a-1"}, 0.5 * scene.transit.resolution) == []
+
+
+def test_without_reinstantiation_the_robot_stays_trapped(tmp_path):
+    out = tmp_path / "out.json"
+    r = plan(out, "--seed", 0, "--no-reinstantiation", "--max-steps", 40)
+    assert r.returncode == 1, r.stderr
+    doc = json.loads(out.read_text())
+    assert not doc["solved"] and doc["inputs"]["reinstantiation"] is False
+    assert doc["stats"]["reinstantiations"] == 0
+    top = doc["failures"][0]
+    assert "P-R-TI-DOCK" in top["reason"] and top["reason"].endswith("blocked by D"), top
+
+
+def test_reinstantiation_changes_the_grasp_and_keeps_the_symbolic_plan(tmp_path):
+    out = tmp_path / "out.json"
+    r = plan(out, "--seed", 0, "--no-postprocess")
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(out.read_text())
+    assert [s["action"] for s in doc["plan"]] == SYMBOLIC_PLAN
+    st = doc["stats"]
+    assert st["reinstantiations"] >= 1 and st["reinstantiation_attempts"] >= st["reinstantiations"]
+    scene = load_scene(SCENE)
+    x_left, x_right = door_sides(scene)
+    transfer = np.array(doc["plan"][2]["motion"]["path"])
+    assert transfer[-1][0] > x_right  # the disk is put from the far side of the door ...
+    assert np.array(doc["plan"][0]["motion"]["path"])[-1][0] < x_left  # ... it was fetched on the near side
+    v = subprocess.run([sys.executable, "-m", "asymov_ompl.cli", "validate", str(DOMAIN), str(PROBLEM), str(SCENE),
+                        str(out)], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert v.returncode == 0, v.stdout
