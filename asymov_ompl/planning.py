@@ -81,7 +81,7 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
         stats.roadmap_time_s = roadmaps.build_time_s
         ctx = ContextConnectivity(roadmaps, scene)
         geometry = GeometricLayer(scene, task, roadmaps, ctx, stats)
-        knowledge = GeometricKnowledge(task, roadmaps, ctx)
+        knowledge = GeometricKnowledge(task, roadmaps)
         heuristic = PlanLengthHeuristic(task, planner, roadmaps, knowledge)
         search = HybridSearch(task, geometry, heuristic,
                               SearchOptions(max_steps=opt.max_steps, time_limit_s=opt.time_limit_s,

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from asymov_ompl.geometry.separation import SeparationGrid, disc_centres, inscribed_disc
-from asymov_ompl.roadmaps.context import ContextConnectivity
 from asymov_ompl.roadmaps.roadmap_set import RoadmapSet
 from asymov_ompl.scene.loader import load_scene
 from asymov_ompl.scene.model import Pose, Shape
@@ -25,7 +24,7 @@ def knowledge(request):
     task = load_task(GHTP3 / "domain.pddl", GHTP3 / "problem.pddl", scene)
     rset = RoadmapSet(scene, task.vocabulary, 0, None)
     rset.build(precompute=False)  # the positions' nodes only: the proofs need no roadmap
-    return request.param, GeometricKnowledge(task, rset, ContextConnectivity(rset, scene))
+    return request.param, GeometricKnowledge(task, rset)
 
 
 def learn(k, entity, obj, site):

@@ -240,3 +240,37 @@ def test_other_spaces_answer_queries(kind):
     path = rm.shortest_path(a, {b})
     assert path and path[0] == a and path[-1] == b
     assert chk.all_valid(rm.path_states(path))
+
+
+def test_a_one_way_robots_edges_are_checked_against_objects_in_the_direction_driven(tmp_path):
+    """Dubins curves i -> j and j -> i are different paths: the context check of a motion along
+    j -> i must look at the j -> i curve, and the two directions are two cached edges."""
+    from asymov_ompl.roadmaps.context import ContextConnectivity
+    from asymov_ompl.roadmaps.roadmap_set import RoadmapSet
+    from asymov_ompl.scene.loader import load_scene
+    from asymov_ompl.symbolic.task import load_task
+
+    ghtp = Path(__file__).resolve().parents[1] / "domains" / "ghtp3"
+    text = (ghtp / "scene-2.yaml").read_text().replace("space: reeds-shepp", "space: dubins")
+    (tmp_path / "scene.yaml").write_text(text)
+    scene = load_scene(tmp_path / "scene.yaml")
+    task = load_task(ghtp / "domain.pddl", ghtp / "problem.pddl", scene)
+    rset = RoadmapSet(scene, task.vocabulary, 0, None)
+    rset.build(precompute=False)
+    key = rset.key_of("r")
+    rm = rset.roadmaps[key]
+    i = next(n for n in range(rm.num_nodes) if any(m < n for m in rm.neighbors(n)))
+    j = min(m for m in rm.neighbors(i) if m < i)  # an edge driven from the higher id to the lower
+    fwd, back = rm.edge_states(i, j), rm.edge_states(j, i)
+    assert fwd.shape != back.shape or not np.allclose(fwd[::-1], back)  # really two curves
+    ctx = ContextConnectivity(rset, scene)
+    assert ctx.edge_key(key, i, j) == (i, j) and ctx.edge_key(key, j, i) == (j, i)
+    seen = []
+    checker = rset.context_checker(key)
+    real = checker.part_hits
+    checker.part_hits = lambda states, others: seen.append(states) or real(states, others)
+    ctx.edge_hit(key, "b", "stack-1-1", i, j)
+    ctx.edge_hit(key, "b", "stack-1-1", j, i)
+    ctx.edge_hit(key, "b", "stack-1-1", i, j)  # cached
+    assert len(seen) == 2
+    assert np.array_equal(seen[0], rm.edge_states(i, j)) and np.array_equal(seen[1], rm.edge_states(j, i))

@@ -274,7 +274,8 @@ class Roadmap:
 
     def reachable(self, sources: Iterable[int], blocked: set[tuple[int, int]], reverse: bool = False) -> set[int]:
         """Nodes reachable from any source without the blocked edges (keyed as in
-        `shortest_path`); with `reverse`, the nodes from which a source is reachable."""
+        `shortest_path`) and, on a one-way space, only along directions valid in the static world;
+        with `reverse`, the nodes from which a source is reachable."""
         sym = self.space.symmetric
         seen = set(sources)
         todo = list(seen)
@@ -282,7 +283,9 @@ class Roadmap:
             u = todo.pop()
             for v in self._adj[u]:
                 a, b = (v, u) if reverse else (u, v)
-                if v not in seen and ((a, b) if (a < b or not sym) else (b, a)) not in blocked:
+                if v in seen or ((a, b) if (a < b or not sym) else (b, a)) in blocked:
+                    continue
+                if sym or self._statically_ok(a, b):
                     seen.add(v)
                     todo.append(v)
         return seen

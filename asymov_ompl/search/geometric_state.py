@@ -181,9 +181,6 @@ class GeometricLayer:
             for e, (body, held) in self.ctx.known_edges(key, name, site).items():
                 if body or (held and counts):
                     avoid_by.setdefault(e, set()).add(name)
-        if not self.rm.roadmaps[key].space.symmetric:
-            for (a, b), who in list(avoid_by.items()):
-                avoid_by.setdefault((b, a), set()).update(who)
         return _MotionContext(key, self.rm.roadmaps[key], others, placed, moving, exempt, exempt_goal, p2.site,
                               avoid_by)
 
@@ -247,14 +244,14 @@ class GeometricLayer:
         found_by: dict[tuple[int, int], set[str]] = {}  # edges found blocked by this search
 
         def edge_ok(i: int, j: int) -> bool:
-            a, b = (i, j) if i < j else (j, i)
+            e = self.ctx.edge_key(key, i, j)  # as the roadmap's search names blocked edges
             hits = [name for name, site, counts in mc.placed
-                    if (lambda r: r[0] or (r[1] and counts))(self.ctx.edge_hit(key, name, site, a, b))]
+                    if (lambda r: r[0] or (r[1] and counts))(self.ctx.edge_hit(key, name, site, i, j))]
             if mc.moving:
-                hits += self._blockers(key, ("e", a, b), roadmap.edge_states(a, b), mc.moving, mc.exempt,
+                hits += self._blockers(key, ("e", *e), roadmap.edge_states(*e), mc.moving, mc.exempt,
                                        self._edge_cache)
-            if hits:  # keyed as the roadmap keys blocked edges
-                found_by[(a, b) if roadmap.space.symmetric else (i, j)] = set(hits)
+            if hits:
+                found_by[e] = set(hits)
             return not hits
 
         if start in goals:
@@ -267,7 +264,8 @@ class GeometricLayer:
             if not any(roadmap.same_component(start, n) for n in goals):
                 return Outcome(False, reason=f"no roadmap path: {m.goal.upper()} is not in the component of the start")
             blocking = self._cut_by(roadmap, start, {**mc.avoid_by, **found_by})
-            why = f"every path to {m.goal.upper()} is blocked by {', '.join(blocking).upper()}"
+            why = (f"every path to {m.goal.upper()} is blocked by {', '.join(blocking).upper()}" if blocking else
+                   f"no roadmap path to {m.goal.upper()} in this context")
             return Outcome(False, reason=why, blocking=tuple(blocking))
         path = roadmap.path_states(nodes)
         g[m.entity] = ("node", key, nodes[-1])

@@ -21,7 +21,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry.separation import SeparationGrid, as_obstacle, disc_centres, inscribed_disc
-from ..roadmaps.context import ContextConnectivity
 from ..roadmaps.roadmap_set import RoadmapSet
 from ..symbolic.effects import Motion, classify
 from ..symbolic.schema import Atom
@@ -43,8 +42,8 @@ class Candidate:
 
 
 class GeometricKnowledge:
-    def __init__(self, task: SymbolicTask, rset: RoadmapSet, ctx: ContextConnectivity):
-        self.task, self.rset, self.ctx = task, rset, ctx
+    def __init__(self, task: SymbolicTask, rset: RoadmapSet):
+        self.task, self.rset = task, rset
         self.vocab = task.vocabulary
         self.candidates: dict[tuple[str, str, str], Candidate] = {}
         self.confirmed: set[tuple[str, str, str]] = set()  # candidates with at least one proven fact
