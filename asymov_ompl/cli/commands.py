@@ -83,7 +83,8 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json
         if not quiet:
             click.echo(f"; plan length {st['plan_length']}, {st['steps']} steps, "
                        f"{st['connectivities_explored']} connectivities explored, "
-                       f"{st['heuristic_calls']} task-planner calls")
+                       f"{st['heuristic_calls']} task-planner calls, {st['expansions']} roadmap expansions, "
+                       f"{st['reinstantiations']} re-instantiations")
             click.echo(f"; search {st['cpu_time_s']:.3f} s CPU, roadmaps {st['roadmap_time_s']:.2f} s "
                        f"({'cache' if st['roadmaps_from_cache'] else 'built'}), total {st['total_time_s']:.2f} s; "
                        f"validated")

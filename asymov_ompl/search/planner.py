@@ -117,7 +117,8 @@ class HybridSearch:
             if self.opt.verbose and self.stats.steps % 10 == 0:
                 best = min((n.h for n in front), default=math.inf)
                 print(f"step {self.stats.steps}: front {len(front)}, best h {best:g}, "
-                      f"{self.stats.expansions} expansions, {self.stats.validations_failed}/"
+                      f"{self.stats.expansions} expansions, {self.stats.reinstantiations} re-instantiations, "
+                      f"{self.stats.validations_failed}/"
                       f"{self.stats.validations} validations failed, {time.perf_counter() - t0:.2f} s",
                       file=sys.stderr, flush=True)
         self.stats.wall_time_s = time.perf_counter() - t0
