@@ -19,7 +19,7 @@ from click.testing import CliRunner
 import ompl
 from asymov_ompl.bench.executors import ExecutorError, run_batch
 from asymov_ompl.bench.guard import check
-from asymov_ompl.bench.report import summarize, table
+from asymov_ompl.bench.report import _num, summarize, table
 from asymov_ompl.bench.runner import make_specs
 from asymov_ompl.bench.suite import Tolerances, load_suite
 from asymov_ompl.cli.bench import bench
@@ -368,3 +368,9 @@ def test_ci_suite_passes_the_regression_guard(tmp_path):
     assert (out / "runs.csv").read_text().count("\n") == 11
     db = ompl_database(out / "ompl", tmp_path / "real.db")
     assert db.execute("SELECT COUNT(*), SUM(solved), MIN(plan_length) FROM runs").fetchone() == (10, 10, 28)
+
+
+def test_table_cells_show_counts_as_counts_and_times_with_digits():
+    assert (_num(6.0, count=True), _num(6.75, count=True), _num(44.0, count=True)) == ("6", "6.75", "44")
+    assert (_num(6.0), _num(0.5), _num(12.34)) == ("6.00", "0.500", "12.3")  # seconds keep their digits
+    assert _num(None) == "-"

@@ -84,10 +84,11 @@ def summarize(suite: Suite, records: list[dict], meta: dict) -> dict:
             "paper": suite.paper, "meta": meta, "instances": instances}
 
 
-def _num(x) -> str:
+def _num(x, count: bool = False) -> str:
+    """A table cell: counts (steps, plan lengths) without decimals when whole, times to 3 digits."""
     if x is None:
         return "-"
-    if float(x).is_integer() and abs(x) >= 10:
+    if float(x).is_integer() and (count or abs(x) >= 10):
         return str(int(x))
     return f"{x:.3f}" if abs(x) < 1 else f"{x:.2f}" if abs(x) < 10 else f"{x:.1f}"
 
@@ -105,9 +106,10 @@ def table(summary: dict) -> str:
         solved = f"{s['successes']}/{s['runs']} {s['success_rate']:.0f}%" if s["runs"] else "0/0"
         for n, m in enumerate(METRICS):
             x = s["metrics"][m]
-            iqr = f"{_num(x['q1'])}-{_num(x['q3'])}" if x["n"] else "-"
-            rows.append((f"({id_})" if n == 0 else "", solved if n == 0 else "", LABELS[m], _num(x["median"]),
-                         iqr, _num(x["min"]), _num(x["max"]), _num(x["mean"]), _num(x["paper"]),
+            c = not m.endswith("_s")  # a count
+            iqr = f"{_num(x['q1'], c)}-{_num(x['q3'], c)}" if x["n"] else "-"
+            rows.append((f"({id_})" if n == 0 else "", solved if n == 0 else "", LABELS[m], _num(x["median"], c),
+                         iqr, _num(x["min"], c), _num(x["max"], c), _num(x["mean"], c), _num(x["paper"], c),
                          f"{x['ratio']:.2f}" if x["ratio"] is not None else "-"))
     widths = [max(len(r[c]) for r in rows) for c in range(len(head))]
     lines += ["  ".join(v.ljust(w) if c < 3 else v.rjust(w) for c, (v, w) in enumerate(zip(r, widths))).rstrip()
