@@ -20,10 +20,18 @@ DOMAIN, PROBLEM, SCENE = DOORWAY / "domain.pddl", DOORWAY / "problem.pddl", DOOR
 SYMBOLIC_PLAN = ["TRANSIT", "TAKE_FROM", "TRANSFER", "STACK_ON", "TRANSIT", "PARK"]
 
 
-def plan(out, *extra):
-    cmd = [sys.executable, "-m", "asymov_ompl.cli", "plan", str(DOMAIN), str(PROBLEM), str(SCENE),
+PASSING = ROOT / "domains" / "passing"  # two robots, the doorway's domain
+
+
+def plan(out, *extra, problem=PROBLEM, scene=SCENE):
+    cmd = [sys.executable, "-m", "asymov_ompl.cli", "plan", str(DOMAIN), str(problem), str(scene),
            "--json", str(out), "--roadmap-cache", "off", "--quiet", *map(str, extra)]
     return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)
+
+
+def validate(out, problem=PROBLEM, scene=SCENE):
+    return subprocess.run([sys.executable, "-m", "asymov_ompl.cli", "validate", str(DOMAIN), str(problem), str(scene),
+                           str(out)], capture_output=True, text=True, cwd=ROOT, timeout=300)
 
 
 def door_sides(scene):
@@ -69,6 +77,28 @@ def test_reinstantiation_changes_the_grasp_and_keeps_the_symbolic_plan(tmp_path)
     transfer = np.array(doc["plan"][2]["motion"]["path"])
     assert transfer[-1][0] > x_right  # the disk is put from the far side of the door ...
     assert np.array(doc["plan"][0]["motion"]["path"])[-1][0] < x_left  # ... it was fetched on the near side
-    v = subprocess.run([sys.executable, "-m", "asymov_ompl.cli", "validate", str(DOMAIN), str(PROBLEM), str(SCENE),
-                        str(out)], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    v = validate(out)
     assert v.returncode == 0, v.stdout
+
+
+def test_a_robot_parked_in_the_door_is_given_another_node_of_its_position(tmp_path):
+    """domains/passing: R2's nearest grasp at stack-c leaves it in the door R must then pass.
+    Re-instantiating R2's transfer keeps the 6-action plan; without it R2 has to drive away again."""
+    where = dict(problem=PASSING / "problem.pddl", scene=PASSING / "scene.yaml")
+    out = tmp_path / "out.json"
+    r = plan(out, "--seed", 0, "--no-postprocess", **where)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(out.read_text())
+    assert [(s["action"], s["args"][0]) for s in doc["plan"]] == [
+        ("TRANSIT", "R2"), ("TAKE_FROM", "R2-D"), ("TRANSFER", "R2-D"), ("STACK_ON", "R2-D"), ("TRANSIT", "R"),
+        ("PARK", "R")]
+    assert doc["stats"]["reinstantiations"] >= 1
+    assert validate(out, **where).returncode == 0
+    r = plan(out, "--seed", 0, "--no-reinstantiation", "--max-steps", 300, **where)
+    doc = json.loads(out.read_text())
+    assert doc["stats"]["reinstantiations"] == 0
+    if r.returncode == 0:  # R2 must move out of the door again: a longer plan
+        assert len(doc["plan"]) > 6
+        assert [s["args"][0] for s in doc["plan"]].count("R2") >= 2  # R2 drives to D, and away again
+    else:
+        assert r.returncode == 1, r.stderr
