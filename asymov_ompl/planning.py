@@ -11,7 +11,7 @@ from pathlib import Path
 
 from .plan.plan_io import plan_document, plan_steps
 from .roadmaps.roadmap import set_seed
-from .roadmaps.context import ContextConnectivity
+from .roadmaps.context import ObjectContacts
 from .roadmaps.roadmap_set import RoadmapSet
 from .scene.loader import load_scene
 from .search.geometric_state import GeometricLayer
@@ -79,7 +79,7 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
         roadmaps = RoadmapSet(scene, task.vocabulary, opt.seed, cache_dir_for(scene_path, opt.roadmap_cache))
         roadmaps.build(precompute)
         stats.roadmap_time_s = roadmaps.build_time_s
-        ctx = ContextConnectivity(roadmaps, scene)
+        ctx = ObjectContacts(roadmaps, scene)
         geometry = GeometricLayer(scene, task, roadmaps, ctx, stats)
         knowledge = GeometricKnowledge(task, roadmaps)
         heuristic = PlanLengthHeuristic(task, planner, roadmaps, knowledge)

@@ -1,14 +1,10 @@
 """Shared fixtures: the GHTP-3 files and one planner run of instance (1), made once per session."""
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
-GHTP = ROOT / "domains" / "ghtp3"
-DOMAIN, PROBLEM, SCENE1 = GHTP / "domain.pddl", GHTP / "problem.pddl", GHTP / "scene-1.yaml"
+from support import DOMAIN, PROBLEM, SCENE1, asymov
 
 
 @pytest.fixture(scope="session")
@@ -16,9 +12,8 @@ def instance1_json(tmp_path_factory) -> Path:
     """The JSON plan of `asymov plan` on instance (1), seed 1 (a fresh process: OMPL's seed)."""
     cache = tmp_path_factory.getbasetemp() / "asymov-roadmaps"
     out = tmp_path_factory.mktemp("instance1") / "plan.json"
-    r = subprocess.run([sys.executable, "-m", "asymov_ompl.cli", "plan", DOMAIN, PROBLEM, SCENE1, "--seed", "1",
-                        "--json", str(out), "--roadmap-cache", str(cache), "--quiet"],
-                       cwd=ROOT, capture_output=True, text=True, timeout=600)
+    r = asymov("plan", DOMAIN, PROBLEM, SCENE1, "--seed", 1, "--json", out, "--roadmap-cache", cache, "--quiet",
+               timeout=600)
     assert r.returncode == 0, r.stderr
     return out
 

@@ -4,20 +4,10 @@ Every run is a fresh process (OMPL's seed only takes effect before its first sam
 """
 import json
 import math
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
-GHTP = ROOT / "domains" / "ghtp3"
-DOMAIN, PROBLEM, SCENE1 = GHTP / "domain.pddl", GHTP / "problem.pddl", GHTP / "scene-1.yaml"
-
-
-def asymov(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "asymov_ompl.cli", *map(str, args)], capture_output=True,
-                          text=True, cwd=cwd or ROOT, timeout=600)
+from support import DOMAIN, PROBLEM, SCENE1, asymov
 
 
 @pytest.fixture(scope="module")
@@ -147,8 +137,7 @@ def test_unusable_task_planner_is_a_clear_error(tmp_path):
     import os
 
     env = dict(os.environ, METRIC_FF=str(tmp_path / "no-such-ff"), PATH="/usr/bin:/bin")
-    r = subprocess.run([sys.executable, "-m", "asymov_ompl.cli", "plan", str(DOMAIN), str(PROBLEM), str(SCENE1),
-                        "--task-planner", "metric-ff", "--roadmap-cache", "off"],
-                       capture_output=True, text=True, cwd=ROOT, env=env, timeout=300)
+    r = asymov("plan", DOMAIN, PROBLEM, SCENE1, "--task-planner", "metric-ff", "--roadmap-cache", "off", env=env,
+               timeout=300)
     assert r.returncode == 3
     assert "metric-ff" in r.stderr.lower() and "Traceback" not in r.stderr

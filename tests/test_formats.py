@@ -7,7 +7,6 @@ import copy
 import csv
 import json
 import math
-from pathlib import Path
 
 import jsonschema
 import pytest
@@ -18,14 +17,7 @@ from asymov_ompl.plan.postprocess import postprocess
 from asymov_ompl.scene.loader import load_scene
 from asymov_ompl.symbolic.task import load_task
 
-ROOT = Path(__file__).resolve().parent.parent
-GHTP = ROOT / "domains" / "ghtp3"
-DOMAIN, PROBLEM, SCENE1 = GHTP / "domain.pddl", GHTP / "problem.pddl", GHTP / "scene-1.yaml"
-
-
-@pytest.fixture(scope="module")
-def doc(instance1_doc):
-    return instance1_doc
+from support import DOMAIN, PROBLEM, SCENE1
 
 
 def test_the_schema_is_a_draft_2020_12_schema():
@@ -34,14 +26,14 @@ def test_the_schema_is_a_draft_2020_12_schema():
     jsonschema.Draft202012Validator.check_schema(schema)
 
 
-def test_the_planners_documents_validate(doc):
-    formats.validate_document(doc)
+def test_the_planners_documents_validate(instance1_doc):
+    formats.validate_document(instance1_doc)
     scene = load_scene(SCENE1)
-    processed, _ = postprocess(doc, load_task(DOMAIN, PROBLEM, scene), scene)
+    processed, _ = postprocess(instance1_doc, load_task(DOMAIN, PROBLEM, scene), scene)
     formats.validate_document(processed)  # with its `postprocess` entry
-    unsolved = {k: v for k, v in doc.items() if k != "plan"} | {"solved": False, "plan": [], "reason": "time limit",
-                                                               "failures": [{"action": "(TRANSIT R A B)",
-                                                                             "reason": "blocked", "count": 3}]}
+    unsolved = {k: v for k, v in instance1_doc.items() if k != "plan"} | {
+        "solved": False, "plan": [], "reason": "time limit",
+        "failures": [{"action": "(TRANSIT R A B)", "reason": "blocked", "count": 3}]}
     formats.validate_document(unsolved)
 
 
@@ -68,20 +60,20 @@ BROKEN = {  # what is wrong: (how to break the document, the key the error names
 
 
 @pytest.mark.parametrize("change, key", BROKEN.values(), ids=BROKEN.keys())
-def test_a_broken_document_is_rejected_naming_the_key(doc, change, key):
+def test_a_broken_document_is_rejected_naming_the_key(instance1_doc, change, key):
     with pytest.raises(InputError) as e:
-        formats.validate_document(_broken(doc, change), "plan.json")
+        formats.validate_document(_broken(instance1_doc, change), "plan.json")
     assert e.value.key == key and e.value.file == "plan.json"
     assert "asymov-plan/1" in str(e.value)
 
 
-def test_the_ipc_plan_file_round_trips(doc, tmp_path):
+def test_the_ipc_plan_file_round_trips(instance1_doc, tmp_path):
     path = tmp_path / "plan.txt"
-    formats.write_plan_file(doc, path)
+    formats.write_plan_file(instance1_doc, path)
     lines = path.read_text().splitlines()
-    assert lines[-1] == f"; cost = {len(doc['plan'])} (unit cost)"
+    assert lines[-1] == f"; cost = {len(instance1_doc['plan'])} (unit cost)"
     assert lines[0].startswith("(TRANSIT R ")
-    assert formats.read_plan_file(path) == [(s["action"], s["args"]) for s in doc["plan"]]
+    assert formats.read_plan_file(path) == [(s["action"], s["args"]) for s in instance1_doc["plan"]]
     (tmp_path / "timed.txt").write_text("0.000: (TRANSIT R A B) [1.0]\n; a comment\n1: (TAKE X)\n")
     assert formats.read_plan_file(tmp_path / "timed.txt") == [("TRANSIT", ["R", "A", "B"]), ("TAKE", ["X"])]
     (tmp_path / "bad.txt").write_text("(TRANSIT R A B)\nTRANSIT R\n")
@@ -90,13 +82,13 @@ def test_the_ipc_plan_file_round_trips(doc, tmp_path):
     assert e.value.line == 2
 
 
-def test_the_trajectories_csv_has_a_row_per_state_on_a_monotone_clock(doc, tmp_path):
+def test_the_trajectories_csv_has_a_row_per_state_on_a_monotone_clock(instance1_doc, tmp_path):
     path = tmp_path / "traj.csv"
-    n = formats.write_trajectories_csv(doc, path)
+    n = formats.write_trajectories_csv(instance1_doc, path)
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
     assert list(rows[0]) == formats.CSV_COLUMNS
-    motions = [(i, s) for i, s in enumerate(doc["plan"]) if s["motion"]]
+    motions = [(i, s) for i, s in enumerate(instance1_doc["plan"]) if s["motion"]]
     assert n == len(rows) == sum(len(s["motion"]["path"]) for _, s in motions)
     t = [float(r["t"]) for r in rows]
     assert all(b >= a for a, b in zip(t, t[1:]))
@@ -111,5 +103,5 @@ def test_the_trajectories_csv_has_a_row_per_state_on_a_monotone_clock(doc, tmp_p
             k += 1
     length = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for _, s in motions
                  for a, b in zip(s["motion"]["path"], s["motion"]["path"][1:]))
-    pauses = sum(1 for s in doc["plan"][:motions[-1][0]] if not s["motion"])  # takes and puts before the last motion
+    pauses = sum(1 for s in instance1_doc["plan"][:motions[-1][0]] if not s["motion"])  # takes and puts before the last motion
     assert t[-1] == pytest.approx(length / formats.NOMINAL_SPEED + pauses * formats.ACTION_DURATION, abs=1e-4)

@@ -14,7 +14,6 @@ from scene-3.yaml (scene 1 has no walls and is the same world without them).
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import coal
 import numpy as np
@@ -24,8 +23,8 @@ from asymov_ompl.geometry import clearance as C
 from asymov_ompl.geometry.shapes import placed_object
 from asymov_ompl.roadmaps.spaces import make_space
 from asymov_ompl.scene.loader import load_scene
+from support import GHTP as GHTP3
 
-GHTP3 = Path(__file__).resolve().parents[1] / "domains" / "ghtp3"
 SCENE1, SCENE3, SCENE4 = (load_scene(GHTP3 / f"scene-{k}.yaml") for k in (1, 3, 4))
 H = 0.02  # m: grid resolution of the impossibility arguments (scene 3: 600 x 400 cells)
 H_TIGHT = 0.01  # m: scene 4's grown-disc argument needs h*sqrt(2)/2 < 0.09 - 0.08 (1200 x 800 cells)

@@ -2,24 +2,17 @@
 plan (issue 3). Each run is a fresh process (OMPL's seed only takes effect before its first sampler).
 """
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
 from asymov_ompl.scene.loader import load_scene
 from asymov_ompl.symbolic.task import load_task
-
-ROOT = Path(__file__).resolve().parent.parent
-GHTP = ROOT / "domains" / "ghtp3"
-DOMAIN, PROBLEM = GHTP / "domain.pddl", GHTP / "problem.pddl"
+from support import DOMAIN, GHTP, PROBLEM, asymov
 
 
 def plan(scene, seed, out, *extra):
-    cmd = [sys.executable, "-m", "asymov_ompl.cli", "plan", str(DOMAIN), str(PROBLEM), str(scene),
-           "--seed", str(seed), "--json", str(out), "--roadmap-cache", "off", "--quiet", *map(str, extra)]
-    return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=900)
+    return asymov("plan", DOMAIN, PROBLEM, scene, "--seed", seed, "--json", out, "--roadmap-cache", "off", "--quiet",
+                  *extra)
 
 
 def carries_of_b_past_occupied_stack2(doc, scene_path):
@@ -54,8 +47,7 @@ def test_instance3_plans_around_the_obstacle(seed, tmp_path):
     assert carries_of_b_past_occupied_stack2(doc, scene) == []
     st = doc["stats"]
     assert st["expansions"] >= 1 and st["validations_failed"] >= 1  # geometry did change the plan
-    v = subprocess.run([sys.executable, "-m", "asymov_ompl.cli", "validate", str(DOMAIN), str(PROBLEM), str(scene),
-                        str(out)], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    v = asymov("validate", DOMAIN, PROBLEM, scene, out, timeout=300)
     assert v.returncode == 0, v.stdout
 
 

@@ -2,7 +2,6 @@
 roadmap (search/knowledge.py, geometry/separation.py). Scene 3's big disk cannot pass a disk on
 stack-2, but the medium disk and the robot alone pass beside the big one there (0.2 m to spare):
 a fact saying otherwise made earlier versions find 52-action plans instead of 44."""
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,8 +13,7 @@ from asymov_ompl.scene.model import Pose, Shape
 from asymov_ompl.search.knowledge import BLOCKED, GeometricKnowledge
 from asymov_ompl.symbolic.effects import Motion
 from asymov_ompl.symbolic.task import load_task
-
-GHTP3 = Path(__file__).resolve().parents[1] / "domains" / "ghtp3"
+from support import GHTP as GHTP3
 
 
 @pytest.fixture(scope="module", params=[3, 4], ids=["scene-3", "scene-4"])

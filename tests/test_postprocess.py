@@ -12,7 +12,6 @@ import json
 import math
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
@@ -22,9 +21,7 @@ from asymov_ompl.roadmaps.spaces import make_space
 from asymov_ompl.scene.loader import load_scene
 from asymov_ompl.symbolic.task import load_task
 
-ROOT = Path(__file__).resolve().parent.parent
-GHTP = ROOT / "domains" / "ghtp3"
-DOMAIN, PROBLEM, SCENE1 = GHTP / "domain.pddl", GHTP / "problem.pddl", GHTP / "scene-1.yaml"
+from support import DOMAIN, PROBLEM, ROOT, SCENE1
 SEEDS = (1, 2, 3)
 
 

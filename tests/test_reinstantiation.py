@@ -5,33 +5,26 @@ the same position (a grasp from the far side) lets the last motion pass. The sym
 same either way. Each run is a fresh process (OMPL's seed only takes effect before its first sampler).
 """
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 
 from asymov_ompl.geometry import clearance as C
 from asymov_ompl.scene.loader import load_scene
+from support import ROOT, asymov
 
-ROOT = Path(__file__).resolve().parent.parent
 DOORWAY = ROOT / "domains" / "doorway"
 DOMAIN, PROBLEM, SCENE = DOORWAY / "domain.pddl", DOORWAY / "problem.pddl", DOORWAY / "scene.yaml"
+PASSING = ROOT / "domains" / "passing"  # two robots, the doorway's domain
 SYMBOLIC_PLAN = ["TRANSIT", "TAKE_FROM", "TRANSFER", "STACK_ON", "TRANSIT", "PARK"]
 
 
-PASSING = ROOT / "domains" / "passing"  # two robots, the doorway's domain
-
-
 def plan(out, *extra, problem=PROBLEM, scene=SCENE):
-    cmd = [sys.executable, "-m", "asymov_ompl.cli", "plan", str(DOMAIN), str(problem), str(scene),
-           "--json", str(out), "--roadmap-cache", "off", "--quiet", *map(str, extra)]
-    return subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)
+    return asymov("plan", DOMAIN, problem, scene, "--json", out, "--roadmap-cache", "off", "--quiet", *extra,
+                  timeout=600)
 
 
 def validate(out, problem=PROBLEM, scene=SCENE):
-    return subprocess.run([sys.executable, "-m", "asymov_ompl.cli", "validate", str(DOMAIN), str(problem), str(scene),
-                           str(out)], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    return asymov("validate", DOMAIN, problem, scene, out, timeout=300)
 
 
 def door_sides(scene):

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import shutil
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,20 +18,13 @@ from asymov_ompl.plan.render import OBJECT_COLOURS, animation_size, figure_layou
 from asymov_ompl.scene.loader import load_scene
 from asymov_ompl.symbolic.task import load_task
 
-ROOT = Path(__file__).resolve().parent.parent
-GHTP = ROOT / "domains" / "ghtp3"
-DOMAIN, PROBLEM, SCENE1 = GHTP / "domain.pddl", GHTP / "problem.pddl", GHTP / "scene-1.yaml"
+from support import DOMAIN, PROBLEM, SCENE1
 
 
 @pytest.fixture(scope="module")
-def plan_json(instance1_json):
-    return instance1_json
-
-
-@pytest.fixture(scope="module")
-def world(plan_json):
+def world(instance1_json):
     scene = load_scene(SCENE1)
-    return json.loads(plan_json.read_text()), scene, load_task(DOMAIN, PROBLEM, scene)
+    return json.loads(instance1_json.read_text()), scene, load_task(DOMAIN, PROBLEM, scene)
 
 
 def colours(img: Image.Image) -> int:
@@ -99,13 +91,13 @@ def test_what_cannot_be_written_is_a_clear_input_error(world, tmp_path):
             render_plan(doc, scene, task, tmp_path / "plan.mp4")
 
 
-def test_the_render_command(plan_json, tmp_path):
+def test_the_render_command(instance1_json, tmp_path):
     runner = CliRunner()
-    r = runner.invoke(render, [str(plan_json), "--out", str(tmp_path / "p.png"), "--dpi", "30",
+    r = runner.invoke(render, [str(instance1_json), "--out", str(tmp_path / "p.png"), "--dpi", "30",
                                "--scene", str(SCENE1), "--domain", str(DOMAIN), "--problem", str(PROBLEM)])
     assert r.exit_code == 0, r.output
     assert (tmp_path / "p.png").stat().st_size > 1000 and "panels" in r.output
-    r = runner.invoke(render, [str(plan_json), "--out", str(tmp_path / "p.bmp")])
+    r = runner.invoke(render, [str(instance1_json), "--out", str(tmp_path / "p.bmp")])
     assert r.exit_code == 2 and "cannot render to '.bmp'" in r.output
-    r = runner.invoke(render, [str(plan_json), "--out", str(tmp_path / "p.png"), "--scene", "missing.yaml"])
+    r = runner.invoke(render, [str(instance1_json), "--out", str(tmp_path / "p.png"), "--scene", "missing.yaml"])
     assert r.exit_code == 2 and "missing.yaml" in r.output

@@ -245,12 +245,12 @@ def test_other_spaces_answer_queries(kind):
 def test_a_one_way_robots_edges_are_checked_against_objects_in_the_direction_driven(tmp_path):
     """Dubins curves i -> j and j -> i are different paths: the context check of a motion along
     j -> i must look at the j -> i curve, and the two directions are two cached edges."""
-    from asymov_ompl.roadmaps.context import ContextConnectivity
+    from asymov_ompl.roadmaps.context import ObjectContacts
     from asymov_ompl.roadmaps.roadmap_set import RoadmapSet
     from asymov_ompl.scene.loader import load_scene
     from asymov_ompl.symbolic.task import load_task
 
-    ghtp = Path(__file__).resolve().parents[1] / "domains" / "ghtp3"
+    from support import GHTP as ghtp
     text = (ghtp / "scene-2.yaml").read_text().replace("space: reeds-shepp", "space: dubins")
     (tmp_path / "scene.yaml").write_text(text)
     scene = load_scene(tmp_path / "scene.yaml")
@@ -263,7 +263,7 @@ def test_a_one_way_robots_edges_are_checked_against_objects_in_the_direction_dri
     j = min(m for m in rm.neighbors(i) if m < i)  # an edge driven from the higher id to the lower
     fwd, back = rm.edge_states(i, j), rm.edge_states(j, i)
     assert fwd.shape != back.shape or not np.allclose(fwd[::-1], back)  # really two curves
-    ctx = ContextConnectivity(rset, scene)
+    ctx = ObjectContacts(rset, scene)
     assert ctx.edge_key(key, i, j) == (i, j) and ctx.edge_key(key, j, i) == (j, i)
     seen = []
     checker = rset.context_checker(key)

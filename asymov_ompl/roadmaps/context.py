@@ -14,7 +14,9 @@ from ..scene.model import Scene
 from .roadmap_set import RoadmapSet
 
 
-class ContextConnectivity:
+class ObjectContacts:
+    """The lazily checked contacts of roadmap nodes and edges with objects at their sites."""
+
     def __init__(self, rset: RoadmapSet, scene: Scene):
         self.rset, self.scene = rset, scene
         self._sites = {p.name: p for p in scene.placements}

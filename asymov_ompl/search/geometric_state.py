@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..roadmaps.context import ContextConnectivity
+from ..roadmaps.context import ObjectContacts
 from ..roadmaps.roadmap_set import RoadmapSet
 from ..scene.model import Pose, Scene
 from ..symbolic.effects import Compose, Decompose, GeometricEffect, Motion
@@ -59,7 +59,7 @@ class _MotionContext:
 
 
 class GeometricLayer:
-    def __init__(self, scene: Scene, task: SymbolicTask, roadmaps: RoadmapSet, ctx: ContextConnectivity,
+    def __init__(self, scene: Scene, task: SymbolicTask, roadmaps: RoadmapSet, ctx: ObjectContacts,
                  stats: SearchStats):
         self.scene, self.task, self.rm, self.ctx, self.stats = scene, task, roadmaps, ctx, stats
         self._lazy_checks, self._lazy_time = 0, 0.0
@@ -217,18 +217,19 @@ class GeometricLayer:
         region = mc.roadmap.reachable(goals, set(mc.avoid_by), reverse=True)
         starts, _ = self._free_nodes(mc, (self.rm.position_nodes(m.start) - {cur[2]}) & region)
         out = []
-        for n in sorted(starts):
+        for n in sorted(starts):  # what the mover avoids does not depend on where it stands: one setup
             g[m.entity] = ("node", mc.key, n)
-            if self._motion(dict(g), m).ok:
+            if self._motion(dict(g), m, mc=mc).ok:
                 out.append(n)
         return out
 
-    def _motion(self, g: dict, m: Motion, goal_nodes: frozenset[int] | None = None) -> Outcome:
+    def _motion(self, g: dict, m: Motion, goal_nodes: frozenset[int] | None = None,
+                mc: _MotionContext | None = None) -> Outcome:
         cur = g.get(m.entity)
         if cur is None or cur[0] != "node":
             return Outcome(False, reason=f"{m.entity} has no configuration")
         start = cur[2]
-        mc = self._setup(g, m)
+        mc = mc or self._setup(g, m)
         key, roadmap = mc.key, mc.roadmap
         ctx = tuple(o[3] for o in mc.others)
         self._questions.add((key, start, m.goal, ctx, tuple(sorted(mc.exempt))))

@@ -46,7 +46,6 @@ class GeometricKnowledge:
         self.task, self.rset = task, rset
         self.vocab = task.vocabulary
         self.candidates: dict[tuple[str, str, str], Candidate] = {}
-        self.confirmed: set[tuple[str, str, str]] = set()  # candidates with at least one proven fact
         self.facts: frozenset[Atom] = frozenset()
         self.blocked: dict[tuple[str, str, str], frozenset[Atom]] = {}  # (entity, p1, p2) -> on-atoms
         self.version = 0  # bumped whenever `facts` change
@@ -70,18 +69,21 @@ class GeometricKnowledge:
     def refresh(self) -> bool:
         """Prove what the new candidates separate, admit the narrow passages whose roadmap has
         grown enough since, and recompute the facts. Returns whether the facts changed."""
+        changed = False
         for ck, c in self.candidates.items():
             if ck not in self._proven:
                 self._proven[ck] = frozenset(self._facts_for(c, 0.0))
                 self._narrow[ck] = frozenset(self._facts_for(c, self._resolution(c.key))) - self._proven[ck]
+                changed = changed or bool(self._proven[ck])
             if ck in self._admitted or not self._narrow[ck]:
                 continue
             grown = self.rset.roadmaps[c.key].num_nodes - c.nodes_seen
             if grown >= CONFIRM_GROWTH * self.rset.settings[c.key].expand_milestones:
                 self._admitted.add(ck)
-        parts = [self._proven[ck] for ck in self._proven] + [self._narrow[ck] for ck in self._admitted]
-        self.confirmed = {ck for ck in self._proven if self._proven[ck] or ck in self._admitted}
-        facts = frozenset().union(*parts) if parts else frozenset()
+                changed = True
+        if not changed:
+            return False
+        facts = frozenset().union(*self._proven.values(), *(self._narrow[ck] for ck in self._admitted))
         if facts == self.facts:
             return False
         self.facts = facts
@@ -91,6 +93,11 @@ class GeometricKnowledge:
         self.blocked = {k: frozenset(v) for k, v in blocked.items()}
         self.version += 1
         return True
+
+    @property
+    def confirmed(self) -> set[tuple[str, str, str]]:
+        """Candidates that contribute facts: proven, or narrow and admitted."""
+        return {ck for ck, f in self._proven.items() if f or ck in self._admitted}
 
     # --- proofs -------------------------------------------------------------------------------
     def _grid(self, radius: float, obj: str | None, site: str | None) -> SeparationGrid:

@@ -306,6 +306,8 @@ class HybridSearch:
         self.stats.expansions += 1
         self.stats.roadmap_time_s = rm.build_time_s + rm.grow_time_s
         self.heuristic.roadmaps_changed()
+        if self.knowledge is not None and self.knowledge.refresh():  # narrow passages may now count
+            self.heuristic.knowledge_changed()
         for n in front:
             if n.pending:
                 n.tried.difference_update(n.pending)
