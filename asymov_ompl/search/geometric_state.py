@@ -288,6 +288,13 @@ class GeometricLayer:
                 names |= who
         return sorted(names)
 
+    def _node_of(self, entity: str, q, position: str) -> tuple[str, int | None]:
+        """The entity's roadmap and its node at configuration q, if that node belongs to the position
+        (a take or a put keeps the configuration and changes the roadmap)."""
+        key = self.rm.key_of(entity)
+        node = self.rm.node_of(key, q)
+        return key, (node if node is not None and node in self.rm.position_nodes(position) else None)
+
     def _compose(self, g: dict, c: Compose) -> Outcome:
         cur, osite = g.get(c.robot), g.get(c.obj)
         if cur is None or osite is None or cur[0] != "node" or osite[0] != "site":
@@ -296,9 +303,8 @@ class GeometricLayer:
         target = self.vocab.positions[c.composite_pos]
         if not self.rm.is_grasp(c.robot, c.obj, q, osite[1]) or target.site != osite[1]:
             return Outcome(False, reason=f"{c.robot.upper()} is not at a grasp of {c.obj.upper()} at {osite[1]}")
-        key = self.rm.key_of(c.composite)
-        node = self.rm.node_of(key, q)
-        if node is None or node not in self.rm.position_nodes(c.composite_pos):
+        key, node = self._node_of(c.composite, q, c.composite_pos)
+        if node is None:
             return Outcome(False, reason=f"the grasp is not a node of {c.composite_pos.upper()}")
         g.pop(c.robot)
         g.pop(c.obj)
@@ -322,9 +328,8 @@ class GeometricLayer:
         site = self.vocab.positions[d.obj_pos].site
         if not self.rm.is_grasp(d.robot, d.obj, q, site):
             return Outcome(False, reason=f"{d.obj.upper()} is not held above {site}")
-        key = self.rm.key_of(d.robot)
-        node = self.rm.node_of(key, q)
-        if node is None or node not in self.rm.position_nodes(d.robot_pos):
+        key, node = self._node_of(d.robot, q, d.robot_pos)
+        if node is None:
             return Outcome(False, reason=f"the release configuration is not a node of {d.robot_pos.upper()}")
         g.pop(d.composite)
         g.pop(RAISED, None)
