@@ -95,3 +95,34 @@ def test_a_robot_parked_in_the_door_is_given_another_node_of_its_position(tmp_pa
         assert [s["args"][0] for s in doc["plan"]].count("R2") >= 2  # R2 drives to D, and away again
     else:
         assert r.returncode == 1, r.stderr
+
+
+def _cell(free, xs, ys, labels, x, y):
+    return labels[int(np.argmin(abs(ys - y))), int(np.argmin(abs(xs - x)))]
+
+
+def test_passing_claims_the_disk_shuts_the_room_and_a_robot_in_the_door_closes_it():
+    """Proofs without sampling (conservative grid, disc of R's half width 0.3): with D in the room's
+    doorway R cannot reach the dock; with D at stack-c it can, unless R2 stands in the door on its
+    centre line (the grasp of stack-c from the door side: 0.4 m a side)."""
+    import dataclasses
+
+    from asymov_ompl.scene.model import Obstacle, Pose
+
+    scene = load_scene(PASSING / "scene.yaml")
+    r = 0.5 * scene.robot("R").footprint[0].size[1]
+    start, dock = scene.robot("R").start, next(p.pose for p in scene.poses if p.name == "dock")
+
+    def connected(sc, placed):
+        free, xs, ys = C.disc_free_grid(sc, r, placed, 0.02)
+        labels = C.components(free)
+        a, b = _cell(free, xs, ys, labels, start.x + 0.3, start.y), _cell(free, xs, ys, labels, dock.x + 0.3, dock.y)
+        assert a >= 0 and b >= 0  # both discs (at the body's centre) are free
+        return a == b
+
+    assert not connected(scene, {"D": "stack-a-1"})
+    assert connected(scene, {"D": "stack-c-1"})
+    reach = scene.grasp("R2", "D").reach
+    site = scene.placement("stack-c-1").pose
+    r2 = Obstacle("R2", scene.robot("R2").footprint, Pose(site.x - reach, site.y, 0.0))
+    assert not connected(dataclasses.replace(scene, obstacles=scene.obstacles + (r2,)), {"D": "stack-c-1"})
