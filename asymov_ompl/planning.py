@@ -19,14 +19,9 @@ from .search.heuristic import PlanLengthHeuristic
 from .search.knowledge import GeometricKnowledge
 from .search.planner import HybridSearch, SearchOptions
 from .search.stats import SearchStats
-from .symbolic.taskplanners import make_task_planner
+from .symbolic.taskplanners import DEFAULT_BACKEND, RUN_OPTIONS, make_task_planner, platform_name
 from .symbolic.taskplanners.base import CachedTaskPlanner
 from .symbolic.task import load_task
-
-
-# Weighted A* (w=2) on FF finds the 28-action GHTP-3 plan where lazy greedy best-first finds 32:
-# plan length is the heuristic, so the task planner's own plan quality matters.
-BACKEND_OPTIONS = {"fast-downward": {"search": "eager_wastar([ff()], w=2)"}}
 
 
 @dataclass
@@ -34,7 +29,8 @@ class PlanOptions:
     seed: int = 0
     time_limit_s: float = 60.0
     max_steps: int = 5000
-    task_planner: str = "fast-downward"
+    task_planner: str = DEFAULT_BACKEND
+    task_planner_options: dict | None = None  # None: RUN_OPTIONS of that backend
     roadmap_cache: str | None = "auto"  # 'auto': beside the scene; None: no cache; else a folder
     precompute: bool | None = None  # None: the scene's planner.precompute
     expansion: bool | None = None  # None: the scene's planner.expansion
@@ -72,7 +68,9 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
     task = load_task(domain, problem, scene)
     precompute = scene.planner.precompute if opt.precompute is None else opt.precompute
     expansion = scene.planner.expansion if opt.expansion is None else opt.expansion
-    backend = make_task_planner(opt.task_planner, **BACKEND_OPTIONS.get(opt.task_planner, {}))
+    backend_options = RUN_OPTIONS.get(opt.task_planner, {}) if opt.task_planner_options is None \
+        else opt.task_planner_options
+    backend = make_task_planner(opt.task_planner, **backend_options)
     planner = CachedTaskPlanner(backend)
     try:
         stats = SearchStats()
@@ -94,13 +92,16 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
     stats.heuristic_evaluations = heuristic.evaluations
     stats.heuristic_repairs = heuristic.repairs
     stats.heuristic_time_s = heuristic.time_s
+    stats.heuristic_cpu_s = heuristic.cpu_s
+    stats.task_planner_time_s = planner.time_s
     stats.roadmap_nodes = roadmaps.sizes()
     steps = plan_steps(result, task) if result.solved else []
     st = stats.as_dict()
     st["total_time_s"] = time.perf_counter() - t_start
     st["roadmaps_from_cache"] = sorted(roadmaps.loaded_from_cache)
     inputs = {"domain": str(domain), "problem": str(problem), "scene": str(scene_path), "seed": opt.seed,
-              "task_planner": opt.task_planner, "precompute": precompute, "expansion": expansion,
+              "task_planner": opt.task_planner, "task_planner_options": backend_options,
+              "task_planner_runs": str(backend.binary), "platform": platform_name(), "precompute": precompute, "expansion": expansion,
               "reinstantiation": opt.reinstantiation}
     extra = {}
     if not result.solved:

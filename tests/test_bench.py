@@ -246,10 +246,13 @@ def test_summary_statistics_on_known_numbers(fake):
 
 # --- the guard -----------------------------------------------------------------------------------
 
-def _summary(rate, time_s, length):
+def _summary(rate, time_s, length, steps=None, host="vm"):
     m = lambda x: {"median": x}
-    return {"instances": {"1": {"success_rate": rate, "metrics": {"cpu_time_s": m(time_s),
-                                                                  "plan_length": m(length)}}}}
+    metrics = {"cpu_time_s": m(time_s), "plan_length": m(length)}
+    if steps is not None:
+        metrics["steps"] = metrics["connectivities_explored"] = m(steps)
+    return {"meta": {"host": host, "cpu": "cpu-x", "machine": "x86_64"},
+            "instances": {"1": {"success_rate": rate, "metrics": metrics}}}
 
 
 def test_guard_flags_each_regression_with_instance_and_amount():
@@ -261,6 +264,31 @@ def test_guard_flags_each_regression_with_instance_and_amount():
     assert bad == ["(1) success rate 90.0% vs baseline 100.0%: -10.0 points (tolerance -5)",
                    "(1) median CPU time 0.400 s vs baseline 0.200 s: x2.00 (tolerance x1.5)",
                    "(1) median plan length 32 vs baseline 28: +14.3% (tolerance +10%)"]
+
+
+def test_guard_judges_steps_and_connectivities_and_leaves_time_to_one_machine():
+    """Steps and connectivities do not depend on the machine's speed: judged. A null time factor
+    reports times without judging them; a baseline from another machine is said to be one."""
+    tol = Tolerances(5, None, 0.10, 1.25, 1.25)
+    base = _summary(100.0, 0.2, 28, steps=36)
+    found = check(_summary(100.0, 0.8, 28, steps=46), base, tol)
+    assert [line for v, line in found if v == "REGRESSION"] == [
+        "(1) median steps 46 vs baseline 36: x1.28 (tolerance x1.25)",
+        "(1) median connectivities 46 vs baseline 36: x1.28 (tolerance x1.25)"]
+    assert ("note", "(1) median CPU time 0.800 s vs baseline 0.200 s: x4.00 (not judged: "
+                    "median_time_factor is null)") in found
+    assert not any("another machine" in line for _, line in found)
+    timed = check(_summary(100.0, 0.2, 28, steps=36, host="elsewhere"), base, Tolerances(5, 1.5, 0.10))
+    assert [v for v, _ in timed if v == "REGRESSION"] == []
+    assert any(v == "note" and "baseline was measured on another machine (vm, cpu-x, x86_64; this one: "
+               "elsewhere, cpu-x, x86_64)" in line for v, line in timed)
+
+
+def test_ci_suite_judges_no_time():
+    """CI runs on whichever machine submits: its suite must never fail on a time."""
+    suite = load_suite(ROOT / "benchmarks" / "ci.yaml")
+    assert suite.tolerances.median_time_factor is None
+    assert suite.tolerances.median_steps_factor and suite.tolerances.median_connectivities_factor
 
 
 def test_bench_check_exits_1_on_a_regression_and_0_on_an_equal_result(fake, tmp_path):

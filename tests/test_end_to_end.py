@@ -4,6 +4,7 @@ Every run is a fresh process (OMPL's seed only takes effect before its first sam
 """
 import json
 import math
+import platform
 
 import pytest
 
@@ -123,6 +124,8 @@ def test_check_lists_positions_and_facts():
     r = asymov("check", DOMAIN, PROBLEM, SCENE1)
     assert r.returncode == 0, r.stderr
     assert "1836 ground actions, 82 symbolic positions, 3 composed robots" in r.stdout
+    assert f"task planner: kairos on Linux {platform.machine()}" in r.stdout
+    assert "kairos-planner 1.0.6 (in process)" in r.stdout
     assert "P-R-TI-TA-S-STACK-1-3" in r.stdout
     assert "(connection P-R-S-TA-TI-STACK-1-3 P-S-PL-STACK-1-3)" in r.stdout
 
@@ -131,6 +134,39 @@ def test_no_plan_within_the_step_limit_exits_1(cache):
     r = asymov("plan", DOMAIN, PROBLEM, SCENE1, "--seed", 1, "--max-steps", 3, "--roadmap-cache", cache)
     assert r.returncode == 1
     assert "step limit reached (3 steps)" in r.stderr
+
+
+def test_version_lists_the_platform_and_the_backends(tmp_path):
+    import os
+
+    env = dict(os.environ, METRIC_FF=str(tmp_path / "no-such-ff"))
+    r = asymov("--version", env=env)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert lines[0].startswith("asymov 0.1.0 on Linux " + platform.machine())
+    assert "  kairos (default): kairos-planner 1.0.6 (in process)" in lines
+    assert any(l.startswith("  metric-ff: not usable: metric-ff: METRIC_FF=") for l in lines)
+    assert any(l.startswith("  fast-downward: ") for l in lines)
+
+
+def test_the_plan_records_the_backend_and_the_platform(instance1):
+    r, out = instance1
+    inputs = json.loads(out.read_text())["inputs"]
+    assert inputs["task_planner"] == "kairos"
+    assert inputs["task_planner_runs"] == "kairos-planner 1.0.6 (in process)"
+    assert inputs["platform"].startswith(f"Linux {platform.machine()}, Python ")
+    st = json.loads(out.read_text())["stats"]
+    assert st["heuristic_calls"] >= 1 and 0 < st["task_planner_time_s"] <= st["heuristic_time_s"]
+    assert 0 < st["heuristic_cpu_s"] <= st["cpu_time_s"]
+
+
+def test_check_of_a_missing_backend_exits_3(tmp_path):
+    import os
+
+    env = dict(os.environ, METRIC_FF=str(tmp_path / "no-such-ff"))
+    r = asymov("check", DOMAIN, PROBLEM, SCENE1, "--task-planner", "metric-ff", env=env)
+    assert r.returncode == 3, r.stdout + r.stderr
+    assert "NOT USABLE" in r.stdout and "METRIC_FF=" in r.stderr and "Traceback" not in r.stderr
 
 
 def test_unusable_task_planner_is_a_clear_error(tmp_path):

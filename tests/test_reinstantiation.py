@@ -82,9 +82,13 @@ def test_a_robot_parked_in_the_door_is_given_another_node_of_its_position(tmp_pa
     r = plan(out, "--seed", 0, "--no-postprocess", **where)
     assert r.returncode == 0, r.stderr
     doc = json.loads(out.read_text())
-    assert [(s["action"], s["args"][0]) for s in doc["plan"]] == [
-        ("TRANSIT", "R2"), ("TAKE_FROM", "R2-D"), ("TRANSFER", "R2-D"), ("STACK_ON", "R2-D"), ("TRANSIT", "R"),
-        ("PARK", "R")]
+    steps = [(s["action"], s["args"][0]) for s in doc["plan"]]
+    # R2's four actions in order; R's transit and park after R2 has carried D out of the doorway
+    # (R may pass while R2 still holds D beyond the door: the task planner may order them so)
+    assert [x for x in steps if x[1] != "R"] == [("TRANSIT", "R2"), ("TAKE_FROM", "R2-D"),
+                                                 ("TRANSFER", "R2-D"), ("STACK_ON", "R2-D")]
+    assert [x for x in steps if x[1] == "R"] == [("TRANSIT", "R"), ("PARK", "R")]
+    assert steps.index(("TRANSIT", "R")) > steps.index(("TRANSFER", "R2-D"))
     assert doc["stats"]["reinstantiations"] >= 1
     assert validate(out, **where).returncode == 0
     r = plan(out, "--seed", 0, "--no-reinstantiation", "--max-steps", 300, **where)

@@ -1,4 +1,6 @@
-"""Task-planner backends: Metric-FF output parsing, Fast Downward for real, the cache, selection."""
+"""Task-planner backends: every installed backend for real (one that is not installed here is
+skipped, saying why), Fast Downward's translation reuse, Metric-FF output parsing, the cache,
+selection."""
 from __future__ import annotations
 
 import stat
@@ -8,10 +10,11 @@ from pathlib import Path
 import pytest
 
 from asymov_ompl.errors import BackendError
-from asymov_ompl.symbolic.taskplanners import (CachedTaskPlanner, FastDownwardPlanner,
-                                               MetricFFPlanner, available_backends, init_atoms,
-                                               make_task_planner, parse_ff_output,
+from asymov_ompl.symbolic.taskplanners import (DEFAULT_BACKEND, CachedTaskPlanner,
+                                               KairosPlanner, available_backends, backend_class,
+                                               backend_report, init_atoms, make_task_planner,
                                                problem_with_init)
+from asymov_ompl.symbolic.taskplanners.metric_ff import MetricFFPlanner, parse_ff_output
 
 DATA = Path(__file__).parent / "data"
 HANOI_DOMAIN = (DATA / "hanoi-domain.pddl").read_text()
@@ -136,106 +139,186 @@ def test_error_quotes_the_last_lines():
         parse_ff_output("ff: parsing domain file\nThis is not a linear task!\n")
 
 
-# --- Fast Downward, for real -------------------------------------------------------------------
+# --- every backend installed here, for real ------------------------------------------------------
 
-@pytest.fixture(scope="module")
-def hanoi():
-    planner = FastDownwardPlanner()
+def _usable(name: str):
+    """The backend, or a pytest skip naming why it is not usable on this machine."""
+    try:
+        return make_task_planner(name)
+    except BackendError as e:
+        pytest.skip(f"{name} is not usable here: {e}")
+
+
+@pytest.fixture(scope="module", params=["kairos", "fast-downward", "metric-ff"])
+def hanoi(request):
+    planner = _usable(request.param)
     planner.prepare(HANOI_DOMAIN, HANOI_PROBLEM)
     return planner
 
 
-def test_fd_plan_from_the_initial_state(hanoi):
+def test_plan_from_the_initial_state(hanoi):
     plan = hanoi.solve(HANOI_INIT)
-    assert len(plan) == 7
     assert HANOI_GOAL <= replay(HANOI_INIT, plan)
+    # the optimum is 7; Kairos' default search (novelty) returns 11 here, Fast Downward's 7
+    assert 7 <= len(plan) <= 11
 
 
-def test_fd_plan_from_a_later_state_reuses_the_translation(hanoi):
-    state = replay(HANOI_INIT, hanoi.solve(HANOI_INIT)[:2])
-    before = hanoi.retranslations
+def test_plan_from_a_later_state(hanoi):
+    state = replay(HANOI_INIT, [("move", "d1", "d2", "p3"), ("move", "d2", "d3", "p2")])
     plan = hanoi.solve(state)
-    assert len(plan) == 5 and HANOI_GOAL <= replay(state, plan)
-    assert hanoi.retranslations == before
+    assert HANOI_GOAL <= replay(state, plan) and len(plan) >= 5
 
 
-def test_fd_goal_state_gives_the_empty_plan(hanoi):
+def test_goal_state_gives_the_empty_plan(hanoi):
     goal_state = replay(HANOI_INIT, hanoi.solve(HANOI_INIT))
     assert hanoi.solve(goal_state) == []
 
 
-def test_fd_unreachable_state_is_retranslated(hanoi):
-    # d2 on d1 is unreachable from the prepared init, so the prepared task has no such atom.
+def test_a_state_the_initial_one_does_not_reach(hanoi):
+    # d2 on d1 is unreachable from the prepared init
     state = (HANOI_INIT - {("on", "d3", "p1"), ("on", "d2", "d3"), ("on", "d1", "d2"),
                            ("clear", "d1"), ("clear", "p3")}) | {
         ("on", "d3", "p3"), ("on", "d1", "p1"), ("on", "d2", "d1"), ("clear", "d2"),
         ("clear", "d3")}
-    before = hanoi.retranslations
     plan = hanoi.solve(state)
-    assert hanoi.retranslations == before + 1
     assert len(plan) == 2 and HANOI_GOAL <= replay(state, plan)
 
 
-def test_fd_changed_static_fact_proves_unsolvable(hanoi):
-    # d3 may no longer go onto p3: the translator finds no relaxed plan.
+def test_changed_static_fact_proves_unsolvable(hanoi):
+    # d3 may no longer go onto p3
     assert hanoi.solve(HANOI_INIT - {("smaller", "d3", "p3")}) is None
 
 
-def test_fd_search_proves_unsolvable():
-    planner = FastDownwardPlanner()
+@pytest.mark.parametrize("name", ["kairos", "fast-downward"])
+def test_search_proves_unsolvable(name):
+    planner = _usable(name)
     planner.prepare(ONEWAY_DOMAIN, ONEWAY_PROBLEM)
     init = init_atoms(ONEWAY_PROBLEM)
     assert planner.solve(init) is None  # relaxed-solvable, so the search has to prove it
     at_b = init - {("at", "a")} | {("at", "b")}
     assert planner.solve(at_b) == [("go", "b", "c")]
-    assert planner.retranslations == 0
-    # The translator proved {fuel, visited b, visited c} mutex from the prepared init; a state
-    # breaking it cannot use the prepared task.
     assert planner.solve(at_b | {("visited", "b")}) == [("go", "b", "c")]
-    assert planner.retranslations == 1
 
 
-def test_fd_translator_error_restores_stdout_and_argv():
+@pytest.mark.parametrize("name", ["kairos", "fast-downward"])
+def test_unreadable_domain_is_a_backend_error(name):
+    planner = _usable(name)
     stdout, argv = sys.stdout, list(sys.argv)
-    with pytest.raises(BackendError, match="cannot parse the domain"):
-        FastDownwardPlanner().prepare("(define (domain broken) (:action", HANOI_PROBLEM)
+    with pytest.raises(BackendError, match=name):
+        planner.prepare("(define (domain broken) (:action", HANOI_PROBLEM)
     assert sys.stdout is stdout and sys.argv == argv
-
-
-def test_fd_search_failure_and_timeout_are_errors():
-    bad = FastDownwardPlanner(search="no_such_search()")
-    bad.prepare(HANOI_DOMAIN, HANOI_PROBLEM)
-    with pytest.raises(BackendError, match="exited with code"):
-        bad.solve(HANOI_INIT)
-    slow = FastDownwardPlanner(timeout_s=1e-4)
-    slow.prepare(HANOI_DOMAIN, HANOI_PROBLEM)
-    with pytest.raises(BackendError, match="no answer within"):
-        slow.solve(HANOI_INIT)
 
 
 def test_cache_counts_calls_and_hits(hanoi):
     cached = CachedTaskPlanner(hanoi)
     first = cached.solve(HANOI_INIT)
+    length = len(first)
     first.clear()  # callers get copies
-    assert len(cached.solve(HANOI_INIT)) == 7
+    assert len(cached.solve(HANOI_INIT)) == length
     assert (cached.calls, cached.cache_hits) == (1, 1) and cached.time_s > 0
     cached.solve(HANOI_INIT - {("smaller", "d3", "p3")})  # None is cached too
     cached.solve(HANOI_INIT - {("smaller", "d3", "p3")})
     assert (cached.calls, cached.cache_hits) == (2, 2)
 
 
+# --- Kairos -------------------------------------------------------------------------------------
+
+def test_kairos_without_a_proof_is_an_error_not_no_plan():
+    planner = KairosPlanner(timeout_s=1e-6)
+    planner.prepare(HANOI_DOMAIN, HANOI_PROBLEM)
+    with pytest.raises(BackendError, match="no plan and no proof"):
+        planner.solve(HANOI_INIT)
+
+
+def test_kairos_unknown_search_names_the_choices():
+    with pytest.raises(BackendError, match="unknown search 'bogus': choose one of .*novelty"):
+        KairosPlanner(search="bogus")
+
+
+# --- Fast Downward: one translation for many states ----------------------------------------------
+
+@pytest.fixture(scope="module")
+def fd_hanoi():
+    planner = _usable("fast-downward")
+    planner.prepare(HANOI_DOMAIN, HANOI_PROBLEM)
+    return planner
+
+
+def test_fd_later_state_reuses_the_translation(fd_hanoi):
+    state = replay(HANOI_INIT, fd_hanoi.solve(HANOI_INIT)[:2])
+    before = fd_hanoi.retranslations
+    fd_hanoi.solve(state)
+    assert fd_hanoi.retranslations == before
+
+
+def test_fd_unreachable_state_is_retranslated(fd_hanoi):
+    state = (HANOI_INIT - {("on", "d3", "p1"), ("on", "d2", "d3"), ("on", "d1", "d2"),
+                           ("clear", "d1"), ("clear", "p3")}) | {
+        ("on", "d3", "p3"), ("on", "d1", "p1"), ("on", "d2", "d1"), ("clear", "d2"),
+        ("clear", "d3")}
+    before = fd_hanoi.retranslations
+    fd_hanoi.solve(state)
+    assert fd_hanoi.retranslations == before + 1
+
+
+def test_fd_mutex_breaking_state_is_retranslated():
+    planner = _usable("fast-downward")
+    planner.prepare(ONEWAY_DOMAIN, ONEWAY_PROBLEM)
+    at_b = init_atoms(ONEWAY_PROBLEM) - {("at", "a")} | {("at", "b")}
+    planner.solve(at_b)
+    assert planner.retranslations == 0
+    # The translator proved {fuel, visited b, visited c} mutex from the prepared init; a state
+    # breaking it cannot use the prepared task.
+    planner.solve(at_b | {("visited", "b")})
+    assert planner.retranslations == 1
+
+
+def test_fd_search_failure_and_timeout_are_errors():
+    cls = type(_usable("fast-downward"))
+    bad = cls(search="no_such_search()")
+    bad.prepare(HANOI_DOMAIN, HANOI_PROBLEM)
+    with pytest.raises(BackendError, match="exited with code"):
+        bad.solve(HANOI_INIT)
+    slow = cls(timeout_s=1e-4)
+    slow.prepare(HANOI_DOMAIN, HANOI_PROBLEM)
+    with pytest.raises(BackendError, match="no answer within"):
+        slow.solve(HANOI_INIT)
+
+
 # --- choosing a backend ------------------------------------------------------------------------
 
-def test_default_backend_is_fast_downward():
-    assert isinstance(make_task_planner(), FastDownwardPlanner)
-    assert "fast-downward" in available_backends()
+def test_the_default_backend_resolves_on_this_platform():
+    assert DEFAULT_BACKEND == "kairos"
+    assert isinstance(make_task_planner(), KairosPlanner)
+    assert DEFAULT_BACKEND in available_backends()
+    ok, what = backend_report()[DEFAULT_BACKEND]
+    assert ok and "kairos-planner 1.0.6" in what
+
+
+def test_a_missing_backend_is_reported_with_the_fix(monkeypatch):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_kairos(name, *args, **kwargs):
+        if name == "kairos":
+            raise ImportError("No module named 'kairos'")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_kairos)
+    with pytest.raises(BackendError, match=r"pip install kairos-planner==1\.0\.6"):
+        make_task_planner("kairos")
+    ok, why = backend_report()["kairos"]
+    assert not ok and "not installed" in why
 
 
 def test_unknown_backend_and_option():
-    with pytest.raises(BackendError, match="choose one of fast-downward, metric-ff"):
+    with pytest.raises(BackendError, match="choose one of kairos, fast-downward, metric-ff"):
         make_task_planner("lama")
     with pytest.raises(BackendError, match="options: search, timeout_s"):
-        make_task_planner("fast-downward", serach="astar(blind())")
+        make_task_planner("kairos", serach="ff")
+    with pytest.raises(BackendError, match="choose one of"):
+        backend_class("lama")
 
 
 def test_metric_ff_without_binary_says_how_to_fix(monkeypatch, tmp_path):
@@ -284,3 +367,18 @@ def test_metric_ff_unreadable_output_and_timeout(tmp_path):
     slow.prepare(HANOI_DOMAIN, HANOI_PROBLEM)
     with pytest.raises(BackendError, match="no answer within"):
         slow.solve(HANOI_INIT)
+
+
+# --- what a run's CPU figure includes ----------------------------------------------------------------
+
+def test_process_cpu_includes_a_finished_subprocess():
+    """A task planner run as a subprocess (Fast Downward, Metric-FF) spends its CPU outside this
+    process: the search's CPU figure must count it (the children's resource usage)."""
+    import subprocess
+
+    from asymov_ompl.search.stats import process_cpu_s
+
+    burn = "import time\nt = time.process_time()\nwhile time.process_time() - t < 0.3: pass"
+    before = process_cpu_s()
+    subprocess.run([sys.executable, "-c", burn], check=True)
+    assert process_cpu_s() - before >= 0.3

@@ -1,8 +1,11 @@
 """`--check BASELINE.json`: compare a summary with a baseline summary, within the suite's tolerances.
 
-A regression is a success rate lower by more than `success_rate_drop` points, or a median search
-CPU time above baseline x `median_time_factor`, or a median plan length above baseline x
-(1 + `median_plan_length_increase`). Instances absent from either side are reported, not judged.
+A regression is a success rate lower by more than `success_rate_drop` points, a median plan length
+above baseline x (1 + `median_plan_length_increase`), a median of steps or connectivities above
+baseline x its factor, or a median search CPU time above baseline x `median_time_factor`. Time is
+the one figure that depends on the machine: a baseline from another machine is said so in a note,
+and a suite whose `median_time_factor` is null (CI's) reports times without judging them.
+Instances absent from either side are reported, not judged.
 """
 from __future__ import annotations
 
@@ -37,11 +40,18 @@ def check(summary: dict, baseline: dict, tol: Tolerances) -> list[tuple[str, str
         out.append((_verdict(-change > tol.success_rate_drop),
                     f"({id_}) success rate {now['success_rate']:.1f}% vs baseline {base['success_rate']:.1f}%: "
                     f"{change:+.1f} points (tolerance -{tol.success_rate_drop:g})"))
-        a, b = (s["metrics"]["cpu_time_s"]["median"] for s in (now, base))
-        if a is not None and b:
-            out.append((_verdict(a > b * tol.median_time_factor),
-                        f"({id_}) median CPU time {a:.3f} s vs baseline {b:.3f} s: x{a / b:.2f} "
-                        f"(tolerance x{tol.median_time_factor:g})"))
+        times = _medians(now, base, "cpu_time_s")
+        if times and tol.median_time_factor is None:
+            out.append(("note", f"({id_}) median CPU time {times[0]:.3f} s vs baseline {times[1]:.3f} s: "
+                                f"x{times[0] / times[1]:.2f} (not judged: median_time_factor is null)"))
+        elif times:
+            out.append(_factor(id_, "median CPU time", times, tol.median_time_factor, "{:.3f} s"))
+        for metric, label, factor in (("steps", "median steps", tol.median_steps_factor),
+                                      ("connectivities_explored", "median connectivities",
+                                       tol.median_connectivities_factor)):
+            pair = _medians(now, base, metric)
+            if pair and factor is not None:
+                out.append(_factor(id_, label, pair, factor, "{:g}"))
         a, b = (s["metrics"]["plan_length"]["median"] for s in (now, base))
         if a is not None and b:
             out.append((_verdict(a > b * (1 + tol.median_plan_length_increase)),
@@ -52,7 +62,28 @@ def check(summary: dict, baseline: dict, tol: Tolerances) -> list[tuple[str, str
                                 f"medians not compared"))
     out += [("note", f"({id_}) in the baseline, not run now") for id_ in baseline["instances"]
             if id_ not in summary["instances"]]
+    here, there = _machine(summary), _machine(baseline)
+    if tol.median_time_factor is not None and here != there:
+        out.append(("note", f"the baseline was measured on another machine ({there or 'unknown'}; this "
+                            f"one: {here}): its CPU times say little about this one's; make a baseline "
+                            f"here (docs/bench.md)"))
     return out
+
+
+def _medians(now: dict, base: dict, metric: str) -> tuple[float, float] | None:
+    a, b = (s["metrics"].get(metric, {}).get("median") for s in (now, base))
+    return (a, b) if a is not None and b else None
+
+
+def _factor(id_: str, label: str, pair: tuple[float, float], factor: float, fmt: str) -> tuple[str, str]:
+    a, b = pair
+    return (_verdict(a > b * factor), f"({id_}) {label} {fmt.format(a)} vs baseline {fmt.format(b)}: "
+                                      f"x{a / b:.2f} (tolerance x{factor:g})")
+
+
+def _machine(summary: dict) -> str:
+    meta = summary.get("meta", {})
+    return ", ".join(str(meta[k]) for k in ("host", "cpu", "machine") if meta.get(k))
 
 
 def _verdict(regressed: bool) -> str:

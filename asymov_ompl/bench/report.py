@@ -16,6 +16,7 @@ from collections import Counter
 from pathlib import Path
 
 from .. import __version__
+from ..symbolic.taskplanners import DEFAULT_BACKEND
 from .runner import FAILURES
 from .suite import METRICS, Instance, Suite
 
@@ -41,7 +42,7 @@ def machine() -> dict:
         ompl = version("ompl")
     except Exception:
         ompl = "unknown"
-    return {"host": socket.gethostname(), "cpu": cpu, "cpus": os.cpu_count(),
+    return {"host": socket.gethostname(), "cpu": cpu, "machine": platform.machine(), "cpus": os.cpu_count(),
             "python": platform.python_version(), "asymov": __version__, "ompl": ompl,
             "date": datetime.datetime.now().isoformat(timespec="seconds")}
 
@@ -203,7 +204,7 @@ def ompl_log(suite: Suite, inst: Instance, records: list[dict], meta: dict) -> s
            "1 planners",
            "asymov",
            "3 common properties",
-           f"task_planner VARCHAR = {_arg(inst.args, '--task-planner') or 'fast-downward'}",
+           f"task_planner VARCHAR = {_arg(inst.args, '--task-planner') or DEFAULT_BACKEND}",
            f"time_limit REAL = {inst.time_limit_s:g}",
            f"warmup BOOLEAN = {int(inst.warmup)}",
            f"{len(RUN_PROPERTIES)} properties for each run",

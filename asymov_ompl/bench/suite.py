@@ -28,9 +28,15 @@ KILL_MARGIN_S = 30.0  # default kill_after_s = time_limit_s + this: start-up, ro
 
 @dataclass(frozen=True)
 class Tolerances:
+    """What `--check` allows. Steps, connectivities and plan length do not depend on the
+    machine's speed; the CPU time does, so judge it only against a baseline made on the same
+    machine (`median_time_factor: null` turns that judgement off, as CI's suite does)."""
+
     success_rate_drop: float = 5.0  # percentage points
-    median_time_factor: float = 1.5  # current median CPU time may be at most baseline x this
+    median_time_factor: float | None = 1.5  # current median CPU time at most baseline x this
     median_plan_length_increase: float = 0.10  # fraction of the baseline median
+    median_steps_factor: float | None = 1.5  # median extend-state steps at most baseline x this
+    median_connectivities_factor: float | None = 1.5  # the same for connectivities explored
 
 
 @dataclass(frozen=True)
@@ -73,6 +79,9 @@ def load_suite(path: str | Path, select: list[str] | None = None) -> Suite:
     c.keys(tol, "tolerances", set(Tolerances.__dataclass_fields__))
     tolerances = Tolerances(**{k: c.number(tol, k, getattr(Tolerances, k), key=f"tolerances.{k}", minimum=0)
                                for k in tol})
+    if tolerances.success_rate_drop is None or tolerances.median_plan_length_increase is None:
+        raise c.error("success_rate_drop and median_plan_length_increase must be numbers (only the "
+                      "factors may be null: not judged)", "tolerances")
     paper = c.mapping(data, "paper")
     c.keys(paper, "paper", PAPER_KEYS)
     command = data.get("command")

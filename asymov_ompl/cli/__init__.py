@@ -14,8 +14,23 @@ from .commands import check, plan, validate
 from .render import render
 
 
+def _version(ctx, _param, value):
+    """`asymov --version`: the version, the platform, and each task-planner backend found here."""
+    if not value or ctx.resilient_parsing:
+        return
+    from ..symbolic.taskplanners import DEFAULT_BACKEND, backend_report, platform_name
+
+    click.echo(f"asymov {__version__} on {platform_name()}")
+    click.echo("task planners:")
+    for name, (ok, what) in backend_report().items():
+        mark = " (default)" if name == DEFAULT_BACKEND else ""
+        click.echo(f"  {name}{mark}: {what if ok else 'not usable: ' + what}")
+    ctx.exit()
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name="asymov")
+@click.option("--version", is_flag=True, expose_value=False, is_eager=True, callback=_version,
+              help="Show the version, the platform and the task planners found, then exit.")
 def main():
     """Hybrid task-and-motion planning (aSyMov on OMPL and coal)."""
 

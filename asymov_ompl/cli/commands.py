@@ -7,7 +7,8 @@ from pathlib import Path
 
 import click
 
-from ..errors import EXIT_BAD_INPUT, AsymovError
+from ..errors import EXIT_BACKEND, EXIT_BAD_INPUT, AsymovError
+from ..symbolic.taskplanners import BACKEND_NAMES, DEFAULT_BACKEND
 from .common import EXIT_REJECTED, fail as _fail
 
 
@@ -18,7 +19,7 @@ from .common import EXIT_REJECTED, fail as _fail
 @click.option("--seed", type=int, default=0, show_default=True, help="Fixes every random choice (OMPL's too).")
 @click.option("--time-limit", type=float, default=60.0, show_default=True, help="Search time limit, seconds.")
 @click.option("--max-steps", type=int, default=5000, show_default=True, help="Limit on extend-state steps.")
-@click.option("--task-planner", type=click.Choice(["fast-downward", "metric-ff"]), default="fast-downward",
+@click.option("--task-planner", type=click.Choice(BACKEND_NAMES), default=DEFAULT_BACKEND,
               show_default=True, help="Task planner giving the heuristic.")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False), help="Write the plan and statistics as JSON.")
 @click.option("--roadmap-cache", default="auto", show_default=True,
@@ -100,11 +101,14 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json
 @click.argument("problem", type=click.Path(dir_okay=False))
 @click.argument("scene", type=click.Path(dir_okay=False))
 @click.option("--json", "as_json", is_flag=True, help="Print the derived vocabulary as JSON.")
-def check(domain, problem, scene, as_json):
+@click.option("--task-planner", type=click.Choice(BACKEND_NAMES), default=DEFAULT_BACKEND,
+              show_default=True, help="The backend whose availability to report.")
+def check(domain, problem, scene, as_json, task_planner):
     """Lint the three files together; list the derived symbolic positions and facts."""
     from ..scene.loader import load_scene
     from ..symbolic.effects import EffectError, classify
     from ..symbolic.task import load_task
+    from ..symbolic.taskplanners import backend_report, platform_name
 
     try:
         sc = load_scene(scene)
@@ -119,17 +123,22 @@ def check(domain, problem, scene, as_json):
             bad.append(str(exc))
     v = task.vocabulary
     show = task.show
+    usable, what = backend_report()[task_planner]
+    backend = {"name": task_planner, "usable": usable, ("runs" if usable else "problem"): what,
+               "platform": platform_name()}
     if as_json:
         click.echo(json.dumps({
             "positions": {p.upper(): {"kind": pos.kind, "owner": show(pos.owner), "roadmap": pos.roadmap.upper(),
                                       "object": pos.obj, "site": pos.site} for p, pos in sorted(v.positions.items())},
             "composed": {rc.upper(): [show(r), show(o)] for rc, (r, o) in sorted(v.composed.items())},
             "facts": sorted(" ".join(a) for a in v.facts | v.initial_on),
-            "ground_actions": len(task.actions), "problems": bad}, indent=1))
+            "ground_actions": len(task.actions), "problems": bad, "task_planner": backend}, indent=1))
     else:
         click.echo(f"{Path(domain).name} + {Path(problem).name} + {Path(scene).name}: "
                    f"{len(task.actions)} ground actions, {len(v.positions)} symbolic positions, "
                    f"{len(v.composed)} composed robots")
+        click.echo(f"task planner: {task_planner} on {backend['platform']}: "
+                   f"{what if usable else 'NOT USABLE: ' + what}")
         click.echo("symbolic positions:")
         for p, pos in sorted(v.positions.items()):
             extra = ", ".join(x for x in (pos.obj and f"object {pos.obj}", pos.site and f"site {pos.site}") if x)
@@ -142,6 +151,9 @@ def check(domain, problem, scene, as_json):
         for b in bad:
             click.echo(f"asymov: error: {Path(domain)}: {b}", err=True)
         sys.exit(EXIT_BAD_INPUT)
+    if not usable:
+        click.echo(f"asymov: error: {what}", err=True)
+        sys.exit(EXIT_BACKEND)
 
 
 @click.command()

@@ -1,17 +1,21 @@
 """The heuristic of paper section 4.1: the task planner's plan length from a state, increased for
 each motion of that plan whose positions the roadmaps do not connect yet.
 
-A call to the task planner is ~40 ms, so plans are kept: a plan found from state s gives the
-remaining length to every state along it, and a successor s' of a state with a known plan gets the
-plan repaired by at most one leading action (the common case: a detour transit). The task planner
-is called only for states that no known plan reaches. The task planner also knows the motions that
-geometry has shown impossible in their context (search/knowledge.py): when that knowledge grows,
-it is prepared again and the kept plans that use such a motion are dropped.
+A call to the task planner costs tens of milliseconds or more, so plans are kept: a plan found from
+state s gives the remaining length to every state along it, and a successor s' of a state with a
+known plan gets the plan repaired by at most one leading action (the common case: a detour
+transit). The task planner also knows the motions that geometry has shown impossible in their
+context (search/knowledge.py): when that knowledge grows, it is prepared again and the kept plans
+that use such a motion are dropped; the states of the front then need new values, and each is
+first repaired from the few plans the task planner returned last (one of them usually passes
+close by), so that one call serves many states. The task planner is called only for states that
+no known plan reaches.
 """
 from __future__ import annotations
 
 import math
 import time
+from collections import deque
 
 from ..errors import BackendError
 from ..roadmaps.roadmap_set import RoadmapSet
@@ -20,9 +24,12 @@ from ..symbolic.grounding import GroundAction
 from ..symbolic.task import SymbolicTask
 from ..symbolic.taskplanners.base import CachedTaskPlanner
 from .knowledge import GeometricKnowledge
+from .stats import process_cpu_s
 
 State = frozenset
 REPAIR_DEPTH = 3  # how far into a known plan a one-action repair may rejoin it
+RECENT_PLANS = 4  # fresh plans tried as repairs for a state with no valid parent plan
+REJOIN_DEPTH = 2  # actions a state may take to reach a state along one of those plans
 DISCONNECTED_PENALTY = 1.0  # added per motion of the plan whose positions are not connected yet
 
 
@@ -31,11 +38,15 @@ class PlanLengthHeuristic:
                  knowledge: GeometricKnowledge | None = None):
         self.task, self.planner, self.rm, self.knowledge = task, planner, roadmaps, knowledge
         self.plans: dict[State, tuple[GroundAction, ...] | None] = {}  # None: proven unsolvable
+        # the last fresh plans with the states they start from, and the states along them -> rest
+        self.recent: deque[tuple[State, tuple[GroundAction, ...]]] = deque(maxlen=RECENT_PLANS)
+        self._along: dict[State, tuple[GroundAction, ...]] | None = None
         self._penalty: dict[State, float] = {}
         self._penalty_version = -1
         self.evaluations = 0
         self.repairs = 0
         self.time_s = 0.0
+        self.cpu_s = 0.0  # task planner's CPU included, wherever it runs
         self.epoch = 0  # bumped whenever values may have changed (roadmaps grew, knowledge grew)
         self.prepare()
 
@@ -52,7 +63,10 @@ class PlanLengthHeuristic:
     def knowledge_changed(self) -> None:
         """Prepare the task planner again and drop the kept plans that are no longer allowed."""
         self.prepare()
-        self.plans = {s: p for s, p in self.plans.items() if p is not None and self._valid(s, p)}
+        # more knowledge only removes plans: a state proven unsolvable stays so
+        self.plans = {s: p for s, p in self.plans.items() if p is None or self._valid(s, p)}
+        self.recent.clear()
+        self._along = None
         self.epoch += 1
 
     def roadmaps_changed(self) -> None:
@@ -64,16 +78,25 @@ class PlanLengthHeuristic:
         self.evaluations += 1
         plan = self.plans.get(state, ())
         if state not in self.plans:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), process_cpu_s()
             try:
-                plan = self._repair(state, self.plans.get(parent)) if parent is not None else None
+                sources = [self.plans.get(parent)] if parent is not None else []
+                if parent is None or parent not in self.plans:
+                    sources += [p for _, p in self.recent]
+                plan = next(filter(None, (self._repair(state, p) for p in sources)), None)
+                if plan is None and self.recent:
+                    plan = self._rejoin(state)
                 if plan is not None:
                     self.repairs += 1
                 else:
                     plan = self._call(state)
+                    if plan:
+                        self.recent.appendleft((state, plan))
+                        self._along = None
                 self._record(state, plan)
             finally:
                 self.time_s += time.perf_counter() - t0
+                self.cpu_s += process_cpu_s() - c0
         if plan is None:
             return math.inf
         return len(plan) + self.penalty(state, plan)
@@ -141,6 +164,36 @@ class PlanLengthHeuristic:
                     return False
             state = a.apply(state)
         return self.task.is_goal(state)
+
+    def _rejoin(self, state: State) -> tuple[GroundAction, ...] | None:
+        """The shortest plan that reaches, within REJOIN_DEPTH actions, a state along one of the
+        recent plans and follows that plan from there."""
+        if self._along is None:
+            self._along = {}
+            for start, plan in self.recent:
+                s = start
+                for i in range(len(plan) + 1):
+                    known = self._along.get(s)
+                    if known is None or len(known) > len(plan) - i:
+                        self._along[s] = plan[i:]
+                    if i < len(plan):
+                        s = plan[i].apply(s)
+        best = None
+        level = [((), state)]
+        for depth in range(REJOIN_DEPTH + 1):
+            nxt = []
+            for prefix, s in level:
+                rest = self._along.get(s)
+                if rest is not None and (best is None or len(prefix) + len(rest) < len(best)):
+                    candidate = prefix + rest
+                    if self._valid(state, candidate):
+                        best = candidate
+                if depth < REJOIN_DEPTH:
+                    nxt += [(prefix + (a,), a.apply(s)) for a in self.task.applicable(s)]
+            if best is not None and len(best) <= depth + 1:
+                break
+            level = nxt
+        return best
 
     def _repair(self, state: State, plan) -> tuple[GroundAction, ...] | None:
         """The parent's plan from some step k <= REPAIR_DEPTH, directly or after one inserted action."""

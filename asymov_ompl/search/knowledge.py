@@ -48,6 +48,7 @@ class GeometricKnowledge:
         self.candidates: dict[tuple[str, str, str], Candidate] = {}
         self.facts: frozenset[Atom] = frozenset()
         self.blocked: dict[tuple[str, str, str], frozenset[Atom]] = {}  # (entity, p1, p2) -> on-atoms
+        self.proven: dict[tuple[str, str, str], frozenset[Atom]] = {}  # the same, proven ones only
         self.version = 0  # bumped whenever `facts` change
         self._motion_params = self._find_motion_params()
         self._proven: dict[tuple[str, str, str], frozenset[Atom]] = {}  # separations proven
@@ -83,14 +84,12 @@ class GeometricKnowledge:
                 changed = True
         if not changed:
             return False
-        facts = frozenset().union(*self._proven.values(), *(self._narrow[ck] for ck in self._admitted))
+        proven = frozenset().union(*self._proven.values())
+        facts = proven.union(*(self._narrow[ck] for ck in self._admitted))
         if facts == self.facts:
             return False
         self.facts = facts
-        blocked = defaultdict(set)
-        for _, ent, p1, p2, o, q in facts:
-            blocked[(ent, p1, p2)].add(("on", o, q))
-        self.blocked = {k: frozenset(v) for k, v in blocked.items()}
+        self.blocked, self.proven = _by_motion(facts), _by_motion(proven)
         self.version += 1
         return True
 
@@ -168,6 +167,13 @@ class GeometricKnowledge:
         b = self.blocked.get((motion.entity, motion.start, motion.goal))
         return not (b and b & state)
 
+    def proven_impossible(self, motion: Motion, state: frozenset[Atom]) -> bool:
+        """Whether an object where it stands in `state` provably separates the motion's ends:
+        no roadmap growth can make it valid, so the search need not try it (a narrow passage
+        admitted without proof is not such a case)."""
+        b = self.proven.get((motion.entity, motion.start, motion.goal))
+        return bool(b and b & state)
+
     def _find_motion_params(self) -> dict[str, tuple[str, str, str]]:
         """For each action schema whose ground actions are motions: the parameters that hold the
         mover, its start and its goal (read off a ground instance)."""
@@ -203,3 +209,11 @@ class GeometricKnowledge:
 
     def _position(self) -> str:
         return self.task.lifted.predicates["on"][1][1]
+
+
+def _by_motion(facts: frozenset[Atom]) -> dict[tuple[str, str, str], frozenset[Atom]]:
+    """(entity, p1, p2) -> the `on` atoms that block that motion."""
+    out = defaultdict(set)
+    for _, ent, p1, p2, o, q in facts:
+        out[(ent, p1, p2)].add(("on", o, q))
+    return {k: frozenset(v) for k, v in out.items()}

@@ -23,7 +23,7 @@ from ..symbolic.task import SymbolicTask
 from .geometric_state import GeometricLayer, Outcome
 from .heuristic import PlanLengthHeuristic
 from .knowledge import GeometricKnowledge
-from .stats import SearchStats
+from .stats import SearchStats, process_cpu_s
 
 
 EXPAND = "roadmap-expansion"  # the expansion action offered beside the applicable ones
@@ -86,7 +86,7 @@ class HybridSearch:
         self._reinstantiated: set[tuple] = set()  # (state, action, roadmap version) already tried
 
     def run(self) -> SearchResult:
-        t0, c0 = time.perf_counter(), time.process_time()
+        t0, c0 = time.perf_counter(), process_cpu_s()
         root = Node(self.task.init, self.geometry.initial(), 0, self.heuristic.value(self.task.init),
                     epoch=self.heuristic.epoch)
         front = [root]
@@ -122,7 +122,7 @@ class HybridSearch:
                       f"{self.stats.validations} validations failed, {time.perf_counter() - t0:.2f} s",
                       file=sys.stderr, flush=True)
         self.stats.wall_time_s = time.perf_counter() - t0
-        self.stats.cpu_time_s = time.process_time() - c0
+        self.stats.cpu_time_s = process_cpu_s() - c0
         self.stats.front_size = len(front)
         steps = []
         n = goal
@@ -149,12 +149,14 @@ class HybridSearch:
                 node = self.rng.choice([n for n in ties if n.h <= low_h + 1e-9])
             if node.epoch == self.heuristic.epoch:
                 return node
-            node.h, node.epoch, node.next_score = self.heuristic.value(node.sym), self.heuristic.epoch, None
+            parent = node.parent.sym if node.parent is not None else None
+            node.h, node.epoch, node.next_score = self.heuristic.value(node.sym, parent), self.heuristic.epoch, None
 
     def _extend(self, node: Node, front: list[Node]) -> list[Node]:
         """One extend-state step; returns the new states (none, a successor, or the chain of
         states a re-instantiation re-validated)."""
-        candidates = [a for a in self.task.applicable(node.sym) if a not in node.tried]
+        candidates = [a for a in self.task.applicable(node.sym)
+                      if a not in node.tried and not self._proven_impossible(node.sym, a)]
         scores = [1 + self.heuristic.value(a.apply(node.sym), parent=node.sym) for a in candidates]
         expand = self.opt.expansion and bool(candidates or node.pending)
         if expand:
@@ -200,6 +202,14 @@ class HybridSearch:
             return []
         succ = a.apply(node.sym)
         return [Node(succ, outcome.geo, node.g + 1, score - 1, node, a, outcome, epoch=self.heuristic.epoch)]
+
+    def _proven_impossible(self, state, a: GroundAction) -> bool:
+        """A motion that an object where it stands provably blocks (search/knowledge.py): trying
+        it can only fail, however the task planner's plans happen to order their actions."""
+        if self.knowledge is None:
+            return False
+        effect = self.task.effect(a)
+        return isinstance(effect, Motion) and self.knowledge.proven_impossible(effect, state)
 
     # --- re-instantiation (paper 4.2) ------------------------------------------------------------
     def _reinstantiate(self, node: Node, a: GroundAction, m: Motion, outcome: Outcome, score: float) -> list[Node]:

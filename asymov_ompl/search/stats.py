@@ -1,12 +1,21 @@
 """Counters of a search, counted from its start (the paper's Table 1 columns and more)."""
 from __future__ import annotations
 
+import resource
+import time
 from dataclasses import asdict, dataclass, field
+
+
+def process_cpu_s() -> float:
+    """CPU seconds of this process and of its finished children (a task planner run as a
+    subprocess), so that a search's CPU figure includes its task planner wherever it runs."""
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + children.ru_utime + children.ru_stime
 
 
 @dataclass
 class SearchStats:
-    cpu_time_s: float = 0.0  # process CPU time of the search (roadmap precomputation excluded)
+    cpu_time_s: float = 0.0  # CPU time of the search, task planner included (roadmap precomputation excluded)
     wall_time_s: float = 0.0
     steps: int = 0  # calls of extend-state
     connectivities_explored: int = 0  # distinct (roadmap, start, target, context) path questions
@@ -14,7 +23,9 @@ class SearchStats:
     heuristic_calls: int = 0  # real task-planner calls
     heuristic_evaluations: int = 0
     heuristic_repairs: int = 0
-    heuristic_time_s: float = 0.0
+    heuristic_time_s: float = 0.0  # wall time of plan-length evaluations (task-planner calls, repairs)
+    task_planner_time_s: float = 0.0  # wall time inside the task planner's calls
+    heuristic_cpu_s: float = 0.0  # CPU time of the same, the task planner's included
     expansions: int = 0  # roadmap-expansion actions
     validations: int = 0
     validations_failed: int = 0

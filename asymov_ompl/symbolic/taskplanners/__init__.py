@@ -1,34 +1,55 @@
-"""Classical task planners the search calls for its heuristic, chosen by name.
+"""Classical and numeric task planners the search calls for its heuristic, chosen by name.
 
 There is no fallback from one backend to another: a missing backend is a BackendError saying how
-to get it, so a run never silently uses a different heuristic than the one asked for.
+to get it, so a run never silently uses a different heuristic than the one asked for. The default
+is the same on every platform (Kairos: binary wheels for Linux x86_64 and aarch64), so a seed gives
+the same search wherever it runs.
 """
 from __future__ import annotations
 
 import inspect
+import platform
 
 from asymov_ompl.errors import BackendError
 from asymov_ompl.symbolic.taskplanners.base import (Action, Atom, CachedTaskPlanner, Plan,
                                                     TaskPlanner, init_atoms, problem_with_init)
-from asymov_ompl.symbolic.taskplanners.fast_downward import FastDownwardPlanner
-from asymov_ompl.symbolic.taskplanners.metric_ff import MetricFFPlanner, parse_ff_output
+from asymov_ompl.symbolic.taskplanners.kairos_backend import KairosPlanner
 
-DEFAULT_BACKEND = "fast-downward"
-_BACKENDS: dict[str, type[TaskPlanner]] = {
-    "fast-downward": FastDownwardPlanner,
-    "metric-ff": MetricFFPlanner,
-}
+DEFAULT_BACKEND = "kairos"
+BACKEND_NAMES = ("kairos", "fast-downward", "metric-ff")
+# The options a run passes to a backend by default. Fast Downward: weighted A* (w=2) on FF finds
+# the 28-action GHTP-3 plan where lazy greedy best-first finds 32: plan length is the heuristic,
+# so the task planner's own plan quality matters.
+RUN_OPTIONS = {"fast-downward": {"search": "eager_wastar([ff()], w=2)"}}
 
-__all__ = ["Action", "Atom", "CachedTaskPlanner", "DEFAULT_BACKEND", "FastDownwardPlanner",
-           "MetricFFPlanner", "Plan", "TaskPlanner", "available_backends", "init_atoms",
-           "make_task_planner", "parse_ff_output", "problem_with_init"]
+__all__ = ["Action", "Atom", "BACKEND_NAMES", "CachedTaskPlanner", "DEFAULT_BACKEND",
+           "KairosPlanner", "Plan", "RUN_OPTIONS", "TaskPlanner", "available_backends",
+           "backend_class", "backend_report", "init_atoms", "make_task_planner",
+           "platform_name", "problem_with_init"]
+
+
+def backend_class(name: str) -> type[TaskPlanner]:
+    """The class of a backend by name; its module is imported only when asked for (Fast
+    Downward's translator is an optional dependency)."""
+    if name == "kairos":
+        return KairosPlanner
+    if name == "fast-downward":
+        try:
+            from asymov_ompl.symbolic.taskplanners.fast_downward import FastDownwardPlanner
+        except ImportError as e:
+            raise BackendError(f"fast-downward: not installed ({e}); on Linux x86_64, macOS or "
+                               "Windows: pip install 'asymov-ompl[fast-downward]' (the wheel has no "
+                               "Linux aarch64 build)") from None
+        return FastDownwardPlanner
+    if name == "metric-ff":
+        from asymov_ompl.symbolic.taskplanners.metric_ff import MetricFFPlanner
+        return MetricFFPlanner
+    raise BackendError(f"unknown task planner {name!r}: choose one of {', '.join(BACKEND_NAMES)}")
 
 
 def make_task_planner(name: str = DEFAULT_BACKEND, **options) -> TaskPlanner:
     """An unprepared backend; BackendError if the name is unknown or the backend unusable."""
-    cls = _BACKENDS.get(name)
-    if cls is None:
-        raise BackendError(f"unknown task planner {name!r}: choose one of {', '.join(_BACKENDS)}")
+    cls = backend_class(name)
     try:
         inspect.signature(cls).bind(**options)
     except TypeError as e:
@@ -38,11 +59,20 @@ def make_task_planner(name: str = DEFAULT_BACKEND, **options) -> TaskPlanner:
 
 
 def available_backends() -> dict[str, str]:
-    """Usable backends with the binary each runs; ask make_task_planner why one is missing."""
-    found = {}
-    for name, cls in _BACKENDS.items():
+    """Usable backends with what each runs; ask make_task_planner why one is missing."""
+    return {name: found for name, (ok, found) in backend_report().items() if ok}
+
+
+def backend_report() -> dict[str, tuple[bool, str]]:
+    """name -> (usable, what it runs or why it cannot), for `asymov --version` and `check`."""
+    report = {}
+    for name in BACKEND_NAMES:
         try:
-            found[name] = str(cls().binary)
-        except BackendError:
-            pass
-    return found
+            report[name] = (True, str(make_task_planner(name).binary))
+        except BackendError as e:
+            report[name] = (False, str(e))
+    return report
+
+
+def platform_name() -> str:
+    return f"{platform.system()} {platform.machine()}, Python {platform.python_version()}"

@@ -138,15 +138,26 @@ def init_atoms(problem_text: str) -> frozenset[Atom]:
                      if e and e[0] not in ("=", "not") and all(isinstance(x, str) for x in e))
 
 
-def problem_with_init(problem_text: str, init: frozenset[Atom]) -> str:
-    """The problem with its :init replaced by `init`, comments stripped.
+class ProblemTemplate:
+    """A problem's text split around its :init, so that each state's problem is one join.
 
     Numeric assignments `(= (f ...) v)` of the original :init are kept: atoms carry no numbers,
     and in the classical use they are static (action costs).
     """
-    text = _strip_comments(problem_text)
-    start, end = _init_block(text)
-    numeric = [_render(e) for e in _init_entries(problem_text) if e and e[0] == "="]
-    lines = ["(" + " ".join(atom) + ")" for atom in sorted(init)] + numeric
-    block = "(:init\n    " + "\n    ".join(lines) + ")" if lines else "(:init)"
-    return text[:start] + block + text[end:]
+
+    def __init__(self, problem_text: str):
+        text = _strip_comments(problem_text)
+        start, end = _init_block(text)
+        (block,) = _parse_sexps(text[start:end])
+        self.head, self.tail = text[:start], text[end:]
+        self.numeric = [_render(e) for e in block[1:] if e and e[0] == "="]
+
+    def with_init(self, init: frozenset[Atom]) -> str:
+        lines = ["(" + " ".join(atom) + ")" for atom in sorted(init)] + self.numeric
+        block = "(:init\n    " + "\n    ".join(lines) + ")" if lines else "(:init)"
+        return self.head + block + self.tail
+
+
+def problem_with_init(problem_text: str, init: frozenset[Atom]) -> str:
+    """The problem with its :init replaced by `init`, comments stripped (see ProblemTemplate)."""
+    return ProblemTemplate(problem_text).with_init(init)
