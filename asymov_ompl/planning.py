@@ -9,6 +9,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .checker.validate import load_inputs, validate_plan
 from .plan.plan_io import plan_document, plan_steps
 from .roadmaps.roadmap import set_seed
 from .roadmaps.context import ObjectContacts
@@ -108,15 +109,15 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
         extra = {"reason": result.reason, "failures": result.failures}
     inputs["postprocess"] = opt.postprocess
     doc = plan_document(result.solved, steps, st, inputs, extra)
+    # the independent validator reads the input files itself (parsed and lifted, not grounded)
+    check = load_inputs(domain, problem, scene) if result.solved and (opt.postprocess or opt.validate) else None
     if result.solved and opt.postprocess:
         from .plan.postprocess import postprocess
 
-        doc, pp = postprocess(doc, task, scene, roadmaps)
+        doc, pp = postprocess(doc, task, scene, roadmaps, check)
         doc["stats"].update({k: pp[k] for k in ("plan_length_before", "path_length_before", "path_length_after")})
         doc["stats"]["total_time_s"] = time.perf_counter() - t_start
     run = PlanRun(result.solved, doc, scene, task, result.reason, result.failures)
     if result.solved and opt.validate:
-        from .plan.validate import validate_plan
-
-        run.validation = validate_plan(doc, task, scene)
+        run.validation = validate_plan(doc, check)
     return run

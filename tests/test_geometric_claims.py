@@ -19,7 +19,7 @@ import coal
 import numpy as np
 import pytest
 
-from asymov_ompl.geometry import clearance as C
+from asymov_ompl.checker import clearance as C
 from asymov_ompl.geometry.shapes import placed_object
 from asymov_ompl.roadmaps.spaces import make_space
 from asymov_ompl.scene.loader import load_scene

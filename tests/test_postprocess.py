@@ -16,7 +16,7 @@ import sys
 import pytest
 
 from asymov_ompl.plan import postprocess as pp
-from asymov_ompl.plan.validate import validate_plan
+from asymov_ompl.checker.validate import load_inputs, validate_plan
 from asymov_ompl.roadmaps.spaces import make_space
 from asymov_ompl.scene.loader import load_scene
 from asymov_ompl.symbolic.task import load_task
@@ -72,8 +72,8 @@ def actions(doc):
 def test_postprocessing_keeps_the_plan_valid_and_never_longer(plans, processed, world, seed):
     scene, task = world
     before, (after, stats) = plans[seed], processed[seed]
-    assert validate_plan(before, task, scene).valid
-    assert validate_plan(after, task, scene).valid
+    assert validate_plan(before, load_inputs(DOMAIN, PROBLEM, scene)).valid
+    assert validate_plan(after, load_inputs(DOMAIN, PROBLEM, scene)).valid
     assert not stats["fallback"]
     assert stats["plan_length_before"] == len(before["plan"]) and stats["plan_length_after"] == len(after["plan"])
     assert stats["plan_length_after"] <= stats["plan_length_before"]
@@ -111,11 +111,11 @@ def test_a_transit_there_and_back_is_removed(plans, world):
     back = {"action": "TRANSIT", "args": [r, p2, p1],
             "motion": dict(there["motion"], path=there["motion"]["path"][::-1])}
     doc["plan"][i:i] = [copy.deepcopy(there), back]
-    assert validate_plan(doc, task, scene).valid  # a valid plan, two actions too long
+    assert validate_plan(doc, load_inputs(DOMAIN, PROBLEM, scene)).valid  # a valid plan, two actions too long
     new, stats = pp.postprocess(doc, task, scene)
     assert stats["removed_actions"] == 2 and not stats["fallback"]
     assert actions(new) == actions(plans[1])
-    assert validate_plan(new, task, scene).valid
+    assert validate_plan(new, load_inputs(DOMAIN, PROBLEM, scene)).valid
 
 
 def test_two_transits_in_a_row_are_merged(plans, world):
@@ -135,7 +135,7 @@ def test_two_transits_in_a_row_are_merged(plans, world):
                    "motion": {"robot": "R", "roadmap": "TI", "path": legs[1]}}]
         candidate = copy.deepcopy(doc)
         candidate["plan"][0:1] = detour
-        if validate_plan(candidate, task, scene).valid and position != first["args"][2]:
+        if validate_plan(candidate, load_inputs(DOMAIN, PROBLEM, scene)).valid and position != first["args"][2]:
             break
     else:
         pytest.skip("no valid detour through the plan's grasp configurations")
@@ -145,7 +145,7 @@ def test_two_transits_in_a_row_are_merged(plans, world):
     path = new["plan"][0]["motion"]["path"]
     assert path[0] == start and path[-1] == goal
     assert pp.path_length(path) <= pp.path_length(legs[0]) + pp.path_length(legs[1])
-    assert validate_plan(new, task, scene).valid
+    assert validate_plan(new, load_inputs(DOMAIN, PROBLEM, scene)).valid
 
 
 def test_a_smoothed_path_the_validator_rejects_is_reverted(plans, world, monkeypatch):

@@ -8,7 +8,7 @@ import json
 
 import numpy as np
 
-from asymov_ompl.geometry import clearance as C
+from asymov_ompl.checker import clearance as C
 from asymov_ompl.scene.loader import load_scene
 from support import ROOT, asymov
 

@@ -12,9 +12,7 @@ from pathlib import Path
 import pytest
 
 from asymov_ompl.errors import InputError
-from asymov_ompl.plan.validate import validate_files, validate_plan
-from asymov_ompl.scene.loader import load_scene
-from asymov_ompl.symbolic.task import load_task
+from asymov_ompl.checker.validate import load_inputs, validate_files, validate_plan
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data"
@@ -61,8 +59,7 @@ def valid_plan():
 
 
 def check(plan, scene_path=SCENE, domain=DOMAIN):
-    scene = load_scene(scene_path)
-    return validate_plan(plan, load_task(domain, PROBLEM, scene), scene)
+    return validate_plan(plan, load_inputs(domain, PROBLEM, scene_path))
 
 
 def first(report):
@@ -191,7 +188,7 @@ def test_sideways_step_is_kinematics():
 def test_planar_primitives():
     import numpy as np
 
-    from asymov_ompl.plan.validate import _overlap, _Part
+    from asymov_ompl.checker.planar import Part as _Part, overlap as _overlap
 
     box = _Part("box", (0, 0, 0), half=(0.5, 0.5))
     disc = _Part("disc", (0, 0, 0), radius=0.2)
@@ -206,10 +203,15 @@ def test_planar_primitives():
 
 
 def test_shares_nothing_with_the_planners_checking_path():
+    """The validator and the proofs of the examples' claims import none of the planner's
+    grounding, task, roadmaps, search or geometry modules, nor coal or OMPL."""
     import subprocess
     import sys
 
-    code = ("import sys, asymov_ompl.plan.validate; print(sorted(m for m in sys.modules if m.split('.')[0] "
-            "in ('coal', 'ompl') or m.startswith(('asymov_ompl.geometry', 'asymov_ompl.roadmaps'))))")
+    forbidden = ("asymov_ompl.symbolic.grounding", "asymov_ompl.symbolic.task", "asymov_ompl.symbolic.taskplanners",
+                 "asymov_ompl.roadmaps", "asymov_ompl.search", "asymov_ompl.geometry", "asymov_ompl.plan",
+                 "asymov_ompl.planning")
+    code = ("import sys, asymov_ompl.checker.validate, asymov_ompl.checker.clearance; "
+            f"print(sorted(m for m in sys.modules if m.split('.')[0] in ('coal', 'ompl') or m.startswith({forbidden!r})))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
     assert out.stdout.strip() == "[]"

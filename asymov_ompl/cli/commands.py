@@ -163,7 +163,7 @@ def check(domain, problem, scene, as_json, task_planner):
 @click.argument("plan_json", type=click.Path(dir_okay=False))
 def validate(domain, problem, scene, plan_json):
     """Replay a JSON plan symbolically and geometrically; exit 0 if valid, 1 if not."""
-    from ..plan.validate import validate_files
+    from ..checker.validate import validate_files
 
     try:
         report = validate_files(domain, problem, scene, plan_json)

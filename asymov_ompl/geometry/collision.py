@@ -9,9 +9,9 @@ from collections.abc import Iterable, Mapping, Sequence
 import coal
 import numpy as np
 
-from asymov_ompl.geometry.shapes import (Placer, coal_geometry, compose, placed_object, shape_radius,
+from .shapes import (Placer, coal_geometry, compose, placed_object, shape_radius,
                                          shifted, transform)
-from asymov_ompl.scene.model import Obstacle, Pose, Shape, Workspace
+from ..scene.model import Obstacle, Pose, Shape, Workspace
 
 
 class Footprint:

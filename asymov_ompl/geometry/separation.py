@@ -9,7 +9,8 @@ robot carrying a disk) can therefore not move between configurations whose discs
 components: different components are a proof, a shared one proves nothing.
 
 The search uses it to tell the task planner only what is proven (search/knowledge.py); the test
-suite uses the same argument for the benchmark instances' claims (geometry/clearance.py).
+suite uses the same argument for the benchmark instances' claims (checker/clearance.py, with
+the validator's geometry).
 """
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ import numpy as np
 
 from ..scene.model import Obstacle, Pose, Shape, Workspace
 from .collision import clearance
+from ..grid_components import components
 
 MAX_CELLS = 400_000  # the grid is coarsened beyond this many cells (a weaker, still sound, proof)
 
@@ -72,40 +74,3 @@ class SeparationGrid:
 def as_obstacle(name: str, shapes: Sequence[Shape], pose: Pose) -> Obstacle:
     """A movable object where it stands, as a fixed obstacle of a separation proof."""
     return Obstacle(name, tuple(shapes), pose)
-
-
-def components(free: np.ndarray) -> np.ndarray:
-    """8-connected components of the True cells: labels 0, 1, ... (-1 where False).
-
-    Union-find over the runs of each row (a run meets a run of the next row when their column
-    ranges, widened by one for the diagonals, overlap): fast in Python for any grid with few
-    runs per row."""
-    runs: list[tuple[int, int, int]] = []  # (row, first column, last column + 1)
-    by_row: list[list[int]] = []
-    padded = np.zeros((free.shape[0], free.shape[1] + 2), dtype=np.int8)
-    padded[:, 1:-1] = free
-    steps = np.diff(padded, axis=1)
-    for iy in range(free.shape[0]):
-        starts, ends = np.flatnonzero(steps[iy] == 1), np.flatnonzero(steps[iy] == -1)
-        by_row.append(list(range(len(runs), len(runs) + len(starts))))
-        runs += [(iy, int(s), int(e)) for s, e in zip(starts, ends)]
-    parent = list(range(len(runs)))
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    for iy in range(1, free.shape[0]):
-        for i in by_row[iy]:
-            _, s, e = runs[i]
-            for j in by_row[iy - 1]:
-                _, s2, e2 = runs[j]
-                if s2 <= e and e2 >= s:  # columns s-1 .. e overlap s2 .. e2-1
-                    parent[root(i)] = root(j)
-    labels = np.full(free.shape, -1, dtype=np.int32)
-    ids: dict[int, int] = {}
-    for i, (iy, s, e) in enumerate(runs):
-        labels[iy, s:e] = ids.setdefault(root(i), len(ids))
-    return labels

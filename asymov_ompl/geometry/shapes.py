@@ -12,7 +12,7 @@ from collections.abc import Iterable
 import coal
 import numpy as np
 
-from asymov_ompl.scene.model import Pose, Shape, wrap_angle
+from ..scene.model import Pose, Shape, wrap_angle
 
 Z_BAND = 1.0  # height of every extruded shape; any common value gives the same planar verdict
 

@@ -26,6 +26,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
+from ..checker.validate import CheckInputs, load_inputs, validate_plan
 from ..errors import InputError
 from ..geometry.collision import Footprint, StaticChecker
 from ..geometry.shapes import compose, shape_radius
@@ -51,12 +52,14 @@ def plan_path_length(doc: dict) -> float:
     return sum(path_length(s["motion"]["path"]) for s in doc["plan"] if s.get("motion"))
 
 
-def postprocess(doc: dict, task: SymbolicTask, scene: Scene,
-                roadmaps: RoadmapSet | None = None) -> tuple[dict, dict]:
+def postprocess(doc: dict, task: SymbolicTask, scene: Scene, roadmaps: RoadmapSet | None = None,
+                check: CheckInputs | None = None) -> tuple[dict, dict]:
     """A new, validated plan document (with a `postprocess` stats entry) and the stats. `roadmaps`
     (the planner's, built or not) gives the footprints and check steps the planner used; without
-    it, an unbuilt RoadmapSet of the scene does."""
-    from .validate import validate_plan
+    it, an unbuilt RoadmapSet of the scene does. `check` is what the independent validator reads
+    (checker/validate.py); without it, it is read from the files the document names."""
+    if check is None:
+        check = load_inputs(doc["inputs"]["domain"], doc["inputs"]["problem"], scene)
 
     t0 = time.perf_counter()
     stats = {"plan_length_before": len(doc["plan"]), "path_length_before": plan_path_length(doc)}
@@ -74,7 +77,7 @@ def postprocess(doc: dict, task: SymbolicTask, scene: Scene,
     new["plan"] = steps
     reverted = 0
     while True:
-        report = validate_plan(new, task, scene)
+        report = validate_plan(new, check)
         if report.valid:
             break
         k = report.violations[0].index

@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from asymov_ompl.roadmaps.roadmap import Roadmap
-from asymov_ompl.roadmaps.spaces import ConfigSpace
-from asymov_ompl.scene.model import RoadmapSettings
+from .roadmap import Roadmap
+from .spaces import ConfigSpace
+from ..scene.model import RoadmapSettings
 
 log = logging.getLogger(__name__)
 FORMAT = 1

@@ -21,8 +21,8 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-from asymov_ompl.roadmaps.spaces import Config, ConfigSpace
-from asymov_ompl.scene.model import RoadmapSettings
+from .spaces import Config, ConfigSpace
+from ..scene.model import RoadmapSettings
 
 log = logging.getLogger(__name__)
 

@@ -12,7 +12,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from ompl import base as ob
 
-from asymov_ompl.scene.model import Robot, Workspace, wrap_angle
+from ..scene.model import Robot, Workspace, wrap_angle
 
 Config = tuple[float, ...]
 CUSP_TOL = 1e-8  # m of path: how precisely Reeds-Shepp cusps are located

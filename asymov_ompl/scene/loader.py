@@ -18,8 +18,8 @@ from typing import Any
 import jsonschema
 import yaml
 
-from asymov_ompl.errors import InputError
-from asymov_ompl.scene.model import (GraspFamily, MovableObject, Obstacle, Placement,
+from ..errors import InputError
+from .model import (GraspFamily, MovableObject, Obstacle, Placement,
                                      PlannerOptions, Pose, RoadmapSettings, Robot, RobotPose,
                                      Scene, Shape, Workspace, wrap_angle)
 

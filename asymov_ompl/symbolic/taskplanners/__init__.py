@@ -10,10 +10,10 @@ from __future__ import annotations
 import inspect
 import platform
 
-from asymov_ompl.errors import BackendError
-from asymov_ompl.symbolic.taskplanners.base import (Action, Atom, CachedTaskPlanner, Plan,
+from ...errors import BackendError
+from .base import (Action, Atom, CachedTaskPlanner, Plan,
                                                     TaskPlanner, init_atoms, problem_with_init)
-from asymov_ompl.symbolic.taskplanners.kairos_backend import KairosPlanner
+from .kairos_backend import KairosPlanner
 
 DEFAULT_BACKEND = "kairos"
 BACKEND_NAMES = ("kairos", "fast-downward", "metric-ff")
@@ -35,14 +35,14 @@ def backend_class(name: str) -> type[TaskPlanner]:
         return KairosPlanner
     if name == "fast-downward":
         try:
-            from asymov_ompl.symbolic.taskplanners.fast_downward import FastDownwardPlanner
+            from .fast_downward import FastDownwardPlanner
         except ImportError as e:
             raise BackendError(f"fast-downward: not installed ({e}); on Linux x86_64, macOS or "
                                "Windows: pip install 'asymov-ompl[fast-downward]' (the wheel has no "
                                "Linux aarch64 build)") from None
         return FastDownwardPlanner
     if name == "metric-ff":
-        from asymov_ompl.symbolic.taskplanners.metric_ff import MetricFFPlanner
+        from .metric_ff import MetricFFPlanner
         return MetricFFPlanner
     raise BackendError(f"unknown task planner {name!r}: choose one of {', '.join(BACKEND_NAMES)}")
 

@@ -22,8 +22,8 @@ from fast_downward.translate import fact_groups, normalize, options, pddl, varia
 from fast_downward.translate.main import pddl_to_sas
 from fast_downward.translate.pddl_parser import ParseError, lisp_parser, parsing_functions
 
-from asymov_ompl.errors import BackendError
-from asymov_ompl.symbolic.taskplanners.base import Atom, Plan, TaskPlanner, problem_with_init
+from ...errors import BackendError
+from .base import Atom, Plan, TaskPlanner, problem_with_init
 
 _UNSOLVABLE_EXIT_CODES = (11, 12)  # SEARCH_UNSOLVABLE, SEARCH_UNSOLVED_INCOMPLETE (see below)
 _VALUE = re.compile(r"(?:Atom|NegatedAtom) (\S+?)\((.*)\)$")

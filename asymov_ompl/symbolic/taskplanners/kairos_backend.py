@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import importlib.metadata
 
-from asymov_ompl.errors import BackendError
-from asymov_ompl.symbolic.taskplanners.base import Atom, Plan, ProblemTemplate, TaskPlanner
+from ...errors import BackendError
+from .base import Atom, Plan, ProblemTemplate, TaskPlanner
 
 # Chosen on measurements (benchmarks/taskplanners.py): on GHTP-3 `novelty` returns the plan
 # lengths of Fast Downward's weighted A* (28 from the start) where `ff` and `goals` return 32.

@@ -12,8 +12,8 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from asymov_ompl.errors import BackendError
-from asymov_ompl.symbolic.taskplanners.base import Atom, Plan, TaskPlanner, problem_with_init
+from ...errors import BackendError
+from .base import Atom, Plan, TaskPlanner, problem_with_init
 
 _FOUND = "found legal plan as follows"
 _EMPTY_PLAN = "goal can be simplified to true"

@@ -1,9 +1,11 @@
 """Independent plan validator: replays a plan JSON symbolically and geometrically.
 
-It shares nothing with the planner's checking path on purpose (no grounder, coal, OMPL, geometry
-or roadmaps package), so that a bug there shows up here: the symbolic replay uses the lifted
-schemas, the geometric replay exact planar tests in numpy (box-box by separating axes, box-disc
-by the closest point, disc-disc), at a finer resolution than the planner's.
+It shares nothing with the planner's checking path on purpose (no grounder, coal, OMPL, geometry,
+roadmaps or search package: tests/test_validate.py inspects its imports), so that a bug there
+shows up here: the symbolic replay uses the lifted schemas, the geometric replay its own exact
+planar tests in numpy (checker/planar.py), at a finer resolution than the planner's. What it
+shares are the file readers (scene, PDDL) and, for now, the derivation of the basic vocabulary
+from the scene (symbolic/vocabulary.py).
 """
 from __future__ import annotations
 
@@ -14,18 +16,18 @@ from pathlib import Path
 
 import numpy as np
 
+from .planar import Part, compose, fmt, outside, overlap, shape_parts, wrap, xyyaw
 from ..errors import InputError
 from ..scene.loader import load_scene
-from ..scene.model import Placement, Pose, Scene, Shape
-from ..symbolic.schema import ActionSchema, Atom, Literal
-from ..symbolic.task import SymbolicTask, load_task
-from ..symbolic.vocabulary import Position
+from ..scene.model import Placement, Scene
+from ..symbolic.pddl_io import parse_domain, parse_problem
+from ..symbolic.schema import ActionSchema, Atom, LiftedTask, Literal, lift
+from ..symbolic.vocabulary import Position, Vocabulary, derive
 
 POS_TOL = 1e-6  # m: continuity and endpoint tolerance
 YAW_TOL = 1e-6  # rad
 MAX_STEP = 0.25  # m between consecutive path states
 MAX_TURN = 0.5  # rad between consecutive path states
-EPS = 1e-9  # touching is not colliding
 
 
 @dataclass
@@ -52,12 +54,35 @@ class _Fail(Exception):
         self.violation = violation
 
 
-def validate_plan(plan: dict, task: SymbolicTask, scene: Scene, resolution: float = 0.01,
+@dataclass(frozen=True)
+class CheckInputs:
+    """What a plan is checked against: the scene, the lifted task and every true atom of the
+    initial state (the user's and the basic vocabulary's)."""
+
+    scene: Scene
+    lifted: LiftedTask
+    vocabulary: Vocabulary
+    init: frozenset[Atom]
+
+
+def load_inputs(domain: str | Path, problem: str | Path, scene: str | Path | Scene) -> CheckInputs:
+    """Read the inputs as the validator needs them: parsed and lifted, never grounded."""
+    scene = scene if isinstance(scene, Scene) else load_scene(scene)
+    domain, problem = Path(domain), Path(problem)
+    d, dtext = parse_domain(domain)
+    p, ptext = parse_problem(problem)
+    lifted = lift(d, dtext, domain, p, ptext, problem)
+    vocab = derive(scene, lifted)
+    lifted.objects.update(vocab.new_objects)
+    return CheckInputs(scene, lifted, vocab, frozenset(set(lifted.init) | vocab.facts | vocab.initial_on))
+
+
+def validate_plan(plan: dict, inputs: CheckInputs, resolution: float = 0.01,
                   turning_tolerance: float = 0.05, max_step: float = MAX_STEP,
                   max_turn: float = MAX_TURN) -> ValidationReport:
     """Replay `plan` (the `asymov plan --json` document) from the initial state; stop at the first
     violation."""
-    replay = _Replay(task, scene, resolution, turning_tolerance, max_step, max_turn)
+    replay = _Replay(inputs, resolution, turning_tolerance, max_step, max_turn)
     try:
         replay.run(plan)
     except _Fail as f:
@@ -68,8 +93,7 @@ def validate_plan(plan: dict, task: SymbolicTask, scene: Scene, resolution: floa
 def validate_files(domain: str | Path, problem: str | Path, scene_path: str | Path,
                    plan_json_path: str | Path, **options) -> ValidationReport:
     """Load the inputs and the plan JSON (unreadable JSON is an InputError naming the file)."""
-    scene = load_scene(scene_path)
-    task = load_task(domain, problem, scene)
+    inputs = load_inputs(domain, problem, scene_path)
     path = Path(plan_json_path)
     try:
         plan = json.loads(path.read_text(encoding="utf-8"))
@@ -77,120 +101,25 @@ def validate_files(domain: str | Path, problem: str | Path, scene_path: str | Pa
         raise InputError(f"cannot read plan file: {e}", file=path) from None
     except json.JSONDecodeError as e:
         raise InputError(f"invalid JSON: {e.msg} (column {e.colno})", file=path, line=e.lineno) from None
-    return validate_plan(plan, task, scene, **options)
+    return validate_plan(plan, inputs, **options)
 
-
-# --- planar geometry ---------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class _Part:
-    """One footprint primitive: a box (half extents) or a disc (radius), posed in its parent."""
-
-    kind: str  # 'box' | 'disc'
-    at: tuple[float, float, float]
-    half: tuple[float, float] = (0.0, 0.0)
-    radius: float = 0.0
-
-    def reach(self) -> float:
-        """Farthest point from the parent's origin (bounds how far a rotation moves it)."""
-        r = math.hypot(*self.half) if self.kind == "box" else self.radius
-        return math.hypot(self.at[0], self.at[1]) + r
-
-
-def _parts(shapes: tuple[Shape, ...], offset=(0.0, 0.0, 0.0)) -> list[_Part]:
-    out = []
-    for s in shapes:
-        at = tuple(_compose(np.array([offset]), s.at.xyyaw())[0])
-        if s.kind == "box":
-            out.append(_Part("box", at, half=(0.5 * s.size[0], 0.5 * s.size[1])))
-        else:  # cylinders and spheres are discs in the plane
-            out.append(_Part("disc", at, radius=s.radius))
-    return out
-
-
-def _wrap(a):
-    return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
-
-
-def _compose(q: np.ndarray, local) -> np.ndarray:
-    """Poses q (N, 3) composed with one local pose (x, y, yaw)."""
-    lx, ly, lyaw = local
-    c, s = np.cos(q[:, 2]), np.sin(q[:, 2])
-    return np.stack([q[:, 0] + c * lx - s * ly, q[:, 1] + s * lx + c * ly, q[:, 2] + lyaw], axis=1)
-
-
-def _overlap(a: _Part, qa: np.ndarray, b: _Part, qb: np.ndarray) -> np.ndarray:
-    """Do the parts overlap at world poses qa (N, 3) and qb (1, 3)? Boolean (N,)."""
-    if a.kind == "disc" and b.kind == "disc":
-        d = np.hypot(qa[:, 0] - qb[:, 0], qa[:, 1] - qb[:, 1])
-        return d < a.radius + b.radius - EPS
-    if a.kind == "disc":
-        return _box_disc(b, qb, a, qa)
-    if b.kind == "disc":
-        return _box_disc(a, qa, b, qb)
-    return _box_box(a, qa, b, qb)
-
-
-def _box_disc(box: _Part, qb: np.ndarray, disc: _Part, qd: np.ndarray) -> np.ndarray:
-    dx, dy = qd[:, 0] - qb[:, 0], qd[:, 1] - qb[:, 1]
-    c, s = np.cos(qb[:, 2]), np.sin(qb[:, 2])
-    lx, ly = c * dx + s * dy, -s * dx + c * dy  # disc centre in the box frame
-    ex = lx - np.clip(lx, -box.half[0], box.half[0])
-    ey = ly - np.clip(ly, -box.half[1], box.half[1])
-    return np.hypot(ex, ey) < disc.radius - EPS
-
-
-def _box_box(a: _Part, qa: np.ndarray, b: _Part, qb: np.ndarray) -> np.ndarray:
-    d = qb[:, :2] - qa[:, :2]
-    ya, yb = np.broadcast_arrays(qa[:, 2], qb[:, 2])
-    frames = [(np.cos(ya), np.sin(ya)), (-np.sin(ya), np.cos(ya)),
-              (np.cos(yb), np.sin(yb)), (-np.sin(yb), np.cos(yb))]
-    apart = np.zeros(np.broadcast_shapes(qa.shape[:1], qb.shape[:1]), dtype=bool)
-    for ux, uy in frames:  # separating-axis test on the four edge normals
-        ra = sum(h * np.abs(ux * vx + uy * vy) for h, (vx, vy) in zip(a.half, frames[:2]))
-        rb = sum(h * np.abs(ux * vx + uy * vy) for h, (vx, vy) in zip(b.half, frames[2:]))
-        apart |= np.abs(ux * d[:, 0] + uy * d[:, 1]) >= ra + rb - EPS
-    return ~apart
-
-
-def _outside(p: _Part, q: np.ndarray, ws) -> np.ndarray:
-    """Does the part leave the workspace rectangle at poses q (N, 3)? Boolean (N,)."""
-    if p.kind == "disc":
-        xs, ys, r = q[:, :1], q[:, 1:2], p.radius
-    else:
-        c, s = np.cos(q[:, 2:3]), np.sin(q[:, 2:3])
-        hx, hy = np.array([[1, 1, -1, -1]]) * p.half[0], np.array([[1, -1, 1, -1]]) * p.half[1]
-        xs, ys, r = q[:, :1] + c * hx - s * hy, q[:, 1:2] + s * hx + c * hy, 0.0
-    out = (xs - r < ws.xmin - EPS) | (xs + r > ws.xmax + EPS)
-    out |= (ys - r < ws.ymin - EPS) | (ys + r > ws.ymax + EPS)
-    return out.any(axis=1)
-
-
-def _xyyaw(p: Pose) -> np.ndarray:
-    return np.array([p.x, p.y, p.yaw])
-
-
-def _fmt(q) -> str:
-    return f"(x={q[0]:.4f}, y={q[1]:.4f}, yaw={q[2]:.4f})"
-
-
-# --- the replay --------------------------------------------------------------------------------
 
 class _Replay:
     """Symbolic state plus the geometric one: configurations of the active robots and
     compositions, poses (and sites) of the placed objects."""
 
-    def __init__(self, task: SymbolicTask, scene: Scene, resolution: float, turning_tolerance: float,
+    def __init__(self, inputs: CheckInputs, resolution: float, turning_tolerance: float,
                  max_step: float, max_turn: float):
-        self.scene, self.lifted, self.vocab = scene, task.lifted, task.vocabulary
+        self.scene, self.lifted, self.vocab = inputs.scene, inputs.lifted, inputs.vocabulary
+        scene = self.scene
         self.resolution, self.tolerance = resolution, turning_tolerance
         self.max_step, self.max_turn = max_step, max_turn
         self.schemas: dict[str, ActionSchema] = {a.name: a for a in self.lifted.actions}
-        self.state: set[Atom] = set(task.static) | set(task.init)
+        self.state: set[Atom] = set(inputs.init)
         self.config: dict[str, np.ndarray] = {}  # PDDL robot or composition -> (x, y, yaw)
         self.site: dict[str, Placement] = {}  # PDDL object -> placement it stands on
         for r in scene.robots:
-            self.config[r.pddl_name.lower()] = _xyyaw(r.start)
+            self.config[r.pddl_name.lower()] = xyyaw(r.start)
         for o in scene.objects:
             self.site[o.pddl_name.lower()] = scene.placement(o.initial)
         self.checked = 0
@@ -301,13 +230,13 @@ class _Replay:
     def name(self, entity: str) -> str:
         return self.vocab.entity_of[entity]
 
-    def parts(self, entity: str) -> list[tuple[str, _Part]]:
+    def parts(self, entity: str) -> list[tuple[str, Part]]:
         """(label, part) of a robot's body and of the object it carries, in the robot frame."""
         robot, o = self.robot_of(entity)
-        out = [(f"robot {robot.name} body", p) for p in _parts(robot.footprint)]
+        out = [(f"robot {robot.name} body", p) for p in shape_parts(robot.footprint)]
         if o is not None:
             obj = self.scene.object(self.name(o))
-            held = _parts(obj.shapes, (self.reach(robot.name, o), 0.0, 0.0))
+            held = shape_parts(obj.shapes, (self.reach(robot.name, o), 0.0, 0.0))
             out += [(f"object {obj.name} carried by robot {robot.name}", p) for p in held]
         return out
 
@@ -318,12 +247,12 @@ class _Replay:
         self.check_motion_format(x, p2, motion)
         path = np.array(motion["path"], dtype=float)
         q0 = self.config[x]
-        if np.hypot(*(path[0, :2] - q0[:2])) > POS_TOL or abs(_wrap(path[0, 2] - q0[2])) > YAW_TOL:
-            self.fail("continuity", f"the path starts at {_fmt(path[0])} but {x.upper()} is at "
-                                    f"{_fmt(q0)}", 0.0, state=0)
+        if np.hypot(*(path[0, :2] - q0[:2])) > POS_TOL or abs(wrap(path[0, 2] - q0[2])) > YAW_TOL:
+            self.fail("continuity", f"the path starts at {fmt(path[0])} but {x.upper()} is at "
+                                    f"{fmt(q0)}", 0.0, state=0)
         n = len(path) - 1
         step = np.diff(path, axis=0)
-        d, turn = np.hypot(step[:, 0], step[:, 1]), np.abs(_wrap(step[:, 2]))
+        d, turn = np.hypot(step[:, 0], step[:, 1]), np.abs(wrap(step[:, 2]))
         jumps = np.flatnonzero((d > self.max_step) | (turn > self.max_turn))
         # collisions first (the gravest), but only up to a jump: its interpolation means nothing
         self.check_collisions(x, p1, p2, path, int(jumps[0]) if len(jumps) else n)
@@ -358,7 +287,7 @@ class _Replay:
         if robot.space not in ("reeds-shepp", "dubins") or robot.turning_radius <= 0:
             return
         n, step = len(path) - 1, np.diff(path, axis=0)
-        d, dyaw = np.hypot(step[:, 0], step[:, 1]), _wrap(step[:, 2])
+        d, dyaw = np.hypot(step[:, 0], step[:, 1]), wrap(step[:, 2])
         turn, mid = np.abs(dyaw), path[:-1, 2] + 0.5 * dyaw
         forward = step[:, 0] * np.cos(mid) + step[:, 1] * np.sin(mid)  # signed, along the heading
         # across the heading at either end: d sin(turn / 2) on an arc
@@ -373,7 +302,7 @@ class _Replay:
             return
         k = int(bad[0])
         radius = float(d[k] / turn[k]) if turn[k] > 0 else math.inf
-        where = f"between states {k} and {k + 1} at {_fmt(path[k])}"
+        where = f"between states {k} and {k + 1} at {fmt(path[k])}"
         if tight[k]:
             message = (f"turn of radius {radius:.3f} m {where} is tighter than robot {robot.name}'s "
                        f"turning radius {robot.turning_radius} m")
@@ -391,7 +320,7 @@ class _Replay:
         qs, ts = [], []
         for k in range(last):
             a, b = path[k], path[k + 1]
-            dyaw = float(_wrap(b[2] - a[2]))
+            dyaw = float(wrap(b[2] - a[2]))
             m = max(1, math.ceil(max(math.hypot(*(b[:2] - a[:2])), abs(dyaw) * sweep) / self.resolution))
             s = np.arange(m) / m
             qs.append(np.stack([a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1]), a[2] + s * dyaw], 1))
@@ -416,7 +345,7 @@ class _Replay:
         p = self.vocab.positions.get(came.get(o, ""))
         return p.site if p is not None and p.kind == "placement" else None
 
-    def others(self, x: str, p1: Position, p2: Position) -> list[tuple[str, str | None, _Part, np.ndarray]]:
+    def others(self, x: str, p1: Position, p2: Position) -> list[tuple[str, str | None, Part, np.ndarray]]:
         """What the mover can hit: (label, exempt object or None, part, world pose (1, 3))."""
         below = set()
         sites = []
@@ -429,15 +358,15 @@ class _Replay:
             below |= {o for o, at in self.site.items() if at.column == s.column and at.level < s.level}
         out = []
         for ob in self.scene.obstacles:
-            out += [(f"obstacle {ob.name}", None, p, _compose(_xyyaw(ob.pose)[None], p.at))
-                    for p in _parts(ob.shapes)]
+            out += [(f"obstacle {ob.name}", None, p, compose(xyyaw(ob.pose)[None], p.at))
+                    for p in shape_parts(ob.shapes)]
         for o, at in self.site.items():
             obj = self.scene.object(self.name(o))
             out += [(f"object {obj.name}", o if o in below else None, p,
-                     _compose(_xyyaw(at.pose)[None], p.at)) for p in _parts(obj.shapes)]
+                     compose(xyyaw(at.pose)[None], p.at)) for p in shape_parts(obj.shapes)]
         for e, q in self.config.items():
             if e != x:
-                out += [(label, None, p, _compose(q[None], p.at)) for label, p in self.parts(e)]
+                out += [(label, None, p, compose(q[None], p.at)) for label, p in self.parts(e)]
         return out
 
     def check_collisions(self, x: str, p1: Position, p2: Position, path: np.ndarray, last: int) -> None:
@@ -448,9 +377,9 @@ class _Replay:
         first = None  # (sample, mover label, other label)
         for label, part in parts:
             carried = not label.endswith(" body")
-            w = _compose(qs, part.at)
-            hits = [("the workspace border", _outside(part, w, self.scene.workspace))]
-            hits += [(other, _overlap(part, w, op, oq))
+            w = compose(qs, part.at)
+            hits = [("the workspace border", outside(part, w, self.scene.workspace))]
+            hits += [(other, overlap(part, w, op, oq))
                      for other, exempt, op, oq in others if not (carried and exempt)]
             for other, mask in hits:
                 k = int(np.argmax(mask)) if mask.any() else None
@@ -459,7 +388,7 @@ class _Replay:
         if first is not None:
             k, label, other = first
             what = "leaves the workspace" if other == "the workspace border" else f"hits {other}"
-            self.fail("collision", f"{label} {what} at t={ts[k]:.3f} {_fmt(qs[k])}", float(ts[k]),
+            self.fail("collision", f"{label} {what} at t={ts[k]:.3f} {fmt(qs[k])}", float(ts[k]),
                       part=label, other=other, config=qs[k].tolist())
 
     def check_at(self, q: np.ndarray, p: Position) -> None:
@@ -468,16 +397,16 @@ class _Replay:
             robot = self.scene.robot(p.robot)
             pose = robot.start if p.pose == "start" else next(r.pose for r in self.scene.poses
                                                               if r.name == p.pose)
-            want = _xyyaw(pose)
-            if np.hypot(*(q[:2] - want[:2])) > POS_TOL or abs(_wrap(q[2] - want[2])) > YAW_TOL:
-                self.fail("endpoint", f"the path ends at {_fmt(q)}, not at {p.name.upper()} "
-                                      f"{_fmt(want)}", 1.0, config=q.tolist())
+            want = xyyaw(pose)
+            if np.hypot(*(q[:2] - want[:2])) > POS_TOL or abs(wrap(q[2] - want[2])) > YAW_TOL:
+                self.fail("endpoint", f"the path ends at {fmt(q)}, not at {p.name.upper()} "
+                                      f"{fmt(want)}", 1.0, config=q.tolist())
             return
         site = self.scene.placement(p.site)
         obj = self.scene.object(p.obj).pddl_name.lower()
         gap = float(np.hypot(*(self.ahead(q, p.robot, obj) - [site.pose.x, site.pose.y])))
         if gap > POS_TOL:
-            self.fail("endpoint", f"the path ends at {_fmt(q)}, which is not a grasp of {p.name.upper()}:"
+            self.fail("endpoint", f"the path ends at {fmt(q)}, which is not a grasp of {p.name.upper()}:"
                                   f" the point {self.reach(p.robot, obj)} m ahead is {gap:.4f} m from site "
                                   f"{site.name}", 1.0, config=q.tolist(), gap=gap)
 
@@ -487,7 +416,7 @@ class _Replay:
         q, site = self.config[r], self.site[o]
         gap = float(np.hypot(*(self.ahead(q, self.name(r), o) - [site.pose.x, site.pose.y])))
         if gap > POS_TOL:
-            self.fail("endpoint", f"robot {self.name(r)} at {_fmt(q)} does not grasp object "
+            self.fail("endpoint", f"robot {self.name(r)} at {fmt(q)} does not grasp object "
                                   f"{self.name(o)} at site {site.name}: the grasp point is {gap:.4f} m "
                                   f"away", gap=gap)
         self.config[rc] = self.config.pop(r)

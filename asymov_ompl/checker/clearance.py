@@ -31,12 +31,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from asymov_ompl.plan.validate import EPS, _compose, _outside, _overlap, _Part, _parts
-from asymov_ompl.geometry.separation import components
-from asymov_ompl.scene.model import Scene
+from .planar import EPS, Part, compose, outside, overlap, shape_parts
+from ..grid_components import components
+from ..scene.model import Scene
 
 Placed = Mapping[str, str]  # object name -> name of the placement it stands on
-WorldPart = tuple[str, _Part, np.ndarray]  # (label, part, its world pose as a (1, 3) array)
+WorldPart = tuple[str, Part, np.ndarray]  # (label, part, its world pose as a (1, 3) array)
 
 
 # --- the world --------------------------------------------------------------------------------
@@ -46,14 +46,14 @@ def world_parts(scene: Scene, placed: Placed) -> list[WorldPart]:
     out: list[WorldPart] = []
     for ob in scene.obstacles:
         pose = np.array([ob.pose.xyyaw()])
-        out += [(ob.name, p, _compose(pose, p.at)) for p in _parts(ob.shapes)]
+        out += [(ob.name, p, compose(pose, p.at)) for p in shape_parts(ob.shapes)]
     for name, where in placed.items():
         pose = np.array([scene.placement(where).pose.xyyaw()])
-        out += [(name, p, _compose(pose, p.at)) for p in _parts(scene.object(name).shapes)]
+        out += [(name, p, compose(pose, p.at)) for p in shape_parts(scene.object(name).shapes)]
     return out
 
 
-def point_distance(part: _Part, pose: np.ndarray, pts: np.ndarray) -> np.ndarray:
+def point_distance(part: Part, pose: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """Euclidean distance from points (N, 2) to a part at world pose (1, 3) or (3,): 0 inside a
     box, negative inside a disc (minus the depth), exact."""
     q = np.asarray(pose, dtype=float).reshape(3)
@@ -65,7 +65,7 @@ def point_distance(part: _Part, pose: np.ndarray, pts: np.ndarray) -> np.ndarray
     return np.hypot(np.maximum(np.abs(lx) - part.half[0], 0.0), np.maximum(np.abs(ly) - part.half[1], 0.0))
 
 
-def _closest(part: _Part, pose: np.ndarray, p: np.ndarray) -> np.ndarray:
+def _closest(part: Part, pose: np.ndarray, p: np.ndarray) -> np.ndarray:
     """The point of a part (boundary or interior) closest to point p (2,)."""
     q = np.asarray(pose, dtype=float).reshape(3)
     d = p - q[:2]
@@ -78,7 +78,7 @@ def _closest(part: _Part, pose: np.ndarray, p: np.ndarray) -> np.ndarray:
     return q[:2] + np.array([c * lx - s * ly, s * lx + c * ly])
 
 
-def _corners(part: _Part, pose: np.ndarray) -> np.ndarray:
+def _corners(part: Part, pose: np.ndarray) -> np.ndarray:
     q = np.asarray(pose, dtype=float).reshape(3)
     c, s = math.cos(q[2]), math.sin(q[2])
     hx, hy = part.half
@@ -86,7 +86,7 @@ def _corners(part: _Part, pose: np.ndarray) -> np.ndarray:
     return q[:2] + local @ np.array([[c, s], [-s, c]])
 
 
-def _part_gap(a: _Part, qa: np.ndarray, b: _Part, qb: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+def _part_gap(a: Part, qa: np.ndarray, b: Part, qb: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
     """(distance, closest point on a, closest point on b) of two disjoint parts (0 if they meet)."""
     if a.kind == "disc" or b.kind == "disc":
         flip = a.kind != "disc"
@@ -98,7 +98,7 @@ def _part_gap(a: _Part, qa: np.ndarray, b: _Part, qb: np.ndarray) -> tuple[float
         pairs = [(v, _closest(b, qb, v)) for v in _corners(a, qa)]
         pairs += [(_closest(a, qa, v), v) for v in _corners(b, qb)]
         pa, pb = min(pairs, key=lambda t: float(np.hypot(*(t[0] - t[1]))))
-    if _overlap(a, np.asarray(qa).reshape(1, 3), b, np.asarray(qb).reshape(1, 3))[0]:
+    if overlap(a, np.asarray(qa).reshape(1, 3), b, np.asarray(qb).reshape(1, 3))[0]:
         return 0.0, pa, pb
     return float(np.hypot(*(pa - pb))), pa, pb
 
@@ -134,8 +134,8 @@ def x_extent(scene: Scene, names: Sequence[str] | None = None) -> tuple[float, f
     xs = []
     for ob in scene.obstacles:
         if names is None or ob.name in names:
-            for p in _parts(ob.shapes):
-                q = _compose(np.array([ob.pose.xyyaw()]), p.at)
+            for p in shape_parts(ob.shapes):
+                q = compose(np.array([ob.pose.xyyaw()]), p.at)
                 if p.kind == "box":
                     xs += list(_corners(p, q)[:, 0])
                 else:
@@ -182,25 +182,25 @@ def sides_connected(free: np.ndarray, xs: np.ndarray, ys: np.ndarray, x_left: fl
 
 # --- possibility: witness trajectories, checked exactly ------------------------------------------
 
-def composition_parts(scene: Scene, robot: str, carried: str | None = None) -> list[tuple[str, _Part]]:
+def composition_parts(scene: Scene, robot: str, carried: str | None = None) -> list[tuple[str, Part]]:
     """(label, part) of a robot's footprint and of the object it carries at its grasp (radial:
     the object's frame `reach` ahead of the reference point), in the robot frame."""
     r = scene.robot(robot)
-    out = [(f"{robot} body", p) for p in _parts(r.footprint)]
+    out = [(f"{robot} body", p) for p in shape_parts(r.footprint)]
     if carried is not None:
         reach = scene.grasp(robot, carried).reach
-        out += [(f"{carried} carried", p) for p in _parts(scene.object(carried).shapes, (reach, 0.0, 0.0))]
+        out += [(f"{carried} carried", p) for p in shape_parts(scene.object(carried).shapes, (reach, 0.0, 0.0))]
     return out
 
 
-def grown(parts: Sequence[tuple[str, _Part]], margin: float) -> list[tuple[str, _Part]]:
+def grown(parts: Sequence[tuple[str, Part]], margin: float) -> list[tuple[str, Part]]:
     """Every part grown by `margin`: a box by margin on each side, a disc by margin in radius."""
-    return [(label, _Part(p.kind, p.at, half=(p.half[0] + margin, p.half[1] + margin) if p.kind == "box"
+    return [(label, Part(p.kind, p.at, half=(p.half[0] + margin, p.half[1] + margin) if p.kind == "box"
                           else p.half, radius=p.radius + margin if p.kind == "disc" else p.radius))
             for label, p in parts]
 
 
-def _x_span(parts: Sequence[tuple[str, _Part]]) -> tuple[float, float]:
+def _x_span(parts: Sequence[tuple[str, Part]]) -> tuple[float, float]:
     """(rearmost, foremost) x of the parts in the robot frame (yaw 0)."""
     lo, hi = math.inf, -math.inf
     for _, p in parts:
@@ -212,7 +212,7 @@ def _x_span(parts: Sequence[tuple[str, _Part]]) -> tuple[float, float]:
     return lo, hi
 
 
-def straight_witness(parts: Sequence[tuple[str, _Part]], y: float, x_left: float, x_right: float,
+def straight_witness(parts: Sequence[tuple[str, Part]], y: float, x_left: float, x_right: float,
                      step: float = 0.01) -> np.ndarray:
     """A straight forward drive at heading 0 along the line y, from where every part lies at
     x < x_left to where every part lies at x > x_right, as states (x, y, yaw) `step` apart
@@ -224,7 +224,7 @@ def straight_witness(parts: Sequence[tuple[str, _Part]], y: float, x_left: float
     return np.stack([xs, np.full_like(xs, y), np.zeros_like(xs)], axis=1)
 
 
-def path_hits(scene: Scene, parts: Sequence[tuple[str, _Part]], path: np.ndarray, placed: Placed,
+def path_hits(scene: Scene, parts: Sequence[tuple[str, Part]], path: np.ndarray, placed: Placed,
               margin: float = 0.0) -> list[str]:
     """What the moving parts (grown by `margin`) hit at some state of `path`, exactly:
     "<part> x <thing> at (x, y, yaw)" for the first state of each pair; [] when clear.
@@ -234,9 +234,9 @@ def path_hits(scene: Scene, parts: Sequence[tuple[str, _Part]], path: np.ndarray
     hits = []
     world = world_parts(scene, placed)
     for label, part in grown(parts, margin):
-        w = _compose(path, part.at)
-        masks = [("the workspace border", _outside(part, w, scene.workspace))]
-        masks += [(name, _overlap(part, w, p, q)) for name, p, q in world]
+        w = compose(path, part.at)
+        masks = [("the workspace border", outside(part, w, scene.workspace))]
+        masks += [(name, overlap(part, w, p, q)) for name, p, q in world]
         for other, mask in masks:
             if mask.any():
                 k = int(np.argmax(mask))
@@ -244,13 +244,13 @@ def path_hits(scene: Scene, parts: Sequence[tuple[str, _Part]], path: np.ndarray
     return hits
 
 
-def path_clear(scene: Scene, parts: Sequence[tuple[str, _Part]], path: np.ndarray, placed: Placed,
+def path_clear(scene: Scene, parts: Sequence[tuple[str, Part]], path: np.ndarray, placed: Placed,
                margin: float = 0.0) -> bool:
     """Is every state of `path` collision-free with the parts grown by `margin`?"""
     return not path_hits(scene, parts, path, placed, margin)
 
 
-def path_clearance(scene: Scene, parts: Sequence[tuple[str, _Part]], path: np.ndarray, placed: Placed,
+def path_clearance(scene: Scene, parts: Sequence[tuple[str, Part]], path: np.ndarray, placed: Placed,
                    tol: float = 1e-4) -> float:
     """The largest margin (to `tol`, from below) at which `path` stays clear; -1 if it is not
     clear at all. For boxes grown as boxes this is a lower bound on the true clearance, exact
