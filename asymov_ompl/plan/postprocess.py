@@ -32,6 +32,7 @@ from ..geometry.collision import Footprint, StaticChecker
 from ..geometry.shapes import compose, shape_radius
 from ..roadmaps.roadmap_set import RoadmapSet
 from ..roadmaps.spaces import make_space
+from ..scene.collision_rule import held_above
 from ..scene.model import Pose, Robot, Scene
 from ..symbolic.effects import Compose, Decompose, Motion, classify
 from ..symbolic.task import SymbolicTask
@@ -278,11 +279,7 @@ def context_validity(m: Motion, config: dict, site: dict, held_over: list[str], 
     others = [(o, scene.object(vocab.entity_of[o]).shapes, scene.placement(s).pose) for o, s in site.items()]
     others += [(e, roadmaps.footprint_shapes(roadmaps.key_of(e)), Pose(*q)) for e, q in config.items()
                if e != m.entity]
-    exempt = set()
-    for name in held_over:
-        ref = scene.placement(name)
-        exempt |= {o for o, s in site.items()
-                   if scene.placement(s).column == ref.column and scene.placement(s).level < ref.level}
+    exempt = held_above({o: scene.placement(s) for o, s in site.items()}, map(scene.placement, held_over))
     context = roadmaps.context_checker(key)
     parts = [(sh.at.x, sh.at.y, shape_radius(sh)) for _, sh in fp.shapes()]
     discs = [(*compose(pose.xyyaw(), sh.at.xyyaw())[:2], shape_radius(sh)) for _, shapes, pose in others

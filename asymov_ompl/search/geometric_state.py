@@ -15,6 +15,7 @@ import numpy as np
 
 from ..roadmaps.context import ObjectContacts
 from ..roadmaps.roadmap_set import RoadmapSet
+from ..scene.collision_rule import held_above
 from ..scene.model import Pose, Scene
 from ..symbolic.effects import Compose, Decompose, GeometricEffect, Motion
 from ..symbolic.grounding import GroundAction
@@ -125,16 +126,8 @@ class GeometricLayer:
 
     def _exempt(self, obj_sites: dict[str, str], *sites: str | None) -> set[str]:
         """Objects stacked below the given sites: the carried object is held above them."""
-        out = set()
-        for s in sites:
-            if s is None:
-                continue
-            ref = self._sites[s]
-            for ent, site in obj_sites.items():
-                p = self._sites[site]
-                if p.column == ref.column and p.level < ref.level:
-                    out.add(ent)
-        return out
+        return held_above({e: self._sites[s] for e, s in obj_sites.items()},
+                          (self._sites[s] for s in sites if s is not None))
 
     def _blockers(self, key: str, what: tuple, states: np.ndarray, others, exempt: set[str],
                   cache: dict) -> list[str]:

@@ -22,6 +22,7 @@ import numpy as np
 
 from ..geometry.separation import SeparationGrid, as_obstacle, disc_centres, inscribed_disc
 from ..roadmaps.roadmap_set import RoadmapSet
+from ..scene.collision_rule import stacked_below
 from ..symbolic.effects import Motion, classify
 from ..symbolic.schema import Atom
 from ..symbolic.task import SymbolicTask
@@ -151,15 +152,10 @@ class GeometricKnowledge:
         return out
 
     def _exempt(self, site, p1: str, p2: str) -> bool:
-        """Whether a carried object moving between p1 and p2 is held above an object at `site`."""
-        for p in (p1, p2):
-            s = self.vocab.positions[p].site
-            if s is None:
-                continue
-            ref = self.rset.scene.placement(s)
-            if ref.column == site.column and site.level < ref.level:
-                return True
-        return False
+        """Whether a carried object moving between p1 and p2 may be held above an object at
+        `site` (taken at one end or put at the other: the proof assumes either)."""
+        ends = (self.vocab.positions[p].site for p in (p1, p2))
+        return any(stacked_below(site, self.rset.scene.placement(s)) for s in ends if s is not None)
 
     # --- use ---------------------------------------------------------------------------------
     def allows(self, motion: Motion, state: frozenset[Atom]) -> bool:

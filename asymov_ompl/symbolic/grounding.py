@@ -2,7 +2,10 @@
 
 Starting from the initial atoms, instantiate every schema whose positive preconditions are all
 reachable (a backtracking join over an index of atoms), add their add effects, and repeat until
-nothing new appears. Static preconditions are checked here and dropped from the ground actions.
+nothing new appears. Semi-naive: after the first round, a round only joins each schema with one of
+its precondition literals bound to the atoms the previous round added (every new binding uses at
+least one of them), not the whole index again. Static preconditions are checked here and dropped
+from the ground actions.
 """
 from __future__ import annotations
 
@@ -67,8 +70,10 @@ def _subst(lit: Literal, binding: dict[str, str]) -> Atom:
     return (lit.pred,) + tuple(binding.get(a, a) for a in lit.args)
 
 
-def _bindings(schema: ActionSchema, task: LiftedTask, index: _Index, static: set[Atom], fluents: set[str]):
-    """Yield every parameter binding whose positive preconditions are in the index."""
+def _bindings(schema: ActionSchema, task: LiftedTask, index: _Index, static: set[Atom], fluents: set[str],
+              anchor: tuple[Literal, set[Atom]] | None = None):
+    """Yield every parameter binding whose positive preconditions are in the index; with an
+    anchor (literal, atoms), only those where that literal is one of those atoms."""
     positives = [lit for lit in schema.pre if lit.positive and lit.pred != "="]
     others = [lit for lit in schema.pre if not lit.positive or lit.pred == "="]
     domains = {v: set(task.objects_of(t)) for v, t in schema.params}
@@ -85,7 +90,12 @@ def _bindings(schema: ActionSchema, task: LiftedTask, index: _Index, static: set
                 return False  # a static negative precondition that holds
         return True
 
-    order = _join_order(positives, index)
+    if anchor is None:
+        order = _join_order(positives, index)
+    else:
+        rest = list(positives)
+        rest.remove(anchor[0])
+        order = [anchor[0]] + _join_order(rest, index, {a for a in anchor[0].args if a.startswith("?")})
 
     def rec(k: int, binding: dict[str, str]):
         if k == len(order):
@@ -93,7 +103,8 @@ def _bindings(schema: ActionSchema, task: LiftedTask, index: _Index, static: set
             yield from enumerate_free(free, binding)
             return
         lit = order[k]
-        for atom in list(index.candidates(lit, binding)):
+        atoms = anchor[1] if anchor is not None and k == 0 else index.candidates(lit, binding)
+        for atom in list(atoms):
             new = dict(binding)
             ok = True
             for a, v in zip(lit.args, atom[1:]):
@@ -119,13 +130,16 @@ def _bindings(schema: ActionSchema, task: LiftedTask, index: _Index, static: set
     yield from rec(0, {})
 
 
-def _join_order(lits: list[Literal], index: _Index) -> list[Literal]:
-    """Smallest table first, then always the literal with the most variables already bound."""
-    left, bound, order = list(lits), set(), []
+def _join_order(lits: list[Literal], index: _Index, bound: set[str] | None = None) -> list[Literal]:
+    """Smallest table first, then always the literal with the most variables already bound
+    (`bound`: variables an earlier literal binds)."""
+    left, order = list(lits), []
+    started = bound is not None
+    bound = set(bound or ())
     while left:
         def key(l):
             unbound = sum(1 for a in l.args if a.startswith("?") and a not in bound)
-            return (unbound if order else 0, len(index.by_pred.get(l.pred, ())))
+            return (unbound if order or started else 0, len(index.by_pred.get(l.pred, ())))
         lit = min(left, key=key)
         left.remove(lit)
         order.append(lit)
@@ -141,14 +155,17 @@ def ground(task: LiftedTask, init: set[Atom]) -> tuple[list[GroundAction], set[A
     for a in init:
         index.add(a)
     found: dict[tuple, GroundAction] = {}
-    needs = {s.name: {l.pred for l in s.pre if l.positive and l.pred != "="} for s in task.actions}
-    dirty = {s.name for s in task.actions}
-    while dirty:
-        new_preds: set[str] = set()
+    delta: dict[str, set[Atom]] | None = None  # None: the first round joins everything
+    while delta is None or delta:
+        new_atoms: dict[str, set[Atom]] = defaultdict(set)
         for schema in task.actions:
-            if schema.name not in dirty:
-                continue
-            for binding in list(_bindings(schema, task, index, static, fluents)):
+            if delta is None:
+                runs = [None]
+            else:
+                runs = [(lit, {a for a in delta[lit.pred] if len(a) == len(lit.args) + 1})
+                        for lit in schema.pre if lit.positive and lit.pred != "=" and lit.pred in delta]
+            bindings = [b for anchor in runs for b in _bindings(schema, task, index, static, fluents, anchor)]
+            for binding in bindings:
                 key = (schema.name,) + tuple(binding[v] for v, _ in schema.params)
                 if key in found:
                     continue
@@ -162,7 +179,6 @@ def ground(task: LiftedTask, init: set[Atom]) -> tuple[list[GroundAction], set[A
                 found[key] = ga
                 for atom in ga.add:
                     if index.add(atom):
-                        new_preds.add(atom[0])
-        # semi-naive: only schemas that read a predicate that gained atoms can gain bindings
-        dirty = {s.name for s in task.actions if needs[s.name] & new_preds}
+                        new_atoms[atom[0]].add(atom)
+        delta = dict(new_atoms)
     return sorted(found.values(), key=lambda g: (g.name, g.args)), static
