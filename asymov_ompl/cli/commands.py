@@ -45,7 +45,6 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json
     from ..plan.plan_io import plan_text, write_json
 
     from ..plan.formats import write_plan_file, write_trajectories_csv
-    from ..plan.render import output_kind, render_plan
 
     opt = PlanOptions(seed=seed, time_limit_s=time_limit, max_steps=max_steps, task_planner=task_planner,
                       roadmap_cache=None if roadmap_cache == "off" else roadmap_cache,
@@ -53,6 +52,8 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json
                       postprocess=not no_postprocess, reinstantiation=not no_reinstantiation)
     try:
         if render_path:
+            from ..plan.render import output_kind  # matplotlib: imported only to draw
+
             output_kind(Path(render_path))  # a wrong extension fails before planning
         run = run_plan(domain, problem, scene, opt)
     except AsymovError as exc:
@@ -77,6 +78,8 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json
             if trajectories_csv:
                 write_trajectories_csv(doc, trajectories_csv)
             if render_path:
+                from ..plan.render import render_plan
+
                 render_plan(doc, run.scene, run.task, Path(render_path))
         except AsymovError as exc:
             _fail(exc)
