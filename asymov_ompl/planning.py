@@ -15,9 +15,9 @@ from .roadmaps.roadmap import set_seed
 from .roadmaps.context import ObjectContacts
 from .roadmaps.roadmap_set import RoadmapSet
 from .scene.loader import load_scene
-from .search.geometric_state import GeometricLayer
+from .oracle.knowledge import GeometricKnowledge
+from .oracle.layer import GeometricLayer
 from .search.heuristic import PlanLengthHeuristic
-from .search.knowledge import GeometricKnowledge
 from .search.planner import HybridSearch, SearchOptions
 from .search.stats import SearchStats
 from .symbolic.taskplanners import DEFAULT_BACKEND, RUN_OPTIONS, make_task_planner, platform_name
@@ -79,9 +79,9 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
         roadmaps.build(precompute)
         stats.roadmap_time_s = roadmaps.build_time_s
         ctx = ObjectContacts(roadmaps, scene)
-        geometry = GeometricLayer(scene, task, roadmaps, ctx, stats)
+        geometry = GeometricLayer(scene, task, roadmaps, ctx)
         knowledge = GeometricKnowledge(task, roadmaps)
-        heuristic = PlanLengthHeuristic(task, planner, roadmaps, knowledge)
+        heuristic = PlanLengthHeuristic(task, planner, geometry, knowledge)
         search = HybridSearch(task, geometry, heuristic,
                               SearchOptions(max_steps=opt.max_steps, time_limit_s=opt.time_limit_s,
                                             expansion=expansion, reinstantiation=opt.reinstantiation,

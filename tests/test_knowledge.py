@@ -1,5 +1,5 @@
 """What the search tells the task planner about blockers is proven, never a guess of a sparse
-roadmap (search/knowledge.py, geometry/separation.py). Scene 3's big disk cannot pass a disk on
+roadmap (oracle/knowledge.py, geometry/separation.py). Scene 3's big disk cannot pass a disk on
 stack-2, but the medium disk and the robot alone pass beside the big one there (0.2 m to spare):
 a fact saying otherwise made earlier versions find 52-action plans instead of 44."""
 
@@ -10,7 +10,7 @@ from asymov_ompl.geometry.separation import SeparationGrid, disc_centres, inscri
 from asymov_ompl.roadmaps.roadmap_set import RoadmapSet
 from asymov_ompl.scene.loader import load_scene
 from asymov_ompl.scene.model import Pose, Shape
-from asymov_ompl.search.knowledge import BLOCKED, GeometricKnowledge
+from asymov_ompl.oracle.knowledge import BLOCKED, GeometricKnowledge
 from asymov_ompl.symbolic.effects import Motion
 from asymov_ompl.symbolic.task import load_task
 from support import GHTP as GHTP3
@@ -27,8 +27,7 @@ def knowledge(request):
 
 def learn(k, entity, obj, site):
     start, goal = ("p-r-ti-start", "p-r-ti-start") if entity == "r" else (f"p-{entity}-ta-ti-stack-1-1",) * 2
-    k.observe(Motion(entity, start, goal, "ti" if entity == "r" else "ta"), k.rset.key_of(entity), (obj,),
-              {obj: site})
+    k.observe(Motion(entity, start, goal, "ti" if entity == "r" else "ta"), (obj,), {obj: site})
     k.refresh()
     return {f for f in k.facts if f[1] == entity and f[4] == obj}
 

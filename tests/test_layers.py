@@ -20,3 +20,16 @@ def test_planning_does_not_load_the_drawing_library():
             "print('matplotlib' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
     assert out.stdout.strip() == "False"
+
+
+def test_the_search_sees_geometry_only_through_the_oracle():
+    """search/ imports nothing of the roadmaps, the collision checks, the oracle's implementation,
+    coal or OMPL: all it knows of geometry is search/oracle.py."""
+    import subprocess
+    import sys
+
+    forbidden = ("asymov_ompl.roadmaps", "asymov_ompl.geometry", "asymov_ompl.oracle", "coal", "ompl")
+    code = ("import sys, asymov_ompl.search.planner, asymov_ompl.search.heuristic; "
+            f"print(sorted(m for m in sys.modules if m.startswith({forbidden!r})))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert out.stdout.strip() == "[]"

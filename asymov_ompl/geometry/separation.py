@@ -8,7 +8,7 @@ component of possibly-free cells. A body that contains such a disc (a robot whos
 robot carrying a disk) can therefore not move between configurations whose discs lie in different
 components: different components are a proof, a shared one proves nothing.
 
-The search uses it to tell the task planner only what is proven (search/knowledge.py); the test
+The search uses it to tell the task planner only what is proven (oracle/knowledge.py); the test
 suite uses the same argument for the benchmark instances' claims (checker/clearance.py, with
 the validator's geometry).
 """

@@ -5,7 +5,7 @@ A call to the task planner costs tens of milliseconds or more, so plans are kept
 state s gives the remaining length to every state along it, and a successor s' of a state with a
 known plan gets the plan repaired by at most one leading action (the common case: a detour
 transit). The task planner also knows the motions that geometry has shown impossible in their
-context (search/knowledge.py): when that knowledge grows, it is prepared again and the kept plans
+context (oracle/knowledge.py): when that knowledge grows, it is prepared again and the kept plans
 that use such a motion are dropped; the states of the front then need new values, and each is
 first repaired from the few plans the task planner returned last (one of them usually passes
 close by), so that one call serves many states. The task planner is called only for states that
@@ -18,12 +18,11 @@ import time
 from collections import deque
 
 from ..errors import BackendError
-from ..roadmaps.roadmap_set import RoadmapSet
 from ..symbolic.effects import Motion
 from ..symbolic.grounding import GroundAction
 from ..symbolic.task import SymbolicTask
 from ..symbolic.taskplanners.base import CachedTaskPlanner
-from .knowledge import GeometricKnowledge
+from .oracle import GeometryOracle, Knowledge
 from .stats import process_cpu_s
 
 State = frozenset
@@ -34,9 +33,9 @@ DISCONNECTED_PENALTY = 1.0  # added per motion of the plan whose positions are n
 
 
 class PlanLengthHeuristic:
-    def __init__(self, task: SymbolicTask, planner: CachedTaskPlanner, roadmaps: RoadmapSet | None = None,
-                 knowledge: GeometricKnowledge | None = None):
-        self.task, self.planner, self.rm, self.knowledge = task, planner, roadmaps, knowledge
+    def __init__(self, task: SymbolicTask, planner: CachedTaskPlanner, geometry: GeometryOracle | None = None,
+                 knowledge: Knowledge | None = None):
+        self.task, self.planner, self.geometry, self.knowledge = task, planner, geometry, knowledge
         self.plans: dict[State, tuple[GroundAction, ...] | None] = {}  # None: proven unsolvable
         # the last fresh plans with the states they start from, and the states along them -> rest
         self.recent: deque[tuple[State, tuple[GroundAction, ...]]] = deque(maxlen=RECENT_PLANS)
@@ -102,16 +101,16 @@ class PlanLengthHeuristic:
         return len(plan) + self.penalty(state, plan)
 
     def penalty(self, state: State, plan) -> float:
-        if self.rm is None:
+        if self.geometry is None:
             return 0.0
-        if self._penalty_version != self.rm.version:
-            self._penalty, self._penalty_version = {}, self.rm.version
+        if self._penalty_version != self.geometry.version:
+            self._penalty, self._penalty_version = {}, self.geometry.version
         p = self._penalty.get(state)
         if p is None:
             p = 0.0
             for a in plan:
                 m = self.task.effect(a)
-                if isinstance(m, Motion) and not self.rm.connected(m.start, m.goal):
+                if isinstance(m, Motion) and not self.geometry.connected(m):
                     p += DISCONNECTED_PENALTY
             self._penalty[state] = p
         return p

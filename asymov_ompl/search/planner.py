@@ -20,9 +20,8 @@ from dataclasses import dataclass, field
 from ..symbolic.effects import Compose, Decompose, Motion
 from ..symbolic.grounding import GroundAction
 from ..symbolic.task import SymbolicTask
-from .geometric_state import GeometricLayer, Outcome
 from .heuristic import PlanLengthHeuristic
-from .knowledge import GeometricKnowledge
+from .oracle import GeometryOracle, Knowledge, Outcome
 from .stats import SearchStats, process_cpu_s
 
 
@@ -76,9 +75,9 @@ class SearchResult:
 
 
 class HybridSearch:
-    def __init__(self, task: SymbolicTask, geometry: GeometricLayer, heuristic: PlanLengthHeuristic,
+    def __init__(self, task: SymbolicTask, geometry: GeometryOracle, heuristic: PlanLengthHeuristic,
                  options: SearchOptions, rng: random.Random, stats: SearchStats,
-                 knowledge: GeometricKnowledge | None = None):
+                 knowledge: Knowledge | None = None):
         self.task, self.geometry, self.heuristic, self.knowledge = task, geometry, heuristic, knowledge
         self.opt, self.rng, self.stats = options, rng, stats
         self.failure_reasons: Counter = Counter()
@@ -123,6 +122,8 @@ class HybridSearch:
                       file=sys.stderr, flush=True)
         self.stats.wall_time_s = time.perf_counter() - t0
         self.stats.cpu_time_s = process_cpu_s() - c0
+        for name, value in self.geometry.counters().items():
+            setattr(self.stats, name, value)
         self.stats.front_size = len(front)
         steps = []
         n = goal
@@ -193,8 +194,7 @@ class HybridSearch:
                 node.next_score = min(node.next_score, score - EXPANSION_PER_FAILURE + EXPANSION_BASE)
             self.failure_reasons[(a.text(self.task.show), outcome.reason)] += 1
             if outcome.blocking and self.knowledge is not None and isinstance(effect, Motion):
-                sites = {e: v[1] for e, v in node.geo if v[0] == "site"}
-                self.knowledge.observe(effect, self.geometry.rm.key_of(effect.entity), outcome.blocking, sites)
+                self.knowledge.observe(effect, outcome.blocking, self.geometry.sites(node.geo))
                 if self.knowledge.refresh():  # a proven separation: the heuristic's plans change
                     self.heuristic.knowledge_changed()
             if self.opt.reinstantiation and isinstance(effect, Motion):
@@ -204,7 +204,7 @@ class HybridSearch:
         return [Node(succ, outcome.geo, node.g + 1, score - 1, node, a, outcome, epoch=self.heuristic.epoch)]
 
     def _proven_impossible(self, state, a: GroundAction) -> bool:
-        """A motion that an object where it stands provably blocks (search/knowledge.py): trying
+        """A motion that an object where it stands provably blocks (oracle/knowledge.py): trying
         it can only fail, however the task planner's plans happen to order their actions."""
         if self.knowledge is None:
             return False
@@ -218,7 +218,7 @@ class HybridSearch:
         way could stand at another node of its position), validate that earlier motion again with
         another node of its target, then every action after it and `a`: the symbolic plan stays,
         its geometric instantiation changes. Returns the new chain of states (empty if none)."""
-        memo = (node, a, self.geometry.rm.version)
+        memo = (node, a, self.geometry.version)
         if memo in self._reinstantiated:
             return []
         self._reinstantiated.add(memo)
@@ -226,8 +226,7 @@ class HybridSearch:
         targets: list[tuple[str, frozenset[int] | None]] = []
         starts = self.geometry.alternative_starts(node.geo, m)
         if starts:
-            key = geo[m.entity][1]
-            targets.append((m.entity, frozenset(self._config(key, n) for n in starts)))
+            targets.append((m.entity, frozenset(starts)))
         for b in outcome.blocking:
             if b in geo and geo[b][0] == "node":  # a robot in the way: anywhere else in its position
                 targets.append((b, None))
@@ -237,9 +236,6 @@ class HybridSearch:
                 self.stats.reinstantiations += 1
                 return chain
         return []
-
-    def _config(self, key: str, n: int) -> tuple[float, ...]:
-        return tuple(float(v) for v in self.geometry.rm.roadmaps[key].states[n])
 
     def _revalidate(self, node: Node, entity: str, wanted: frozenset | None, a: GroundAction,
                     score: float) -> list[Node]:
@@ -263,20 +259,16 @@ class HybridSearch:
                 ent = eff.composite
         if at is None:
             return []  # its instance is the initial one
-        rm = self.geometry.rm
         before, step = chain[at - 1], chain[at]
         motion = self.task.effect(step.action)
-        key = rm.key_of(motion.entity)
-        cands = set(rm.position_nodes(motion.goal))
-        if wanted is not None:
-            cands &= {i for i in (rm.node_of(key, q) for q in wanted) if i is not None}
+        cands = self.geometry.goal_instances(motion, wanted)
         used = self._instances.setdefault((before, step.action), {step.outcome.motion.nodes[-1]})
         cands -= used
         for _ in range(REINSTANTIATION_TRIES):
             if not cands:
                 break
             self.stats.reinstantiation_attempts += 1
-            out = self.geometry.apply(before.geo, before.sym, step.action, motion, goal_nodes=frozenset(cands))
+            out = self.geometry.apply(before.geo, before.sym, step.action, motion, goal_instances=frozenset(cands))
             if not out.ok:
                 break
             end = out.motion.nodes[-1]
@@ -301,20 +293,15 @@ class HybridSearch:
         """A roadmap-expansion action: grow the roadmaps the relaxed plan of this state relies on
         (first those whose positions it needs are not connected, else those of the motions that
         failed here), then give every state's failed actions another chance."""
-        rm = self.geometry.rm
         plan = self.heuristic.plan(node.sym) or ()
         motions = [m for m in (self.task.effect(a) for a in plan) if isinstance(m, Motion)]
-        keys = [rm.key_of(m.entity) for m in motions if not rm.connected(m.start, m.goal)]
-        if not keys:
+        grow = [m for m in motions if not self.geometry.connected(m)]
+        if not grow:
             best = min(node.pending_scores, default=math.inf)
-            keys = [rm.key_of(m.entity) for a, sc in zip(node.pending, node.pending_scores)
+            grow = [m for a, sc in zip(node.pending, node.pending_scores)
                     if sc <= best + 1e-9 and isinstance(m := self.task.effect(a), Motion)]
-        if not keys:
-            keys = [rm.key_of(m.entity) for m in motions] or sorted(rm.roadmaps)
-        keys = list(dict.fromkeys(keys))
-        rm.expand(keys)
+        self.geometry.expand(grow or motions)  # none at all: every roadmap
         self.stats.expansions += 1
-        self.stats.roadmap_time_s = rm.build_time_s + rm.grow_time_s
         self.heuristic.roadmaps_changed()
         if self.knowledge is not None and self.knowledge.refresh():  # narrow passages may now count
             self.heuristic.knowledge_changed()

@@ -70,7 +70,7 @@ class SymbolicTask:
         """The domain as PDDL; `constraints` adds preconditions (PDDL text) to named actions and
         `predicates` declares the predicates they use.
 
-        The search uses this to hand geometric knowledge to the task planner (search/knowledge.py).
+        The search uses this to hand geometric knowledge to the task planner (oracle/knowledge.py).
         """
         if not constraints and not predicates:
             return self.lifted.domain_text

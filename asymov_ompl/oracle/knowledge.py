@@ -59,8 +59,9 @@ class GeometricKnowledge:
         self._labels: dict[tuple, set[int]] = {}
 
     # --- learning ---------------------------------------------------------------------------
-    def observe(self, motion: Motion, key: str, blockers: tuple[str, ...], sites: dict[str, str]) -> None:
+    def observe(self, motion: Motion, blockers: tuple[str, ...], sites: dict[str, str]) -> None:
         """A motion failed with these objects in the way (at these sites)."""
+        key = self.rset.key_of(motion.entity)
         for obj in blockers:
             if obj not in sites:  # a robot in the way: not learned (yet)
                 continue

@@ -1,4 +1,5 @@
-"""The geometric part of hybrid states, and validation of actions in their context (paper 4.2).
+"""The geometric part of hybrid states, and validation of actions in their context (paper 4.2):
+the geometry oracle of the search (search/oracle.py) on OMPL roadmaps and coal.
 
 A geometric instantiation maps every active robot or composed robot to a node of its roadmap and
 every placed object to its placement site. Validating a motion finds a path on the entity's
@@ -17,33 +18,15 @@ from ..roadmaps.context import ObjectContacts
 from ..roadmaps.roadmap_set import RoadmapSet
 from ..scene.collision_rule import held_above
 from ..scene.model import Pose, Scene
+from ..search.oracle import Config, Geo, MotionRecord, Outcome
 from ..symbolic.effects import Compose, Decompose, GeometricEffect, Motion
 from ..symbolic.grounding import GroundAction
 from ..symbolic.task import SymbolicTask
-from .stats import SearchStats
 
-Geo = tuple  # sorted ((entity, value), ...); value = ("node", roadmap key, id) | ("site", site name)
+# Geo: sorted ((entity, value), ...); value = ("node", roadmap key, id) | ("site", site name)
 # Two marks of the collision rule's history live in the instantiation too:
 PICKED = "~picked"  # ("picked", site): the carried object was just taken there (held above that stack)
 RAISED = "~raised"  # ("raised", site): it was raised above that stack to be put there: the put must follow
-
-
-@dataclass(frozen=True)
-class MotionRecord:
-    entity: str  # PDDL name of the robot or composed robot
-    roadmap: str  # 'ti' | 'ta'
-    roadmap_key: str
-    nodes: tuple[int, ...]
-    path: np.ndarray  # (K, 3) dense trajectory
-
-
-@dataclass(frozen=True)
-class Outcome:
-    ok: bool
-    geo: Geo | None = None
-    reason: str = ""
-    motion: MotionRecord | None = None
-    blocking: tuple[str, ...] = ()  # objects found in the way
 
 
 @dataclass
@@ -60,9 +43,8 @@ class _MotionContext:
 
 
 class GeometricLayer:
-    def __init__(self, scene: Scene, task: SymbolicTask, roadmaps: RoadmapSet, ctx: ObjectContacts,
-                 stats: SearchStats):
-        self.scene, self.task, self.rm, self.ctx, self.stats = scene, task, roadmaps, ctx, stats
+    def __init__(self, scene: Scene, task: SymbolicTask, roadmaps: RoadmapSet, ctx: ObjectContacts):
+        self.scene, self.task, self.rm, self.ctx = scene, task, roadmaps, ctx
         self._lazy_checks, self._lazy_time = 0, 0.0
         self.vocab = task.vocabulary
         self._edge_cache: dict[tuple, tuple[bool, bool]] = {}
@@ -88,9 +70,9 @@ class GeometricLayer:
         return tuple(sorted(geo.items()))
 
     def apply(self, geo: Geo, sym: frozenset, action: GroundAction, effect: GeometricEffect,
-              goal_nodes: frozenset[int] | None = None) -> Outcome:
+              goal_instances: frozenset[int] | None = None) -> Outcome:
         """Validate the action's geometric effect in the context `geo`; a motion may be told to
-        end at one of `goal_nodes` only (re-instantiation of its target position)."""
+        end at one of `goal_instances` only (re-instantiation of its target position)."""
         g = dict(geo)
         raised = g.get(RAISED)
         if raised is not None and not (isinstance(effect, Decompose)
@@ -100,12 +82,40 @@ class GeometricLayer:
         if effect is None:
             return Outcome(True, geo)
         if isinstance(effect, Motion):
-            return self._motion(g, effect, goal_nodes)
+            return self._motion(g, effect, goal_instances)
         if isinstance(effect, Compose):
             return self._compose(g, effect)
         if isinstance(effect, Decompose):
             return self._decompose(g, effect)
         raise TypeError(effect)
+
+    # --- what else the search asks (search/oracle.py) ---------------------------------------------
+    @property
+    def version(self) -> int:
+        return self.rm.version
+
+    def goal_instances(self, motion: Motion, configs=None) -> set[int]:
+        nodes = set(self.rm.position_nodes(motion.goal))
+        if configs is None:
+            return nodes
+        key = self.rm.key_of(motion.entity)
+        return nodes & {i for i in (self.rm.node_of(key, q) for q in configs) if i is not None}
+
+    def connected(self, motion: Motion) -> bool:
+        return self.rm.connected(motion.start, motion.goal)
+
+    def expand(self, motions) -> None:
+        keys = [self.rm.key_of(m.entity) for m in motions] or sorted(self.rm.roadmaps)
+        self.rm.expand(list(dict.fromkeys(keys)))
+
+    def sites(self, geo: Geo) -> dict[str, str]:
+        return {e: v[1] for e, v in geo if v[0] == "site"}
+
+    def counters(self) -> dict[str, float]:
+        return {"connectivities_explored": len(self._questions),
+                "collision_checks": self.ctx.checks + self._lazy_checks,
+                "collision_time_s": self.ctx.time_s + self._lazy_time,
+                "roadmap_time_s": self.rm.build_time_s + self.rm.grow_time_s}
 
     # --- context --------------------------------------------------------------------------------
     def _others(self, g: dict, mover: str) -> list[tuple[str, tuple, tuple]]:
@@ -195,10 +205,11 @@ class GeometricLayer:
                 free.add(n)
         return free, blocked_by
 
-    def alternative_starts(self, geo: Geo, m: Motion) -> list[int]:
-        """The other nodes of the motion's start position, free in this context, from which the
-        motion would be valid here: the instances its start could have been given instead. Only
-        starts that reach a free goal node around the edges known to be blocked are validated."""
+    def alternative_starts(self, geo: Geo, m: Motion) -> list[Config]:
+        """The configurations of the other nodes of the motion's start position, free in this
+        context, from which the motion would be valid here: the instances its start could have
+        been given instead. Only starts that reach a free goal node around the edges known to be
+        blocked are validated."""
         g = dict(geo)
         cur = g.get(m.entity)
         if cur is None or cur[0] != "node":
@@ -213,7 +224,7 @@ class GeometricLayer:
         for n in sorted(starts):  # what the mover avoids does not depend on where it stands: one setup
             g[m.entity] = ("node", mc.key, n)
             if self._motion(dict(g), m, mc=mc).ok:
-                out.append(n)
+                out.append(tuple(float(v) for v in mc.roadmap.states[n]))
         return out
 
     def _motion(self, g: dict, m: Motion, goal_nodes: frozenset[int] | None = None,
@@ -226,7 +237,6 @@ class GeometricLayer:
         key, roadmap = mc.key, mc.roadmap
         ctx = tuple(o[3] for o in mc.others)
         self._questions.add((key, start, m.goal, ctx, tuple(sorted(mc.exempt))))
-        self.stats.connectivities_explored = len(self._questions)
         targets = self.rm.position_nodes(m.goal)
         if goal_nodes is not None:
             targets = targets & goal_nodes
@@ -252,8 +262,6 @@ class GeometricLayer:
             nodes = [start]
         else:
             nodes = roadmap.shortest_path(start, goals, edge_ok, set(mc.avoid_by))
-        self.stats.collision_checks = self.ctx.checks + self._lazy_checks
-        self.stats.collision_time_s = self.ctx.time_s + self._lazy_time
         if nodes is None:
             if not any(roadmap.same_component(start, n) for n in goals):
                 return Outcome(False, reason=f"no roadmap path: {m.goal.upper()} is not in the component of the start")

@@ -1,0 +1,91 @@
+"""All the search sees of geometry: a geometry oracle (the role OMPL's `base` plays for its
+planners). The search asks it for the initial instantiation, to validate an action's geometric
+effect in a context, for other instances of a motion's ends (re-instantiation), whether the
+roadmaps connect two positions, and to grow the roadmaps; it never touches a roadmap itself.
+asymov_ompl/oracle/ implements it on OMPL roadmaps and coal; tests/test_search_core.py on a
+handful of scripted nodes.
+"""
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Protocol
+
+from ..symbolic.effects import GeometricEffect, Motion
+from ..symbolic.grounding import GroundAction
+
+Geo = tuple  # a hashable geometric instantiation: sorted ((entity, value), ...)
+Config = tuple[float, ...]  # one configuration of a mover, whatever its space
+
+
+@dataclass(frozen=True)
+class MotionRecord:
+    entity: str  # PDDL name of the robot or composed robot
+    roadmap: str  # 'ti' | 'ta'
+    roadmap_key: str
+    nodes: tuple[int, ...]
+    path: object  # (K, dim) array: the dense trajectory
+
+
+@dataclass(frozen=True)
+class Outcome:
+    ok: bool
+    geo: Geo | None = None
+    reason: str = ""
+    motion: MotionRecord | None = None
+    blocking: tuple[str, ...] = ()  # objects or robots found in the way
+
+
+class GeometryOracle(Protocol):
+    version: int  # bumped whenever the roadmaps grow: answers may change
+
+    def initial(self) -> Geo: ...
+
+    def apply(self, geo: Geo, sym: frozenset, action: GroundAction, effect: GeometricEffect,
+              goal_instances: frozenset[int] | None = None) -> Outcome:
+        """Validate the effect in the context `geo`; a motion may be told to end at one of
+        `goal_instances` only (re-instantiation)."""
+
+    def alternative_starts(self, geo: Geo, motion: Motion) -> list[Config]:
+        """Configurations the mover's current instance could have had instead (same position),
+        from which `motion` would be valid in this context."""
+
+    def goal_instances(self, motion: Motion, configs: Iterable[Config] | None = None) -> set[int]:
+        """The instances of the motion's target position, or those of them at `configs`."""
+
+    def connected(self, motion: Motion) -> bool:
+        """Whether the mover's roadmap connects the motion's ends at all (no context)."""
+
+    def expand(self, motions: Iterable[Motion]) -> None:
+        """Grow the roadmaps of these motions' movers."""
+
+    def sites(self, geo: Geo) -> dict[str, str]:
+        """Where each placed object stands in `geo`: {object: placement site}."""
+
+    def counters(self) -> dict[str, float]:
+        """connectivities_explored, collision_checks, collision_time_s, roadmap_time_s."""
+
+
+class Knowledge(Protocol):
+    """What geometric validation has taught about the relaxed problem (asymov_ompl/oracle/
+    knowledge.py): facts for the task planner, and motions proven impossible where they stand."""
+
+    facts: frozenset  # (asymov-blocked ...) atoms for the task planner
+    blocked: dict  # (entity, p1, p2) -> the `on` atoms that block that motion
+    version: int
+
+    def observe(self, motion: Motion, blockers: tuple[str, ...], sites: dict[str, str]) -> None:
+        """A motion failed with these objects in the way (at these sites)."""
+
+    def refresh(self) -> bool:
+        """Prove what the new observations separate; whether the facts changed."""
+
+    def proven_impossible(self, motion: Motion, state: frozenset) -> bool: ...
+
+    def allows(self, motion: Motion, state: frozenset) -> bool: ...
+
+    def constraints(self) -> dict[str, list[str]]:
+        """Preconditions (PDDL text) to add to the motion schemas of the task planner's domain."""
+
+    def predicate(self) -> str:
+        """The declaration of the facts' predicate."""

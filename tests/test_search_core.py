@@ -1,0 +1,171 @@
+"""The search core (search/planner.py, search/heuristic.py) against a scripted geometry oracle.
+
+The task is the doorway's (domains/doorway: take D from stack-a, put it in the doorway, park R
+at the dock beyond), grounded for real and scored by the real task planner; the geometry is a
+fake: every position has instances 1 and 2, a motion ends at instance 1 (the nearest) unless told
+otherwise, and the tests script which motions fail, what blocks them, and which positions the
+roadmaps do not connect yet. So each rule of the search is checked on its own, without sampling.
+"""
+from __future__ import annotations
+
+import random
+
+import pytest
+
+from asymov_ompl.scene.loader import load_scene
+from asymov_ompl.search.heuristic import PlanLengthHeuristic
+from asymov_ompl.search.oracle import MotionRecord, Outcome
+from asymov_ompl.search.planner import HybridSearch, SearchOptions
+from asymov_ompl.search.stats import SearchStats
+from asymov_ompl.symbolic.effects import Compose, Decompose, Motion
+from asymov_ompl.symbolic.task import load_task
+from asymov_ompl.symbolic.taskplanners import CachedTaskPlanner, make_task_planner
+from support import ROOT
+
+DOORWAY = ROOT / "domains" / "doorway"
+PLAN = ["transit", "take_from", "transfer", "stack_on", "transit", "park"]
+
+
+@pytest.fixture(scope="module")
+def task():
+    return load_task(DOORWAY / "domain.pddl", DOORWAY / "problem.pddl", load_scene(DOORWAY / "scene.yaml"))
+
+
+class FakeOracle:
+    """Instances are integers; `blocked(geo, motion)` scripts failures: None or (reason, blockers)."""
+
+    def __init__(self, task, blocked=None, unreached=()):
+        self.task, self.blocked = task, blocked or (lambda geo, m: None)
+        self.unreached = set(unreached)  # positions no roadmap path reaches until an expansion
+        self.version, self.expanded, self.applied = 0, [], []
+
+    def initial(self):
+        geo = {}
+        for _, ent, pos in (a for a in self.task.init if a[0] == "on"):
+            p = self.task.vocabulary.positions[pos]
+            geo[ent] = ("site", p.site) if p.kind == "placement" else ("node", pos, 1)
+        return tuple(sorted(geo.items()))
+
+    def apply(self, geo, sym, action, effect, goal_instances=None):
+        g = dict(geo)
+        self.applied.append((action.name, goal_instances))
+        if isinstance(effect, Motion):
+            if effect.goal in self.unreached:
+                return Outcome(False, reason="not connected")
+            why = self.blocked(g, effect)
+            if why is not None:
+                return Outcome(False, reason=why[0], blocking=why[1])
+            end = min(goal_instances) if goal_instances else 1
+            g[effect.entity] = ("node", effect.goal, end)
+            return Outcome(True, tuple(sorted(g.items())),
+                           motion=MotionRecord(effect.entity, effect.roadmap, effect.entity, (1, end), None))
+        if isinstance(effect, Compose):
+            inst = g.pop(effect.robot)[2]
+            g.pop(effect.obj)
+            g[effect.composite] = ("node", effect.composite_pos, inst)
+        elif isinstance(effect, Decompose):
+            inst = g.pop(effect.composite)[2]
+            g[effect.robot] = ("node", effect.robot_pos, inst)
+            g[effect.obj] = ("site", self.task.vocabulary.positions[effect.obj_pos].site)
+        return Outcome(True, tuple(sorted(g.items())))
+
+    def alternative_starts(self, geo, motion):
+        g = dict(geo)
+        other = 3 - g[motion.entity][2]
+        trial = {**g, motion.entity: ("node", motion.start, other)}
+        return [(float(other),)] if self.blocked(trial, motion) is None else []
+
+    def goal_instances(self, motion, configs=None):
+        return {1, 2} if configs is None else {int(c[0]) for c in configs} & {1, 2}
+
+    def connected(self, motion):
+        return motion.goal not in self.unreached
+
+    def expand(self, motions):
+        motions = list(motions)
+        self.expanded.append([m.goal for m in motions])
+        self.unreached -= {m.goal for m in motions}
+        self.version += 1
+
+    def sites(self, geo):
+        return {e: v[1] for e, v in geo if v[0] == "site"}
+
+    def counters(self):
+        return {"connectivities_explored": len(self.applied), "collision_checks": 0, "collision_time_s": 0.0,
+                "roadmap_time_s": 0.0}
+
+
+def search(task, oracle, seed=0, **options):
+    heuristic = PlanLengthHeuristic(task, CachedTaskPlanner(make_task_planner()), oracle)
+    opts = SearchOptions(**{"max_steps": 200, "time_limit_s": 60, "expansion": False, **options})
+    return HybridSearch(task, oracle, heuristic, opts, random.Random(seed), SearchStats()).run()
+
+
+def names(result):
+    return [a.name for a, _ in result.steps]
+
+
+GREEDY = {"epsilon": 0.0, "state_epsilon": 0.0, "temperature": 1e-6}  # always the best-scored choice
+
+
+def test_with_nothing_in_the_way_each_step_validates_the_plans_next_action(task):
+    result = search(task, FakeOracle(task), **GREEDY)
+    assert result.solved and names(result) == PLAN
+    assert result.stats.steps == len(PLAN)  # one extend-state step per action of the plan
+    for seed in range(5):  # with its random choices, the search still returns the shortest plan
+        assert names(search(task, FakeOracle(task), seed)) == PLAN
+
+
+def park_blocked_near_side(geo, m):
+    """R's last transit passes only from the far side (instance 2) of its position beyond the door."""
+    if m.entity == "r" and m.goal.endswith("dock") and geo["r"][2] == 1:
+        return ("every path to P-R-TI-DOCK is blocked by D", ("d",))
+    return None
+
+
+def test_a_blocked_motion_is_reinstantiated_from_an_earlier_target(task):
+    oracle = FakeOracle(task, park_blocked_near_side)
+    result = search(task, oracle, **GREEDY)
+    assert result.solved and names(result) == PLAN
+    assert result.stats.reinstantiations >= 1
+    # the transfer was validated again, told to end at the other instance, and the replay passed
+    assert ("transfer", frozenset({2})) in oracle.applied
+    assert dict(result.steps[2][1].geo)["r-d"] == ("node", result.steps[2][0].args[2], 2)
+
+
+def test_without_reinstantiation_the_failure_is_explained(task):
+    result = search(task, FakeOracle(task, park_blocked_near_side), reinstantiation=False, max_steps=30)
+    assert not result.solved and result.reason == "step limit reached (30 steps)"
+    top = result.failures[0]
+    assert top["action"].startswith("(TRANSIT R") and top["reason"].endswith("blocked by D")
+    assert top["count"] >= 2
+
+
+def test_expansion_grows_the_roadmap_of_the_plans_unconnected_motion(task):
+    """The grasp of D on stack-a is in no component of R's start yet: the heuristic's plan needs
+    it, so the expansion grows that motion's roadmap, and the failed transit is tried again."""
+    grasp = next(p for p in task.vocabulary.positions if p.startswith("p-r-ti-ta-d-stack-a"))
+    oracle = FakeOracle(task, unreached={grasp})
+    result = search(task, oracle, expansion=True, **GREEDY)
+    assert result.solved and names(result) == PLAN
+    assert result.stats.expansions == 1 and oracle.expanded == [[grasp]]
+    assert not search(task, FakeOracle(task, unreached={grasp}), expansion=False, max_steps=50).solved
+
+
+def test_a_state_the_task_planner_proves_dead_is_never_extended(task):
+    """With D unable to move at all (every transfer fails), the search ends exhausted, not stuck."""
+    oracle = FakeOracle(task, lambda geo, m: ("no path", ()) if m.roadmap == "ta" else None)
+    result = search(task, oracle, max_steps=2000)
+    assert not result.solved and "exhausted" in result.reason
+    assert all(f["action"].startswith("(TRANSFER") for f in result.failures)
+
+
+def test_every_action_keeps_a_floor_of_probability():
+    """epsilon / n for each of n finite choices, however bad its score."""
+    s = HybridSearch.__new__(HybridSearch)
+    s.opt, s.rng = SearchOptions(), random.Random(7)
+    picks = [s._choose([0.0, 50.0, float("inf")]) for _ in range(20000)]
+    assert 2 not in picks  # an infinite score is never chosen
+    floor = s.opt.epsilon / 2
+    assert picks.count(1) / len(picks) >= 0.8 * floor
+    assert s._choose([float("inf")]) is None
