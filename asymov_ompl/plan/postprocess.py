@@ -22,7 +22,6 @@ import math
 import time
 
 import numpy as np
-from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
@@ -308,9 +307,7 @@ def _shorten(path, m: Motion, valid, task, scene, roadmaps) -> list | None:
     robot, _ = footprint_of(m.entity, task, scene)
     resolution = roadmaps.settings[roadmaps.key_of(m.entity)].resolution  # the roadmap's check step (path length)
     space = make_space(robot, scene.workspace)
-    si = ob.SpaceInformation(space.space)
-    si.setStateValidityChecker(space.state_checker(valid))
-    si.setStateValidityCheckingResolution(min(1.0, resolution / space.space.getMaximumExtent()))
+    si = space.space_information(valid, resolution)
     si.setup()
     geometric = og.PathGeometric(si)
     for q in path:

@@ -35,7 +35,7 @@ class ObjectContacts:
 
     def edge_key(self, key: str, i: int, j: int) -> tuple[int, int]:
         """How an edge is named: (low, high) on a two-way space, (from, to) on a one-way one."""
-        return (i, j) if (i < j or not self.rset.roadmaps[key].space.symmetric) else (j, i)
+        return self.rset.roadmaps[key].space.edge_key(i, j)
 
     def edge_hit(self, key: str, entity: str, site: str, i: int, j: int) -> tuple[bool, bool]:
         """(body, held) contact of the edge i -> j with the object at the site, checked once."""

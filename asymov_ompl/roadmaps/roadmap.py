@@ -44,9 +44,7 @@ class Roadmap:
         self.name, self.space, self.settings = name, space, settings
         self.resolution = float(settings.resolution)
         self._valid = valid
-        self._si = ob.SpaceInformation(space.space)
-        self._si.setStateValidityChecker(space.state_checker(valid))
-        self._si.setStateValidityCheckingResolution(min(1.0, self.resolution / space.space.getMaximumExtent()))
+        self._si = space.space_information(valid, self.resolution)
         self._si.setup()
         self._pdef = ob.ProblemDefinition(self._si)
         self._prm = og.PRM(self._si)
@@ -220,7 +218,7 @@ class Roadmap:
     # ---------------------------------------------------------------- queries
     def edge_states(self, i: int, j: int) -> np.ndarray:
         """The local path i -> j sampled at the resolution, (K, dim), both ends included."""
-        key = (i, j) if (i < j or not self.space.symmetric) else (j, i)
+        key = self.space.edge_key(i, j)
         curve = self._curves.get(key)
         if curve is None:
             curve = self._curves[key] = self.space.interpolate_batch(
@@ -261,7 +259,7 @@ class Roadmap:
                 return None
             ok = True
             for a, b in zip(path, path[1:]):  # check the whole candidate: fewer searches
-                key = (a, b) if (a < b or not sym) else (b, a)
+                key = self.space.edge_key(a, b)
                 if key in passed:
                     continue
                 if (sym or self._statically_ok(a, b)) and (edge_ok is None or edge_ok(a, b)):
@@ -283,7 +281,7 @@ class Roadmap:
             u = todo.pop()
             for v in self._adj[u]:
                 a, b = (v, u) if reverse else (u, v)
-                if v in seen or ((a, b) if (a < b or not sym) else (b, a)) in blocked:
+                if v in seen or self.space.edge_key(a, b) in blocked:
                     continue
                 if sym or self._statically_ok(a, b):
                     seen.add(v)
@@ -298,7 +296,7 @@ class Roadmap:
         return ok
 
     def _astar(self, start: int, goals: set[int], h: list[float], blocked: set[tuple[int, int]]):
-        sym = self.space.symmetric
+        edge_key = self.space.edge_key
         g = {start: 0.0}
         parent = {start: -1}
         done: set[int] = set()
@@ -315,7 +313,7 @@ class Roadmap:
             done.add(u)
             gu = g[u]
             for v, w in self._adj[u].items():
-                if v in done or ((u, v) if (u < v or not sym) else (v, u)) in blocked:
+                if v in done or edge_key(u, v) in blocked:
                     continue
                 gv = gu + w
                 if gv < g.get(v, float("inf")):

@@ -29,6 +29,18 @@ class ConfigSpace:
         self.symmetric = self.space.hasSymmetricDistance() and self.space.hasSymmetricInterpolate()
         self._a, self._b, self._out = self.space.allocState(), self.space.allocState(), self.space.allocState()
 
+    def edge_key(self, i: int, j: int) -> tuple[int, int]:
+        """How an edge i -> j is named wherever edges are remembered: one name for both directions
+        on a symmetric space, one per direction on a one-way one (Dubins)."""
+        return (i, j) if (i < j or not self.symmetric) else (j, i)
+
+    def space_information(self, valid: Callable[..., bool], resolution: float) -> ob.SpaceInformation:
+        """OMPL's SpaceInformation checking `valid(*q)` every `resolution` of motion."""
+        si = ob.SpaceInformation(self.space)
+        si.setStateValidityChecker(self.state_checker(valid))
+        si.setStateValidityCheckingResolution(min(1.0, resolution / self.space.getMaximumExtent()))
+        return si
+
     # --- conversions (space-specific) ---
     def to_state(self, q: Sequence[float], state=None):
         raise NotImplementedError
