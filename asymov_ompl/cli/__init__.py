@@ -1,15 +1,21 @@
 """The `asymov` command line (docs/cli.md): one module per group of commands.
 
 Exit codes: 0 plan found (or input valid / plan valid); 1 no plan within the limits (or plan
-invalid); 2 bad input; 3 task-planner backend unusable; 4 internal error: a plan the planner found
-was rejected by the independent validator (a bug: please report it).
+invalid); 2 bad input; 3 task-planner backend unusable; 4 internal error (a bug: a plan the planner
+found was rejected by the independent validator, or an unexpected exception; please report it);
+130 interrupted (Ctrl-C), 143 terminated (SIGTERM).
 """
 from __future__ import annotations
+
+import signal
+import sys
+import traceback
 
 import click
 
 from .. import __version__
 from .bench import bench
+from .common import EXIT_INTERNAL
 from .commands import check, plan, validate
 from .render import render
 
@@ -37,3 +43,32 @@ def main():
 
 for command in (plan, check, validate, render, bench):
     main.add_command(command)
+
+
+class Stopped(BaseException):
+    """Raised by the SIGINT and SIGTERM handlers: unwinds the run (temporary files, the cache's
+    atomic writes) and ends it with one line and a documented code, not a traceback."""
+
+    def __init__(self, signum: int):
+        self.signum = signum
+
+
+def _stop(signum, _frame):
+    raise Stopped(signum)
+
+
+def entry() -> None:
+    """The `asymov` executable: the command group, with signals and internal errors handled."""
+    signal.signal(signal.SIGINT, _stop)
+    signal.signal(signal.SIGTERM, _stop)
+    try:
+        main()
+    except Stopped as s:
+        name = "interrupted" if s.signum == signal.SIGINT else "terminated"
+        click.echo(f"asymov: {name}: stopped before the end; nothing was written", err=True)
+        sys.exit(128 + s.signum)
+    except Exception as exc:  # a bug: say so, with what a report needs
+        click.echo(f"asymov: internal error: {type(exc).__name__}: {exc} (a bug: please report it "
+                   f"with the traceback below)", err=True)
+        traceback.print_exc()
+        sys.exit(EXIT_INTERNAL)

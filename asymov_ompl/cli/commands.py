@@ -9,16 +9,19 @@ import click
 
 from ..errors import EXIT_BACKEND, EXIT_BAD_INPUT, AsymovError
 from ..symbolic.taskplanners import BACKEND_NAMES, DEFAULT_BACKEND
-from .common import EXIT_REJECTED, fail as _fail
+from .common import EXIT_REJECTED, MAX_SEED, PositiveSeconds, fail as _fail
 
 
 @click.command()
 @click.argument("domain", type=click.Path(dir_okay=False))
 @click.argument("problem", type=click.Path(dir_okay=False))
 @click.argument("scene", type=click.Path(dir_okay=False))
-@click.option("--seed", type=int, default=0, show_default=True, help="Fixes every random choice (OMPL's too).")
-@click.option("--time-limit", type=float, default=60.0, show_default=True, help="Search time limit, seconds.")
-@click.option("--max-steps", type=int, default=5000, show_default=True, help="Limit on extend-state steps.")
+@click.option("--seed", type=click.IntRange(0, MAX_SEED), default=0, show_default=True,
+              help="Fixes every random choice (OMPL's too).")
+@click.option("--time-limit", type=PositiveSeconds(), default=60.0, show_default=True,
+              help="Search time limit, seconds.")
+@click.option("--max-steps", type=click.IntRange(min=1), default=5000, show_default=True,
+              help="Limit on extend-state steps.")
 @click.option("--task-planner", type=click.Choice(BACKEND_NAMES), default=DEFAULT_BACKEND,
               show_default=True, help="Task planner giving the heuristic.")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False), help="Write the plan and statistics as JSON.")
@@ -42,15 +45,19 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json
          precompute, expansion, no_reinstantiation, no_postprocess, plan_file, trajectories_csv, render_path, quiet, verbose):
     """Plan: print the plan (one action a line) and a summary; exit 0 if found, 1 if not."""
     from ..planning import PlanOptions, run_plan
-    from ..plan.plan_io import plan_text, write_json
-
-    from ..plan.formats import write_plan_file, write_trajectories_csv
+    from ..plan.files import check_writable
+    from ..plan.plan_io import plan_text
 
     opt = PlanOptions(seed=seed, time_limit_s=time_limit, max_steps=max_steps, task_planner=task_planner,
                       roadmap_cache=None if roadmap_cache == "off" else roadmap_cache,
                       precompute=precompute, expansion=expansion, verbose=verbose,
                       postprocess=not no_postprocess, reinstantiation=not no_reinstantiation)
+    outputs = {"--json": json_path, "--plan-file": plan_file, "--trajectories-csv": trajectories_csv,
+               "--render": render_path}
     try:
+        for option, path in outputs.items():  # a finished plan must not be lost to a bad path
+            if path:
+                check_writable(path, option)
         if render_path:
             from ..plan.render import output_kind  # matplotlib: imported only to draw
 
@@ -64,25 +71,12 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json
         v = run.validation.violations[0]
         doc["solved"] = False
         doc["rejected"] = {"index": v.index, "kind": v.kind, "message": v.message}
-        if json_path:
-            write_json(doc, json_path)
+        _write_outputs(doc, run, {"--json": json_path})
         click.echo(f"asymov: internal error: the plan found was rejected by the validator: {v.kind}: "
                    f"{v.message}", err=True)
         sys.exit(EXIT_REJECTED)
-    if json_path:
-        write_json(doc, json_path)
+    failed = _write_outputs(doc, run, outputs if run.solved else {"--json": json_path})
     if run.solved:
-        try:
-            if plan_file:
-                write_plan_file(doc, plan_file)
-            if trajectories_csv:
-                write_trajectories_csv(doc, trajectories_csv)
-            if render_path:
-                from ..plan.render import render_plan
-
-                render_plan(doc, run.scene, run.task, Path(render_path))
-        except AsymovError as exc:
-            _fail(exc)
         click.echo(plan_text(doc["plan"]), nl=False)
         if not quiet:
             click.echo(f"; plan length {st['plan_length']}, {st['steps']} steps, "
@@ -92,11 +86,38 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json
             click.echo(f"; search {st['cpu_time_s']:.3f} s CPU, roadmaps {st['roadmap_time_s']:.2f} s "
                        f"({'cache' if st['roadmaps_from_cache'] else 'built'}), total {st['total_time_s']:.2f} s; "
                        f"validated")
+        if failed:
+            sys.exit(EXIT_BAD_INPUT)
         return
     click.echo(f"asymov: no plan: {run.reason}", err=True)
     for f in run.failures:
         click.echo(f"  {f['count']} x {f['action']}: {f['reason']}", err=True)
     sys.exit(1)
+
+
+def _write_outputs(doc: dict, run, outputs: dict) -> list[str]:
+    """Write each requested output (whole or not at all); report on stderr each one that could
+    not be written, and go on with the others. Returns the options that failed."""
+    from ..plan.formats import write_plan_file, write_trajectories_csv
+    from ..plan.plan_io import write_json
+
+    def render(d, path):
+        from ..plan.render import render_plan
+
+        render_plan(d, run.scene, run.task, Path(path))
+
+    writers = {"--json": write_json, "--plan-file": write_plan_file,
+               "--trajectories-csv": write_trajectories_csv, "--render": render}
+    failed = []
+    for option, path in outputs.items():
+        if not path:
+            continue
+        try:
+            writers[option](doc, path)
+        except (OSError, AsymovError) as exc:
+            failed.append(option)
+            click.echo(f"asymov: error: {option}: could not write {path}: {exc}", err=True)
+    return failed
 
 
 @click.command()

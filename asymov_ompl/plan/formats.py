@@ -13,6 +13,7 @@ from pathlib import Path
 import jsonschema
 
 from ..errors import InputError
+from .files import atomic_path, write_text
 
 SCHEMA_PATH = Path(__file__).with_name("plan.schema.json")
 NOMINAL_SPEED = 0.5  # m/s along a path (xy length of the reference point): the CSV's clock
@@ -38,7 +39,7 @@ def validate_document(doc, source: str | Path | None = None) -> None:
 def write_plan_file(doc: dict, path: str | Path) -> None:
     """IPC plan: one `(ACTION ARG ...)` a line, then the unit cost (the number of actions)."""
     lines = [f"({' '.join([s['action']] + s['args'])})" for s in doc["plan"]]
-    Path(path).write_text("\n".join(lines + [f"; cost = {len(lines)} (unit cost)"]) + "\n")
+    write_text(path, "\n".join(lines + [f"; cost = {len(lines)} (unit cost)"]) + "\n")
 
 
 _STEP = re.compile(r"^\s*(?:\d+(?:\.\d+)?\s*:\s*)?\(([^()]*)\)")
@@ -64,7 +65,7 @@ def write_trajectories_csv(doc: dict, path: str | Path) -> int:
     along the paths, ACTION_DURATION per action without motion, accumulated over the plan.
     Returns the number of rows."""
     rows, t = 0, 0.0
-    with open(path, "w", newline="") as f:
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(CSV_COLUMNS)
         for i, step in enumerate(doc["plan"]):

@@ -5,6 +5,7 @@ import json
 from pathlib import Path
 
 from ..symbolic.task import SymbolicTask
+from .files import write_text
 
 
 def plan_steps(result, task: SymbolicTask) -> list[dict]:
@@ -39,4 +40,4 @@ def plan_document(solved: bool, steps: list[dict], stats: dict, inputs: dict, ex
 
 
 def write_json(doc: dict, path: str | Path) -> None:
-    Path(path).write_text(json.dumps(doc, indent=1) + "\n")
+    write_text(path, json.dumps(doc, indent=1) + "\n")

@@ -24,6 +24,7 @@ from ..geometry.shapes import compose
 from ..scene.model import Scene, Shape
 from ..symbolic.effects import Compose, Decompose, Motion
 from ..symbolic.task import SymbolicTask
+from .files import atomic_path
 from .postprocess import advance, footprint_of, path_length, world_replay
 
 PANEL_W = 3.5  # inches per panel of the figure
@@ -49,7 +50,9 @@ def render_plan(doc: dict, scene: Scene, task: SymbolicTask, out: Path, dpi: int
     out = Path(out)
     ext = output_kind(out)
     world = _World(doc, scene, task)
-    return world.figure(out, dpi) if ext == ".png" else world.animation(out, dpi, ext)
+    with atomic_path(out) as tmp:
+        drawn = world.figure(tmp, dpi) if ext == ".png" else world.animation(tmp, dpi, ext)
+    return {**drawn, "path": out} if isinstance(drawn, dict) and "path" in drawn else drawn
 
 
 def output_kind(out: Path) -> str:

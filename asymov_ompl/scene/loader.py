@@ -11,6 +11,8 @@ entity (`robots.R`, `objects.S`, `obstacles.wall`, `stacks.stack-1`, `placements
 from __future__ import annotations
 
 import json
+import math
+import re
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -105,8 +107,24 @@ def _validator() -> jsonschema.Draft202012Validator:
     return jsonschema.Draft202012Validator(schema)
 
 
+def _non_finite(data: Any, key: str = ""):
+    """Key paths of the numbers that are not finite (YAML's .nan, .inf): no geometry means them."""
+    if isinstance(data, float) and not math.isfinite(data):
+        yield key
+    elif isinstance(data, dict):
+        for k, v in data.items():
+            yield from _non_finite(v, _join(key, k))
+    elif isinstance(data, list):
+        for i, v in enumerate(data):
+            yield from _non_finite(v, _join(key, i))
+
+
 def _validate(data: Any, positions: dict[str, tuple[int, int]], path: Path) -> None:
     """Raise the schema error that comes first in the file: the one a reader meets first."""
+    bad = sorted(_non_finite(data), key=lambda k: _position(positions, k))
+    if bad:
+        raise InputError(f"expected a finite number, got {_show(_at(data, bad[0]))}", file=path, key=bad[0],
+                         line=_position(positions, bad[0])[0])
     located = []
     for err in _validator().iter_errors(data):
         key, message = _explain(err)
@@ -114,6 +132,13 @@ def _validate(data: Any, positions: dict[str, tuple[int, int]], path: Path) -> N
     if located:
         (line, _), key, message = min(located, key=lambda t: t[0])  # min is stable
         raise InputError(message, file=path, key=key or None, line=line)
+
+
+def _at(data: Any, key: str) -> Any:
+    """The value at a key path made by `_join`."""
+    for part in re.findall(r"[^.\[\]]+|\[\d+\]", key):
+        data = data[int(part[1:-1])] if part.startswith("[") else data[part]
+    return data
 
 
 _TYPE_NAMES = {"number": "a number", "integer": "an integer", "string": "a string",
@@ -225,6 +250,13 @@ class _Builder:
         grasps = tuple(self.grasp(k, e, robot_names, object_names)
                        for k, e in self.entries("grasps"))
         poses = tuple(self.pose(k, e, robot_names) for k, e in self.entries("poses"))
+        for where, what in ([(f"robots.{r.name}.start", r.start) for r in robots]
+                            + [(f"placements.{p.name}", p.pose) for p in placements]
+                            + [(f"poses.{p.name}", p.pose) for p in poses]):
+            if not (workspace.xmin <= what.x <= workspace.xmax and workspace.ymin <= what.y <= workspace.ymax):
+                raise InputError(f"({what.x:g}, {what.y:g}) is outside the workspace x in [{workspace.xmin:g}, "
+                                 f"{workspace.xmax:g}], y in [{workspace.ymin:g}, {workspace.ymax:g}]",
+                                 file=self.path, key=where, line=self.lines.get(where))
         roadmaps = d.get("roadmaps", {})
         return Scene(path=self.path, workspace=workspace, obstacles=obstacles, robots=robots,
                      objects=objects, placements=tuple(placements), grasps=grasps, poses=poses,

@@ -1,0 +1,112 @@
+"""Bad input and hostile conditions, as a user meets them: each case gets its documented exit code
+and a located one-line message, never a traceback; a finished plan is never lost to an output
+path; Ctrl-C and SIGTERM stop cleanly. (A start of the corpus issue 15 asks for.)"""
+import json
+import os
+import signal
+import subprocess
+import sys
+
+import pytest
+
+from support import DOMAIN, PROBLEM, ROOT, SCENE1, asymov
+
+SCENE_TEXT = SCENE1.read_text()
+
+
+def scene(tmp_path, old, new):
+    assert old in SCENE_TEXT
+    path = tmp_path / "scene.yaml"
+    path.write_text(SCENE_TEXT.replace(old, new, 1))
+    return path
+
+
+SCENE_CASES = [  # (replace, by, key in the message, words)
+    ("turning_radius: 0.8", "turning_radius: .nan", "robots[0].turning_radius", "expected a finite number, got nan"),
+    ("turning_radius: 0.8", "turning_radius: .inf", "robots[0].turning_radius", "expected a finite number, got inf"),
+    ("x: [0.0, 12.0]", "x: [0.0, .inf]", "workspace.x[1]", "expected a finite number"),
+    ("reach: 1.8", "reach: -.inf", "grasps[0].radial.reach", "expected a finite number"),
+    ("start: {x: 6.0,", "start: {x: 60.0,", "robots.R.start", "(60, 1.2) is outside the workspace"),
+    ("start: {x: 6.0, y: 1.2, yaw: 0.0", "start: {x: 6.0, y: 1.2, yaw: .nan", "robots[0].start.yaw",
+     "expected a finite number"),
+]
+
+
+@pytest.mark.parametrize("old, new, key, words", SCENE_CASES)
+def test_scene_numbers_that_mean_nothing_are_bad_input(tmp_path, old, new, key, words):
+    r = asymov("plan", DOMAIN, PROBLEM, scene(tmp_path, old, new), "--roadmap-cache", "off", timeout=120)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr and key in r.stderr and words in r.stderr
+    assert "scene.yaml:" in r.stderr  # the file and its line
+
+
+OPTION_CASES = [  # (options, words)
+    (["--seed", "-1"], "'--seed': -1 is not in the range 0<=x<=2147483646"),
+    (["--seed", "18446744073709551616"], "is not in the range"),
+    (["--time-limit", "nan"], "'--time-limit': expected a finite number of seconds > 0, got nan"),
+    (["--time-limit", "-5"], "expected a finite number of seconds > 0, got -5"),
+    (["--time-limit", "inf"], "expected a finite number of seconds > 0"),
+    (["--max-steps", "0"], "'--max-steps': 0 is not in the range x>=1"),
+    (["--json", "/nonexistent-dir/out.json"], "--json: cannot write /nonexistent-dir/out.json: the directory "
+                                              "/nonexistent-dir does not exist"),
+    (["--plan-file", str(SCENE1 / "plan.txt")], f"--plan-file: cannot write {SCENE1}/plan.txt: the directory "
+                                                f"{SCENE1} is not a directory"),
+    (["--render", "/nonexistent-dir/plan.png"], "--render: cannot write /nonexistent-dir/plan.png"),
+    (["--trajectories-csv", "/tmp"], "'--trajectories-csv': File '/tmp' is a directory"),
+]
+
+
+@pytest.mark.parametrize("options, words", OPTION_CASES)
+def test_bad_options_and_output_paths_fail_before_the_search(options, words):
+    r = asymov("plan", DOMAIN, PROBLEM, SCENE1, "--roadmap-cache", "off", *options, timeout=120)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert words in r.stderr and "Traceback" not in r.stderr
+    assert r.stdout == ""  # nothing planned: the problem was said before any search
+
+
+def test_an_output_that_fails_after_the_search_loses_neither_the_plan_nor_the_others(tmp_path, capsys):
+    """The directory of --plan-file vanishes during the search: the JSON is still written, the
+    plan is reported, and the failure named."""
+    from asymov_ompl.cli.commands import _write_outputs
+
+    doc = {"format": "asymov-plan/1", "solved": True, "inputs": {}, "plan": [], "stats": {}}
+    out = tmp_path / "out.json"
+    failed = _write_outputs(doc, None, {"--plan-file": str(tmp_path / "gone" / "plan.txt"), "--json": str(out)})
+    assert failed == ["--plan-file"]
+    assert json.loads(out.read_text()) == doc
+    err = capsys.readouterr().err
+    assert f"asymov: error: --plan-file: could not write {tmp_path}/gone/plan.txt" in err
+    assert [p.name for p in tmp_path.iterdir()] == ["out.json"]  # no temporary file left behind
+
+
+@pytest.mark.parametrize("signum, code, word", [(signal.SIGINT, 130, "interrupted"),
+                                                (signal.SIGTERM, 143, "terminated")])
+def test_a_signal_stops_the_run_with_one_line_and_its_code(tmp_path, signum, code, word):
+    env = dict(os.environ, TMPDIR=str(tmp_path))
+    p = subprocess.Popen([sys.executable, "-m", "asymov_ompl.cli", "plan", DOMAIN, ROOT / "domains/ghtp4/problem.pddl",
+                          ROOT / "domains/ghtp4/scene.yaml", "--roadmap-cache", "off", "--json", tmp_path / "out.json",
+                          "--verbose"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT, env=env)
+    seen = []
+    for line in p.stderr:  # the search reports every 10 steps: send the signal in the middle of it
+        seen.append(line)
+        if line.startswith("step "):
+            break
+    p.send_signal(signum)
+    out, err = p.communicate(timeout=120)
+    err = "".join(seen) + err
+    assert p.returncode == code, err
+    assert f"asymov: {word}: stopped before the end; nothing was written" in err
+    assert "Traceback" not in err and out == ""
+    assert list(tmp_path.iterdir()) == []  # no JSON, no temporary files
+
+
+def test_an_unexpected_exception_is_an_internal_error_not_no_plan():
+    code = ("import sys, asymov_ompl.planning as P\n"
+            "def boom(*a, **k): raise RuntimeError('injected')\n"
+            "P.run_plan = boom\n"
+            "from asymov_ompl.cli import entry\n"
+            f"sys.argv = ['asymov', 'plan', {str(DOMAIN)!r}, {str(PROBLEM)!r}, {str(SCENE1)!r}]\n"
+            "entry()\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert r.returncode == 4, r.stderr
+    assert r.stderr.startswith("asymov: internal error: RuntimeError: injected (a bug: please report it")
