@@ -177,3 +177,23 @@ def test_unusable_task_planner_is_a_clear_error(tmp_path):
                timeout=300)
     assert r.returncode == 3
     assert "metric-ff" in r.stderr.lower() and "Traceback" not in r.stderr
+
+
+def test_the_cache_does_not_change_the_plan_of_a_scene_that_grows_its_roadmaps(tmp_path):
+    """domains/passing grows its roadmaps during the search: a run that builds them, one that
+    loads them from the cache and one without a cache sample the same expansions (OMPL's seeds
+    restart after the roadmaps are made), so the same seed gives the same plan."""
+    from support import ROOT
+
+    where = (ROOT / "domains/doorway/domain.pddl", ROOT / "domains/passing/problem.pddl",
+             ROOT / "domains/passing/scene.yaml")
+    docs = []
+    for i, cache in enumerate([tmp_path / "cache", tmp_path / "cache", "off"]):
+        out = tmp_path / f"out{i}.json"
+        r = asymov("plan", *where, "--seed", 1, "--json", out, "--roadmap-cache", cache, "--quiet", timeout=300)
+        assert r.returncode == 0, r.stderr
+        docs.append(json.loads(out.read_text()))
+    assert [bool(d["stats"]["roadmaps_from_cache"]) for d in docs] == [False, True, False]
+    assert all(d["stats"]["expansions"] >= 1 for d in docs)
+    assert docs[0]["plan"] == docs[1]["plan"] == docs[2]["plan"]
+    assert len({d["stats"]["steps"] for d in docs}) == 1

@@ -81,6 +81,13 @@ def save(roadmap: Roadmap, directory: str | Path, key: str) -> Path:
 def load(directory: str | Path, name: str, key: str, space: ConfigSpace, valid: Callable[..., bool],
          settings: RoadmapSettings) -> Roadmap | None:
     """The cached roadmap for `key`, or None (missing, corrupt or mismatched: warned, ignored)."""
+    arrays = load_arrays(directory, name, key, space)
+    return None if arrays is None else Roadmap.from_arrays(name, space, valid, settings, **arrays)
+
+
+def load_arrays(directory: str | Path, name: str, key: str, space: ConfigSpace) -> dict | None:
+    """The cached graph for `key` as `Roadmap.to_arrays` gives it, or None (missing, corrupt or
+    mismatched: warned, ignored)."""
     path = cache_path(directory, name, key)
     if not path.exists():
         return None
@@ -93,7 +100,7 @@ def load(directory: str | Path, name: str, key: str, space: ConfigSpace, valid: 
     except Exception as e:  # noqa: BLE001 - whatever is wrong with the file, it is a cache miss
         log.warning("ignoring roadmap cache %s: %s", path, e)
         return None
-    return Roadmap.from_arrays(name, space, valid, settings, states, edges, lengths)
+    return {"states": states, "edges": edges, "lengths": lengths}
 
 
 def _check(states: np.ndarray, edges: np.ndarray, lengths: np.ndarray, dim: int) -> None:

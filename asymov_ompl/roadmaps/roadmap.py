@@ -32,6 +32,18 @@ def set_seed(seed: int) -> None:
     ou.RNG.setSeed(int(seed))
 
 
+def restart_seeds(seed: int) -> None:
+    """Restart OMPL's sequence of seeds: every sampler made from now on gets the seeds it would
+    get in a fresh process seeded with `seed`, whatever was drawn before (building roadmaps draws,
+    loading them from the cache does not). OMPL warns that sampling has started: that is the
+    point, so its message is kept quiet."""
+    ou.noOutputHandler()
+    try:
+        ou.RNG.setSeed(int(seed))
+    finally:
+        ou.restorePreviousOutputHandler()
+
+
 class Roadmap:
     """Roadmap of one (possibly composed) robot; nodes are configurations of `space`.
 

@@ -20,7 +20,7 @@ from ..geometry.collision import ContextChecker, Footprint, StaticChecker
 from ..scene.model import Pose, RoadmapSettings, Scene, wrap_angle
 from ..symbolic.vocabulary import Vocabulary
 from . import cache
-from .roadmap import Roadmap
+from .roadmap import Roadmap, restart_seeds
 from .spaces import make_space
 
 GRASP_TOL = 1e-6
@@ -88,6 +88,7 @@ class RoadmapSet:
         configurations of its positions. Roadmaps are built in a fixed order (determinism)."""
         t0 = time.perf_counter()
         self._check_start()
+        graphs, made = {}, {}
         for key in sorted(self.footprints):
             robot = self.scene.robot(self._robot_of[key])
             space = make_space(robot, self.scene.workspace)
@@ -95,19 +96,27 @@ class RoadmapSet:
             configs = self._configs_of(key)
             digest = cache.digest(space.signature(), _footprint_sig(self.checked[key]), _world_sig(self.scene),
                                   _settings_sig(self.settings[key]), configs, {"seed": self.seed, "precompute": precompute})
-            rm = None
+            arrays = None
             if self.cache_dir is not None:
-                rm = cache.load(self.cache_dir, key, digest, space, valid, self.settings[key])
-                if rm is not None:
+                arrays = cache.load_arrays(self.cache_dir, key, digest, space)
+                if arrays is not None:
                     self.loaded_from_cache.append(key)
-            if rm is None:
+            if arrays is None:
                 rm = Roadmap(key, space, valid, self.settings[key])
                 if precompute:
                     rm.grow_to(self.settings[key].milestones)
                 rm.add_configurations(configs)
                 if self.cache_dir is not None:
                     cache.save(rm, self.cache_dir, digest)
-            self.roadmaps[key] = rm
+                arrays = rm.to_arrays()
+            graphs[key], made[key] = arrays, (space, valid)
+        # What the search samples (expansions) must not depend on whether the roadmaps were built
+        # or loaded: restart OMPL's seeds from this run's seed, then make every roadmap as the
+        # cache gives it back (a fresh PRM whose random numbers nothing has drawn from yet).
+        restart_seeds(self.seed + 1)
+        for key in sorted(graphs):
+            space, valid = made[key]
+            self.roadmaps[key] = Roadmap.from_arrays(key, space, valid, self.settings[key], **graphs[key])
         self._index_positions()
         self.build_time_s = time.perf_counter() - t0
 
