@@ -110,3 +110,43 @@ def test_an_unexpected_exception_is_an_internal_error_not_no_plan():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert r.returncode == 4, r.stderr
     assert r.stderr.startswith("asymov: internal error: RuntimeError: injected (a bug: please report it")
+
+
+def test_an_atom_of_the_wrong_type_in_the_problem_is_located(tmp_path):
+    problem = tmp_path / "problem.pddl"
+    text = PROBLEM.read_text()
+    assert "(bigger_than M S)" in text
+    problem.write_text(text.replace("(bigger_than M S)", "(bigger_than stack-1 S)"))
+    line = next(i for i, l in enumerate(problem.read_text().splitlines(), 1) if "(bigger_than stack-1 S)" in l)
+    r = asymov("plan", DOMAIN, problem, SCENE1, "--roadmap-cache", "off", timeout=120)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert f"problem.pddl:{line}: :init: (bigger_than stack-1 S): argument 1 of 'bigger_than' must be of " \
+           f"type 'support', but 'stack-1' is 'position_type'" in r.stderr
+
+
+@pytest.mark.parametrize("edits, words", [
+    ([("at: [6.0, 4.0]", "at: [3.2, 4.0]"), ("    initial: stack-1-2", "    initial: stack-2-1")],
+     "objects.M.initial: object M at stack-2-1 overlaps object(s) B at their initial placements"),
+    ([("at: [2.5, 4.0]", "at: [0.5, 4.0]")], "object B at stack-1-1 reaches outside the workspace"),
+])
+def test_objects_overlapping_at_the_start_are_bad_input(tmp_path, edits, words):
+    text = SCENE_TEXT
+    for old, new in edits:
+        assert old in text
+        text = text.replace(old, new, 1)
+    path = tmp_path / "scene.yaml"
+    path.write_text(text)
+    r = asymov("plan", DOMAIN, PROBLEM, path, "--roadmap-cache", "off", timeout=120)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert words in r.stderr and "Traceback" not in r.stderr
+
+
+def test_an_object_overlapping_a_wall_at_the_start_is_bad_input(tmp_path):
+    text = (ROOT / "domains/ghtp3/scene-3.yaml").read_text()
+    old = "stack-2\n    at: [6.0, 4.0]"
+    assert old in text
+    path = tmp_path / "scene.yaml"
+    path.write_text(text.replace(old, "stack-2\n    at: [6.0, 2.5]").replace("    initial: stack-1-1", "    initial: stack-2-1"))
+    r = asymov("plan", DOMAIN, PROBLEM, path, "--roadmap-cache", "off", timeout=120)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "object B at stack-2-1 overlaps the obstacle(s) wall-south" in r.stderr

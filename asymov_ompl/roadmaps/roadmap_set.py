@@ -184,8 +184,33 @@ class RoadmapSet:
                 qs = self._grasps[(pos.robot, pos.obj, pos.site)]
             self._positions[name] = {i for i in (rm.node_id(q) for q in qs) if i is not None}
 
+    def _check_objects(self) -> None:
+        """Objects overlapping a wall, the border or each other at the start (stacked ones excepted:
+        in the plane a stack's objects share their footprint) make the scene meaningless."""
+        scene, ws = self.scene, self.scene.workspace
+        placed = [(o, scene.placement(o.initial)) for o in scene.objects]
+        walls = [(ob.name, ob.shapes, ob.pose) for ob in scene.obstacles]
+        for k, (o, p) in enumerate(placed):
+            where = dict(file=scene.path, key=f"objects.{o.name}.initial", line=scene.lines.get(f"objects.{o.name}"))
+            checker = ContextChecker(Footprint({"body": o.shapes}))
+            pose = np.array([p.pose.xyyaw()])
+            reach = max(sh.bounding_radius() for sh in o.shapes)
+            if not (ws.xmin <= p.pose.x - reach and p.pose.x + reach <= ws.xmax
+                    and ws.ymin <= p.pose.y - reach and p.pose.y + reach <= ws.ymax):
+                raise InputError(f"object {o.name} at {p.name} reaches outside the workspace", **where)
+            hits = checker.part_hits(pose, walls)["body"]
+            if hits:
+                raise InputError(f"object {o.name} at {p.name} overlaps the obstacle(s) {', '.join(sorted(hits))}",
+                                 **where)
+            others = [(q.name, q.shapes, s.pose) for q, s in placed[k + 1:] if s.column != p.column]
+            hits = checker.part_hits(pose, others)["body"]
+            if hits:
+                raise InputError(f"object {o.name} at {p.name} overlaps object(s) {', '.join(sorted(hits))} at "
+                                 f"their initial placements", **where)
+
     def _check_start(self) -> None:
         """A start configuration in collision makes every plan impossible: say so up front."""
+        self._check_objects()
         for r in self.scene.robots:
             key = self._key[r.pddl_name.lower()]
             where = dict(file=self.scene.path, key=f"robots.{r.name}.start", line=self.scene.lines.get(f"robots.{r.name}"))

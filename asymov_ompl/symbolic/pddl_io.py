@@ -43,6 +43,15 @@ def find_line(text: str, needle: str) -> int | None:
     return stripped.count("\n", 0, m.start()) + 1 if m else None
 
 
+def find_atom_line(text: str, parts: tuple[str, ...]) -> int | None:
+    """Line (1-based) of the first `(pred arg ...)` written with these parts (case-insensitive,
+    any spacing, outside comments); else the line of the predicate's first occurrence."""
+    pattern = re.compile(r"\(\s*" + r"\s+".join(re.escape(p) for p in parts) + r"\s*\)", re.IGNORECASE)
+    stripped = strip_comments(text)
+    m = pattern.search(stripped)
+    return stripped.count("\n", 0, m.start()) + 1 if m else find_line(text, parts[0])
+
+
 def _read(path: Path) -> str:
     try:
         return path.read_text()

@@ -13,7 +13,7 @@ from pddl.logic.base import And, Not
 from pddl.logic.predicates import EqualTo, Predicate
 
 from ..errors import InputError
-from .pddl_io import find_line
+from .pddl_io import find_atom_line, find_line
 
 Atom = tuple[str, ...]  # (predicate, arg, ...)
 
@@ -185,3 +185,25 @@ def _check_names(task: LiftedTask) -> None:
         check(Literal(atom[0], atom[1:]), task.problem_file, task.problem_text, ":init", set())
     for lit in task.goal:
         check(lit, task.problem_file, task.problem_text, ":goal", set())
+
+
+def check_types(task: LiftedTask) -> None:
+    """The objects of every ground atom of :init and :goal have the types its predicate declares
+    (the task planners would refuse it, or worse, the atom would silently match no action)."""
+    for atom in task.init:
+        _check_types(task, atom, ":init")
+    for lit in task.goal:
+        _check_types(task, (lit.pred,) + lit.args, ":goal")
+
+
+def _check_types(task: LiftedTask, atom: tuple[str, ...], where: str) -> None:
+    if atom[0] == "=":
+        return
+    for i, (arg, (_, want)) in enumerate(zip(atom[1:], task.predicates[atom[0]])):
+        have = task.objects.get(arg)
+        if have is not None and not task.is_subtype(have, want):
+            show = task.names.show
+            raise InputError(f"{where}: ({' '.join(show(x) for x in atom)}): argument {i + 1} of "
+                             f"'{show(atom[0])}' must be of type '{want}', but '{show(arg)}' is '{have}'",
+                             file=task.problem_file,
+                             line=find_atom_line(task.problem_text, tuple(show(x) for x in atom)))

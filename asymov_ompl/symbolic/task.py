@@ -15,7 +15,7 @@ from ..scene.model import Scene
 from .effects import classify
 from .grounding import GroundAction, ground
 from .pddl_io import find_line, parse_domain, parse_problem
-from .schema import Atom, LiftedTask, Literal, lift
+from .schema import Atom, LiftedTask, Literal, check_types, lift
 from .vocabulary import Vocabulary, derive
 
 
@@ -127,7 +127,8 @@ def load_task(domain_file: str | Path, problem_file: str | Path, scene: Scene) -
     domain, dtext = parse_domain(domain_file)
     problem, ptext = parse_problem(problem_file)
     lifted = lift(domain, dtext, domain_file, problem, ptext, problem_file)
-    vocab = derive(scene, lifted)
+    vocab = derive(scene, lifted)  # first: it says which facts it derives itself
+    check_types(lifted)
     for name, t in vocab.new_objects.items():
         lifted.objects[name] = t
     init_all = set(lifted.init) | vocab.facts | vocab.initial_on
