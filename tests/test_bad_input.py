@@ -150,3 +150,35 @@ def test_an_object_overlapping_a_wall_at_the_start_is_bad_input(tmp_path):
     r = asymov("plan", DOMAIN, PROBLEM, path, "--roadmap-cache", "off", timeout=120)
     assert r.returncode == 2, r.stdout + r.stderr
     assert "object B at stack-2-1 overlaps the obstacle(s) wall-south" in r.stderr
+
+
+def _bomb(levels: int = 9) -> str:
+    lines = ["a0: &a0 [1, 2, 3, 4, 5, 6, 7, 8, 9]"]
+    lines += [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 9) + "]" for i in range(1, levels + 1)]
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize("text, words", [
+    (_bomb(), "the scene expands to more than 200000 values (YAML aliases used over and over?)"),
+    ("version: 1\nworkspace: " + "[" * 100000 + "]" * 100000 + "\n", "the YAML is nested too deeply"),
+    (SCENE_TEXT.replace("levels: 3", "levels: 50000000", 1), "stacks[0].levels: must be <= 1000"),
+    (SCENE_TEXT.replace("samples: 16", "samples: 100000000", 1), "grasps[0].radial.samples: must be <= 3600"),
+    (SCENE_TEXT.replace("milestones: 600", "milestones: 1000000000", 1), "must be <= 200000"),
+])
+def test_scenes_that_would_exhaust_memory_or_time_are_refused_at_once(tmp_path, text, words):
+    path = tmp_path / "scene.yaml"
+    path.write_text(text)
+    r = asymov("check", DOMAIN, PROBLEM, path, timeout=60)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert words in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_cache_that_cannot_be_written_is_a_warning_and_a_cache_that_is_a_file_an_error(tmp_path):
+    scene = tmp_path / "scene-1.yaml"
+    scene.write_text(SCENE_TEXT)
+    (tmp_path / ".asymov-cache").write_text("not a folder")
+    r = asymov("plan", DOMAIN, PROBLEM, scene, "--seed", 1, "--quiet", timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.count("cannot write the roadmap cache") == 1 and "planning without it" in r.stderr
+    r = asymov("plan", DOMAIN, PROBLEM, SCENE1, "--roadmap-cache", tmp_path / ".asymov-cache", timeout=60)
+    assert r.returncode == 2 and "--roadmap-cache:" in r.stderr and "is a file" in r.stderr

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from ..errors import EXIT_BACKEND, EXIT_BAD_INPUT, AsymovError
+from ..errors import EXIT_BACKEND, EXIT_BAD_INPUT, AsymovError, InputError
 from ..symbolic.taskplanners import BACKEND_NAMES, DEFAULT_BACKEND
 from .common import EXIT_REJECTED, MAX_SEED, PositiveSeconds, fail as _fail
 
@@ -58,6 +58,8 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json
         for option, path in outputs.items():  # a finished plan must not be lost to a bad path
             if path:
                 check_writable(path, option)
+        if roadmap_cache not in ("auto", "off") and Path(roadmap_cache).exists() and not Path(roadmap_cache).is_dir():
+            raise InputError(f"{roadmap_cache} is a file, not a folder for the roadmap cache", key="--roadmap-cache")
         if render_path:
             from ..plan.render import output_kind  # matplotlib: imported only to draw
 

@@ -9,6 +9,7 @@ and of the composition's TA roadmap, which is the connection of paper Fig. 3.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 import time
 from pathlib import Path
@@ -22,6 +23,8 @@ from ..symbolic.vocabulary import Vocabulary
 from . import cache
 from .roadmap import Roadmap, restart_seeds
 from .spaces import make_space
+
+log = logging.getLogger(__name__)
 
 GRASP_TOL = 1e-6
 
@@ -88,7 +91,7 @@ class RoadmapSet:
         configurations of its positions. Roadmaps are built in a fixed order (determinism)."""
         t0 = time.perf_counter()
         self._check_start()
-        graphs, made = {}, {}
+        graphs, made, writable = {}, {}, True
         for key in sorted(self.footprints):
             robot = self.scene.robot(self._robot_of[key])
             space = make_space(robot, self.scene.workspace)
@@ -106,8 +109,13 @@ class RoadmapSet:
                 if precompute:
                     rm.grow_to(self.settings[key].milestones)
                 rm.add_configurations(configs)
-                if self.cache_dir is not None:
-                    cache.save(rm, self.cache_dir, digest)
+                if self.cache_dir is not None and writable:
+                    try:
+                        cache.save(rm, self.cache_dir, digest)
+                    except OSError as e:  # a cache is a convenience: the run goes on without it
+                        log.warning("asymov: warning: cannot write the roadmap cache in %s (%s): "
+                                    "planning without it", self.cache_dir, e)
+                        writable = False
                 arrays = rm.to_arrays()
             graphs[key], made[key] = arrays, (space, valid)
         # What the search samples (expansions) must not depend on whether the roadmaps were built

@@ -38,9 +38,15 @@ def load_scene(path: str | Path) -> Scene:
 
 # --- parse -------------------------------------------------------------------------------------
 
+MAX_SCENE_BYTES = 10_000_000  # a scene is a page of YAML: this is far beyond any real one
+MAX_YAML_NODES = 200_000  # values once aliases are expanded (an alias bomb expands to billions)
+
+
 def _parse(path: Path) -> tuple[Any, dict[str, tuple[int, int]]]:
     """YAML -> (data, {key path: (line, column)}); lines are 1-based."""
     try:
+        if path.stat().st_size > MAX_SCENE_BYTES:
+            raise InputError(f"the scene file is larger than {MAX_SCENE_BYTES // 1_000_000} MB", file=path)
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:
         raise InputError(f"cannot read scene file: {e}", file=path) from None
@@ -50,7 +56,7 @@ def _parse(path: Path) -> tuple[Any, dict[str, tuple[int, int]]]:
         node = loader.get_single_node()
         if node is None:
             raise InputError("the scene file is empty", file=path)
-        _walk(node, "", positions, path)  # before constructing: merge keys rewrite the nodes
+        _walk(node, "", positions, path, [MAX_YAML_NODES])  # before constructing: merge keys rewrite the nodes
         data = loader.construct_document(node)
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
@@ -60,13 +66,20 @@ def _parse(path: Path) -> tuple[Any, dict[str, tuple[int, int]]]:
         raise InputError(message, file=path, line=mark.line + 1 if mark else None) from None
     except yaml.YAMLError as e:
         raise InputError(f"YAML error: {e}", file=path) from None
+    except RecursionError:
+        raise InputError("the YAML is nested too deeply", file=path) from None
     finally:
         loader.dispose()
     return data, positions
 
 
-def _walk(node: yaml.Node, key: str, out: dict[str, tuple[int, int]], path: Path) -> None:
-    """Record where each key path starts; a key's own line wins over its value's."""
+def _walk(node: yaml.Node, key: str, out: dict[str, tuple[int, int]], path: Path, budget: list[int]) -> None:
+    """Record where each key path starts; a key's own line wins over its value's. `budget` bounds
+    the values visited (aliases count each time they are used)."""
+    budget[0] -= 1
+    if budget[0] < 0:
+        raise InputError(f"the scene expands to more than {MAX_YAML_NODES} values (YAML aliases used "
+                         f"over and over?)", file=path, line=node.start_mark.line + 1)
     out.setdefault(key, (node.start_mark.line + 1, node.start_mark.column))
     if isinstance(node, yaml.MappingNode):
         seen: set[str] = set()
@@ -79,10 +92,10 @@ def _walk(node: yaml.Node, key: str, out: dict[str, tuple[int, int]], path: Path
                                  line=k.start_mark.line + 1)
             seen.add(k.value)
             out.setdefault(sub, (k.start_mark.line + 1, k.start_mark.column))
-            _walk(v, sub, out, path)
+            _walk(v, sub, out, path, budget)
     elif isinstance(node, yaml.SequenceNode):
         for i, v in enumerate(node.value):
-            _walk(v, f"{key}[{i}]", out, path)
+            _walk(v, f"{key}[{i}]", out, path, budget)
 
 
 def _join(key: str, part: Any) -> str:
@@ -175,6 +188,8 @@ def _explain(err: jsonschema.ValidationError) -> tuple[str, str]:
         return key, f"must be > {err.validator_value}, got {_show(value)}"
     if v == "minimum":
         return key, f"must be >= {err.validator_value}, got {_show(value)}"
+    if v == "maximum":
+        return key, f"must be <= {err.validator_value} (a documented limit), got {_show(value)}"
     if v == "enum":
         choices = ", ".join(map(str, err.validator_value))
         return key, f"must be one of: {choices}; got {_show(value)}"
