@@ -274,3 +274,37 @@ def test_a_one_way_robots_edges_are_checked_against_objects_in_the_direction_dri
     ctx.edge_hit(key, "b", "stack-1-1", i, j)  # cached
     assert len(seen) == 2
     assert np.array_equal(seen[0], rm.edge_states(i, j)) and np.array_equal(seen[1], rm.edge_states(j, i))
+
+
+# Two configurations between which two Reeds-Shepp curves tie for the shortest: OMPL drives one
+# from A to B and the other from B to A (their midpoints are 0.6 m apart).
+TIE_A = (6.257867453165344, 5.161134427881295, 2.9143835369661293)
+TIE_B = (5.412742511845532, 5.350468256701745, -0.345644141839319)
+
+
+def test_reeds_shepp_ties_are_found_and_the_curve_driven_is_checked():
+    """PRM checks an edge in the direction it makes it; where the curve back is another one (a
+    tie), the curve the robot will drive is checked against the static world before it is used."""
+    import numpy as np
+
+    from asymov_ompl.roadmaps.roadmap import Roadmap
+    from asymov_ompl.roadmaps.spaces import SE2Space
+    from asymov_ompl.scene.model import RoadmapSettings, Workspace
+
+    space = SE2Space("reeds-shepp", Workspace(0, 10, 0, 10), 0.8)
+    assert not space.same_curve_both_ways(TIE_A, TIE_B)
+    assert space.same_curve_both_ways((2.0, 2.0, 0.0), (5.0, 2.0, 0.0))  # a straight drive
+    driven = space.interpolate_batch(TIE_A, TIE_B, 0.1)
+    back = space.interpolate_batch(TIE_B, TIE_A, 0.1)
+    mid = driven[len(driven) // 2, :2]
+    assert np.hypot(*(back[:, :2] - mid).T).min() > 0.3  # the other curve stays away from it
+
+    def valid_except_near(point):
+        return lambda x, y, yaw: np.hypot(x - point[0], y - point[1]) > 0.1
+
+    for where, expected in ((mid, False), ((0.5, 0.5), True)):
+        rm = Roadmap.from_arrays("tie", space, valid_except_near(where), RoadmapSettings(),
+                                 np.array([TIE_A, TIE_B]), np.array([[0, 1]]), np.array([[2.4, 2.4]]))
+        # an obstacle on the curve driven 0 -> 1 only (not on the one OMPL would drive back)
+        assert (rm.shortest_path(0, {1}) == [0, 1]) is expected
+        assert (rm.shortest_path(1, {0}) == [1, 0]) is expected

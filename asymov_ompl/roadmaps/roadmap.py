@@ -264,7 +264,6 @@ class Roadmap:
         h = self.space.lower_bound(self.states, self.states[sorted(goals)]).tolist()
         blocked: set[tuple[int, int]] = set(avoid)  # edges known to be blocked: skipped by the search
         passed: set[tuple[int, int]] = set()
-        sym = self.space.symmetric
         while True:
             path = self._astar(start, goals, h, blocked)
             if path is None:
@@ -274,7 +273,7 @@ class Roadmap:
                 key = self.space.edge_key(a, b)
                 if key in passed:
                     continue
-                if (sym or self._statically_ok(a, b)) and (edge_ok is None or edge_ok(a, b)):
+                if self._statically_ok(a, b) and (edge_ok is None or edge_ok(a, b)):
                     passed.add(key)
                 else:
                     blocked.add(key)
@@ -301,10 +300,19 @@ class Roadmap:
         return seen
 
     def _statically_ok(self, a: int, b: int) -> bool:
-        """PRM checked an edge of an asymmetric space (Dubins) in one direction only."""
-        ok = self._static_ok.get((a, b))
+        """Whether the curve driven from a to b is free of the static world. PRM checked each edge
+        in the direction it made it. On a one-way space (Dubins) the other direction is another
+        curve: it is checked here. On a symmetric one (Reeds-Shepp) it is the same curve reversed,
+        except where two curves tie for the shortest and OMPL picks another one each way: then the
+        curve driven is checked here too. Once per edge."""
+        key = self.space.edge_key(a, b)
+        ok = self._static_ok.get(key)
         if ok is None:
-            ok = self._static_ok[(a, b)] = all(self._valid(*q) for q in self.edge_states(a, b).tolist())
+            if self.space.symmetric and self.space.same_curve_both_ways(self._states[key[0]], self._states[key[1]]):
+                ok = True
+            else:
+                ok = all(self._valid(*q) for q in self.edge_states(a, b).tolist())
+            self._static_ok[key] = ok
         return ok
 
     def _astar(self, start: int, goals: set[int], h: list[float], blocked: set[tuple[int, int]]):

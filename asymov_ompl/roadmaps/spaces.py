@@ -34,6 +34,22 @@ class ConfigSpace:
         on a symmetric space, one per direction on a one-way one (Dubins)."""
         return (i, j) if (i < j or not self.symmetric) else (j, i)
 
+    def same_curve_both_ways(self, a: Sequence[float], b: Sequence[float], probes=(0.25, 0.5, 0.75),
+                             tol: float = 1e-9) -> bool:
+        """Whether the local path b -> a is a -> b driven backwards, probed at a few fractions:
+        on Reeds-Shepp it is, except where two curves tie for the shortest and OMPL picks
+        another one each way. (Two different curves of the family meet at all the probes only on
+        a set of measure zero.)"""
+        sa, sb, out = self.to_state(a, self._a), self.to_state(b, self._b), self._out
+        for f in probes:
+            self.space.interpolate(sa, sb, f, out)
+            p = self.from_state(out)
+            self.space.interpolate(sb, sa, 1.0 - f, out)
+            q = self.from_state(out)
+            if any(abs(x - y) > tol for x, y in zip(p, q)):
+                return False
+        return True
+
     def space_information(self, valid: Callable[..., bool], resolution: float) -> ob.SpaceInformation:
         """OMPL's SpaceInformation checking `valid(*q)` every `resolution` of motion."""
         si = ob.SpaceInformation(self.space)
