@@ -29,6 +29,9 @@ SCENE_CASES = [  # (replace, by, key in the message, words)
     ("start: {x: 6.0,", "start: {x: 60.0,", "robots.R.start", "(60, 1.2) is outside the workspace"),
     ("start: {x: 6.0, y: 1.2, yaw: 0.0", "start: {x: 6.0, y: 1.2, yaw: .nan", "robots[0].start.yaw",
      "expected a finite number"),
+    ("transit: {milestones: 600}", "transit: {milestones: 600, resolution: 1.0e-300}",
+     "roadmaps.transit.resolution", "must be >= 0.001, got 1e-300"),
+    ("turning_radius: 0.8", "turning_radius: 1.0e-300", "robots[0].turning_radius", "must be >= 0.001"),
 ]
 
 

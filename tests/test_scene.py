@@ -219,7 +219,7 @@ def test_unknown_key_lists_allowed_keys(tmp_path):
     ("turning_radius: 0.8", "turning_radius: fast", "robots[0].turning_radius",
      "turning_radius", "expected a number, got 'fast'"),
     ("turning_radius: 0.8", "turning_radius: -1", "robots[0].turning_radius",
-     "turning_radius", "must be > 0, got -1"),
+     "turning_radius", "must be >= 0.001, got -1"),
     ("[1.0, 0.6, 0.5], at", "[1.0, 0.0, 0.5], at", "robots[0].footprint[0].box.size[1]",
      "0.0, 0.5], at", "must be > 0, got 0.0"),
     ("[1.0, 0.6, 0.5], at", "[1.0, 0.6], at", "robots[0].footprint[0].box.size",
