@@ -23,7 +23,7 @@ from fast_downward.translate.main import pddl_to_sas
 from fast_downward.translate.pddl_parser import ParseError, lisp_parser, parsing_functions
 
 from ...errors import BackendError
-from .base import Atom, Plan, TaskPlanner, problem_with_init
+from .base import Atom, Plan, ProblemTemplate, TaskPlanner
 
 _UNSOLVABLE_EXIT_CODES = (11, 12)  # SEARCH_UNSOLVABLE, SEARCH_UNSOLVED_INCOMPLETE (see below)
 _VALUE = re.compile(r"(?:Atom|NegatedAtom) (\S+?)\((.*)\)$")
@@ -211,12 +211,13 @@ class FastDownwardPlanner(TaskPlanner):
         self.search = search
         self.timeout_s = timeout_s
         self.retranslations = 0  # solves whose state the prepared task could not stand for
-        self._domain = self._problem = ""
+        self._domain = ""
+        self._template: ProblemTemplate | None = None
         self._task: _Translation | None = None
 
     def prepare(self, domain_text: str, problem_text: str) -> None:
-        problem_with_init(problem_text, frozenset())  # fail now on a problem we cannot rewrite
-        self._domain, self._problem = domain_text, problem_text
+        self._template = ProblemTemplate(problem_text)  # fails now on a problem we cannot rewrite
+        self._domain = domain_text
         self._task = translate(domain_text, problem_text)
 
     def solve(self, init: frozenset[Atom]) -> Plan | None:
@@ -227,7 +228,7 @@ class FastDownwardPlanner(TaskPlanner):
         values = task.state_for(init)
         if values is None:
             self.retranslations += 1
-            task = translate(self._domain, problem_with_init(self._problem, init))
+            task = translate(self._domain, self._template.with_init(init))
             values = task.init_values
         if task.trivial is not None:
             return [] if task.trivial else None

@@ -13,7 +13,7 @@ import tempfile
 from pathlib import Path
 
 from ...errors import BackendError
-from .base import Atom, Plan, TaskPlanner, problem_with_init
+from .base import Atom, Plan, ProblemTemplate, TaskPlanner
 
 _FOUND = "found legal plan as follows"
 _EMPTY_PLAN = "goal can be simplified to true"
@@ -85,11 +85,11 @@ class MetricFFPlanner(TaskPlanner):
         self.timeout_s = timeout_s
         self.options = tuple(options)
         self._domain: str | None = None
-        self._problem = ""
+        self._template: ProblemTemplate | None = None
 
     def prepare(self, domain_text: str, problem_text: str) -> None:
-        problem_with_init(problem_text, frozenset())  # fail now on a problem we cannot rewrite
-        self._domain, self._problem = domain_text, problem_text
+        self._template = ProblemTemplate(problem_text)  # fails now on a problem we cannot rewrite
+        self._domain = domain_text
 
     def solve(self, init: frozenset[Atom]) -> Plan | None:
         if self._domain is None:
@@ -97,7 +97,7 @@ class MetricFFPlanner(TaskPlanner):
         # Short relative names in the working directory: FF copies file names into 256 bytes.
         with tempfile.TemporaryDirectory(prefix="ff") as tmp:
             Path(tmp, "d.pddl").write_text(self._domain)
-            Path(tmp, "p.pddl").write_text(problem_with_init(self._problem, frozenset(init)))
+            Path(tmp, "p.pddl").write_text(self._template.with_init(frozenset(init)))
             command = [self.binary, "-o", "d.pddl", "-f", "p.pddl", *self.options]
             try:
                 run = subprocess.run(command, cwd=tmp, capture_output=True, text=True,
