@@ -10,7 +10,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .checker.validate import load_inputs, validate_plan
-from .plan.plan_io import plan_document, plan_steps
+from .errors import BackendError
+from .plan.plan_io import annotate_numeric, plan_document, plan_steps
 from .roadmaps.roadmap import set_seed
 from .roadmaps.context import ObjectContacts
 from .roadmaps.roadmap_set import RoadmapSet
@@ -72,6 +73,9 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
     backend_options = RUN_OPTIONS.get(opt.task_planner, {}) if opt.task_planner_options is None \
         else opt.task_planner_options
     backend = make_task_planner(opt.task_planner, **backend_options)
+    if task.numeric and not backend.numeric:
+        raise BackendError(f"{opt.task_planner} plans classical PDDL only, and {Path(domain).name} has numeric "
+                           f"fluents (:functions): use --task-planner kairos (the default) or metric-ff")
     planner = CachedTaskPlanner(backend)
     try:
         stats = SearchStats()
@@ -117,6 +121,8 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
         doc, pp = postprocess(doc, task, scene, roadmaps, check)
         doc["stats"].update({k: pp[k] for k in ("plan_length_before", "path_length_before", "path_length_after")})
         doc["stats"]["total_time_s"] = time.perf_counter() - t_start
+    if result.solved:
+        annotate_numeric(doc, task)
     run = PlanRun(result.solved, doc, scene, task, result.reason, result.failures)
     if result.solved and opt.validate:
         run.validation = validate_plan(doc, check)

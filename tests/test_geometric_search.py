@@ -28,7 +28,7 @@ def carries_of_b_past_occupied_stack2(doc, scene_path):
         if a.name == "transfer" and a.args[0] == "r-b":
             ends = {task.vocabulary.positions[p].site.rsplit("-", 1)[0] for p in a.args[1:3]}
             occupied = any(atom[0] == "on" and atom[2].startswith("p-") and "-pl-stack-2-" in atom[2]
-                           for atom in state)
+                           for atom in state.atoms)
             if ends == {"stack-1", "stack-3"} and occupied:
                 bad.append((i, step["args"][:3]))
         state = a.apply(state)

@@ -33,7 +33,7 @@ def test_semi_naive_rounds_find_every_reachable_action():
                            (ROOT / "domains/passing/problem.pddl", ROOT / "domains/passing/scene.yaml")):
         domain = DOMAIN if scene.parent.name == "ghtp3" else ROOT / "domains/doorway/domain.pddl"
         task = load_task(domain, problem, load_scene(scene))
-        init = set(task.init) | set(task.static)
+        init = set(task.init.atoms) | set(task.static)
         actions, _ = G.ground(task.lifted, init)
         assert {(a.name,) + a.args for a in actions} == naive(task.lifted, init)
         assert len(actions) == len(task.actions) > 0

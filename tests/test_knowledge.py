@@ -12,6 +12,7 @@ from asymov_ompl.scene.loader import load_scene
 from asymov_ompl.scene.model import Pose, Shape
 from asymov_ompl.oracle.knowledge import BLOCKED, GeometricKnowledge
 from asymov_ompl.symbolic.effects import Motion
+from asymov_ompl.symbolic.state import SymbolicState
 from asymov_ompl.symbolic.task import load_task
 from support import GHTP as GHTP3
 
@@ -37,8 +38,8 @@ def test_a_disk_on_stack2_separates_the_big_disks_carry_in_scene3_only(knowledge
     facts = learn(k, "r-b", "s", "stack-2-1")
     across = (BLOCKED, "r-b", "p-r-b-ta-ti-stack-1-1", "p-r-b-ta-ti-stack-3-1", "s", "p-s-pl-stack-2-1")
     if n == 3:
-        assert across in facts and k.allows(Motion("r-b", across[2], across[3], "ta"), frozenset()) is True
-        assert not k.allows(Motion("r-b", across[2], across[3], "ta"), frozenset({("on", "s", "p-s-pl-stack-2-1")}))
+        assert across in facts and k.allows(Motion("r-b", across[2], across[3], "ta"), SymbolicState()) is True
+        assert not k.allows(Motion("r-b", across[2], across[3], "ta"), SymbolicState({("on", "s", "p-s-pl-stack-2-1")}))
         # brought above S to be put on it, B is held over S (the collision rule): not blocked
         assert facts and all(not f[p].endswith(("stack-2-2", "stack-2-3")) for f in facts for p in (2, 3))
     else:  # scene 4: B passes beside a disk on stack-2 by the tight manoeuvre: no crossing is proven

@@ -41,7 +41,7 @@ class FakeOracle:
 
     def initial(self):
         geo = {}
-        for _, ent, pos in (a for a in self.task.init if a[0] == "on"):
+        for _, ent, pos in (a for a in self.task.init.atoms if a[0] == "on"):
             p = self.task.vocabulary.positions[pos]
             geo[ent] = ("site", p.site) if p.kind == "placement" else ("node", pos, 1)
         return tuple(sorted(geo.items()))

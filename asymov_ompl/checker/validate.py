@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .numeric import NumericState
 from .planar import Part, compose, fmt, outside, overlap, shape_parts, wrap, xyyaw
 from ..errors import InputError
 from ..scene.loader import load_scene
@@ -34,7 +35,7 @@ MAX_TURN = 0.5  # rad between consecutive path states
 class Violation:
     index: int  # action index (0-based); -1 for the document, len(plan) for the goal
     action: str
-    kind: str  # 'symbolic' | 'goal' | 'continuity' | 'endpoint' | 'collision' | 'kinematics' | 'format'
+    kind: str  # 'symbolic' | 'numeric' | 'goal' | 'continuity' | 'endpoint' | 'collision' | 'kinematics' | 'format'
     message: str
     time: float | None = None  # fraction of the path's states (state i of n at i / (n - 1))
     details: dict = field(default_factory=dict)
@@ -116,6 +117,8 @@ class _Replay:
         self.max_step, self.max_turn = max_step, max_turn
         self.schemas: dict[str, ActionSchema] = {a.name: a for a in self.lifted.actions}
         self.state: set[Atom] = set(inputs.init)
+        self.numeric = NumericState(self.lifted, lambda n: n.upper() if n in self.vocab.new_objects
+                                    else self.lifted.names.show(n))
         self.config: dict[str, np.ndarray] = {}  # PDDL robot or composition -> (x, y, yaw)
         self.site: dict[str, Placement] = {}  # PDDL object -> placement it stands on
         for r in scene.robots:
@@ -148,6 +151,14 @@ class _Replay:
         for lit in self.lifted.goal:
             if not self.holds(lit, {}):
                 self.fail("goal", f"after the last action, goal {_show(lit, {})} is false")
+        why = self.numeric.failed_goal()
+        if why:
+            self.fail("goal", f"after the last action, {why}")
+        metric = (plan.get("numeric") or {}).get("metric") if isinstance(plan.get("numeric"), dict) else None
+        if isinstance(metric, dict) and self.lifted.metric is not None and metric.get("value") is not None:
+            why = self.numeric.wrong_metric(metric["value"])
+            if why:
+                self.fail("numeric", why)
 
     # symbolic part
     def holds(self, lit: Literal, binding: dict[str, str]) -> bool:
@@ -178,6 +189,9 @@ class _Replay:
         for lit in schema.pre:
             if not self.holds(lit, binding):
                 self.fail("symbolic", f"precondition {_show(lit, binding)} is false")
+        why = self.numeric.failed_precondition(schema, binding)
+        if why:
+            self.fail("numeric", why)
         ground = lambda lits: {(l.pred,) + tuple(binding.get(a, a) for a in l.args) for l in lits}
         delete, add = ground(schema.delete), ground(schema.add)
         kind, *what = self.change(delete, add) or (None,)
@@ -195,6 +209,13 @@ class _Replay:
             self.put(*what)
             self.picked = None
         self.state = (self.state - delete) | add
+        why = self.numeric.apply(schema, binding)
+        if why:
+            self.fail("numeric", why)
+        if "values" in step:
+            why = self.numeric.wrong_report(step["values"])
+            if why:
+                self.fail("numeric", why)
 
     def change(self, delete: set[Atom], add: set[Atom]):
         """What an action does geometrically, read from its `on` effects."""

@@ -25,6 +25,7 @@ from ..roadmaps.roadmap_set import RoadmapSet
 from ..scene.collision_rule import stacked_below
 from ..symbolic.effects import Motion, classify
 from ..symbolic.schema import Atom
+from ..symbolic.state import SymbolicState
 from ..symbolic.task import SymbolicTask
 from ..symbolic.vocabulary import position_name
 
@@ -159,17 +160,17 @@ class GeometricKnowledge:
         return any(stacked_below(site, self.rset.scene.placement(s)) for s in ends if s is not None)
 
     # --- use ---------------------------------------------------------------------------------
-    def allows(self, motion: Motion, state: frozenset[Atom]) -> bool:
+    def allows(self, motion: Motion, state: SymbolicState) -> bool:
         """Whether no confirmed blocker of this motion is where it blocks it in `state`."""
         b = self.blocked.get((motion.entity, motion.start, motion.goal))
-        return not (b and b & state)
+        return not (b and b & state.atoms)
 
-    def proven_impossible(self, motion: Motion, state: frozenset[Atom]) -> bool:
+    def proven_impossible(self, motion: Motion, state: SymbolicState) -> bool:
         """Whether an object where it stands in `state` provably separates the motion's ends:
         no roadmap growth can make it valid, so the search need not try it (a narrow passage
         admitted without proof is not such a case)."""
         b = self.proven.get((motion.entity, motion.start, motion.goal))
-        return bool(b and b & state)
+        return bool(b and b & state.atoms)
 
     def _find_motion_params(self) -> dict[str, tuple[str, str, str]]:
         """For each action schema whose ground actions are motions: the parameters that hold the

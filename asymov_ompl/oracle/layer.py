@@ -21,6 +21,7 @@ from ..scene.model import Pose, Scene
 from ..search.oracle import Config, Geo, MotionRecord, Outcome
 from ..symbolic.effects import Compose, Decompose, GeometricEffect, Motion
 from ..symbolic.grounding import GroundAction
+from ..symbolic.state import SymbolicState
 from ..symbolic.task import SymbolicTask
 
 # Geo: sorted ((entity, value), ...); value = ("node", roadmap key, id) | ("site", site name)
@@ -55,7 +56,7 @@ class GeometricLayer:
     # --- instantiation -------------------------------------------------------------------------
     def initial(self) -> Geo:
         geo = {}
-        for atom in self.task.init:
+        for atom in sorted(self.task.init.atoms):
             if atom[0] != "on":
                 continue
             ent, pos = atom[1], self.vocab.positions[atom[2]]
@@ -69,7 +70,7 @@ class GeometricLayer:
                 geo[ent] = ("node", key, min(nodes))
         return tuple(sorted(geo.items()))
 
-    def apply(self, geo: Geo, sym: frozenset, action: GroundAction, effect: GeometricEffect,
+    def apply(self, geo: Geo, sym: SymbolicState, action: GroundAction, effect: GeometricEffect,
               goal_instances: frozenset[int] | None = None) -> Outcome:
         """Validate the action's geometric effect in the context `geo`; a motion may be told to
         end at one of `goal_instances` only (re-instantiation of its target position)."""

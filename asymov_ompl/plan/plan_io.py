@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from ..symbolic.numeric import expr_text, fluent_text
 from ..symbolic.task import SymbolicTask
 from .files import write_text
 
@@ -30,6 +31,34 @@ def show_arg(task: SymbolicTask, name: str) -> str:
 
 def plan_text(steps: list[dict]) -> str:
     return "".join(f"({' '.join([s['action']] + s['args'])})\n" for s in steps)
+
+
+def annotate_numeric(doc: dict, task: SymbolicTask) -> None:
+    """Write the numeric fluents' values after each step, the initial ones and the metric's value
+    into a solved plan document (docs/plan-format.md); nothing for a task without numbers."""
+    if not (task.numeric or task.lifted.metric):
+        return
+    show = lambda n: show_arg(task, n)
+    values = lambda st: {fluent_text(f, show): json_number(v) for f, v in st.values}
+    state = task.init
+    numeric = {"initial": values(state)}
+    for step in doc["plan"]:
+        action = task.action(step["action"], tuple(step["args"]))
+        if action is None or not action.applicable(state):
+            raise ValueError(f"plan step {step['action']} {step['args']} does not apply")  # a planner bug
+        state = action.apply(state)
+        step["values"] = values(state)
+    if task.lifted.metric is not None:
+        value = task.metric_value(state, len(doc["plan"]))
+        numeric["metric"] = {"optimization": task.lifted.metric[0],
+                             "expression": expr_text(task.lifted.metric[1], task.show),
+                             "value": None if value is None else json_number(value)}
+    doc["numeric"] = numeric
+
+
+def json_number(x) -> int | float:
+    """An exact value as a JSON number: an integer when it is one."""
+    return int(x) if x.denominator == 1 else float(x)
 
 
 def plan_document(solved: bool, steps: list[dict], stats: dict, inputs: dict, extra: dict | None = None) -> dict:

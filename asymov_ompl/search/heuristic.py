@@ -20,12 +20,13 @@ from collections import deque
 from ..errors import BackendError
 from ..symbolic.effects import Motion
 from ..symbolic.grounding import GroundAction
+from ..symbolic.state import SymbolicState
 from ..symbolic.task import SymbolicTask
 from ..symbolic.taskplanners.base import CachedTaskPlanner
 from .oracle import GeometryOracle, Knowledge
 from .stats import process_cpu_s
 
-State = frozenset
+State = SymbolicState
 REPAIR_DEPTH = 3  # how far into a known plan a one-action repair may rejoin it
 RECENT_PLANS = 4  # fresh plans tried as repairs for a state with no valid parent plan
 REJOIN_DEPTH = 2  # actions a state may take to reach a state along one of those plans
@@ -121,7 +122,7 @@ class PlanLengthHeuristic:
 
     # --- plans -----------------------------------------------------------------------------------
     def _call(self, state: State) -> tuple[GroundAction, ...] | None:
-        raw = self.planner.solve(self.task.static | state | self._facts)
+        raw = self.planner.solve(SymbolicState(self.task.static | state.atoms | self._facts, state.values))
         if raw is None:
             return None
         plan = []

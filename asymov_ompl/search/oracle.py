@@ -13,6 +13,7 @@ from typing import Protocol
 
 from ..symbolic.effects import GeometricEffect, Motion
 from ..symbolic.grounding import GroundAction
+from ..symbolic.state import SymbolicState
 
 Geo = tuple  # a hashable geometric instantiation: sorted ((entity, value), ...)
 Config = tuple[float, ...]  # one configuration of a mover, whatever its space
@@ -41,7 +42,7 @@ class GeometryOracle(Protocol):
 
     def initial(self) -> Geo: ...
 
-    def apply(self, geo: Geo, sym: frozenset, action: GroundAction, effect: GeometricEffect,
+    def apply(self, geo: Geo, sym: SymbolicState, action: GroundAction, effect: GeometricEffect,
               goal_instances: frozenset[int] | None = None) -> Outcome:
         """Validate the effect in the context `geo`; a motion may be told to end at one of
         `goal_instances` only (re-instantiation)."""
@@ -80,9 +81,9 @@ class Knowledge(Protocol):
     def refresh(self) -> bool:
         """Prove what the new observations separate; whether the facts changed."""
 
-    def proven_impossible(self, motion: Motion, state: frozenset) -> bool: ...
+    def proven_impossible(self, motion: Motion, state: SymbolicState) -> bool: ...
 
-    def allows(self, motion: Motion, state: frozenset) -> bool: ...
+    def allows(self, motion: Motion, state: SymbolicState) -> bool: ...
 
     def constraints(self) -> dict[str, list[str]]:
         """Preconditions (PDDL text) to add to the motion schemas of the task planner's domain."""

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 from ..symbolic.effects import Compose, Decompose, Motion
 from ..symbolic.grounding import GroundAction
+from ..symbolic.state import SymbolicState
 from ..symbolic.task import SymbolicTask
 from .heuristic import PlanLengthHeuristic
 from .oracle import GeometryOracle, Knowledge, Outcome
@@ -46,7 +47,7 @@ class SearchOptions:
 
 @dataclass(eq=False)
 class Node:
-    sym: frozenset
+    sym: SymbolicState
     geo: tuple
     g: int
     h: float

@@ -11,8 +11,11 @@ from __future__ import annotations
 
 from collections import defaultdict
 from dataclasses import dataclass
+from fractions import Fraction
 
+from .numeric import Expr, Fluent, NumericError, compare, evaluate, fold, substitute, update
 from .schema import ActionSchema, Atom, LiftedTask, Literal
+from .state import SymbolicState
 
 
 @dataclass(frozen=True)
@@ -23,12 +26,39 @@ class GroundAction:
     pre_neg: frozenset[Atom]  # fluent atoms that must not hold
     add: frozenset[Atom]
     delete: frozenset[Atom]
+    num_pre: tuple[tuple[str, Expr, Expr], ...] = ()  # (op, left, right), static functions folded in
+    num_eff: tuple[tuple[str, Fluent, Expr], ...] = ()  # (op, fluent, value)
 
-    def applicable(self, state: frozenset[Atom]) -> bool:
-        return self.pre <= state and not (self.pre_neg & state)
+    def applicable(self, state: SymbolicState) -> bool:
+        atoms = state.atoms
+        if not self.pre <= atoms or self.pre_neg & atoms:
+            return False
+        return self._numeric_ok(state.value_map) if self.num_pre or self.num_eff else True
 
-    def apply(self, state: frozenset[Atom]) -> frozenset[Atom]:
-        return (state - self.delete) | self.add
+    def _numeric_ok(self, values) -> bool:
+        """Numeric preconditions hold, and every effect has a value (PDDL 2.1: an action whose
+        effect reads an undefined fluent does not apply)."""
+        try:
+            if not all(compare(op, evaluate(l, values), evaluate(r, values)) for op, l, r in self.num_pre):
+                return False
+            self._new_values(values)
+        except NumericError:
+            return False
+        return True
+
+    def _new_values(self, values) -> dict[Fluent, Fraction]:
+        new = {}
+        for op, f, e in self.num_eff:  # every right-hand side reads the state before the action
+            new[f] = update(op, new.get(f, values.get(f)), evaluate(e, values))
+        return new
+
+    def apply(self, state: SymbolicState) -> SymbolicState:
+        atoms = (state.atoms - self.delete) | self.add
+        if not self.num_eff:
+            return state.with_atoms(atoms)
+        values = dict(state.value_map)
+        values.update(self._new_values(values))
+        return SymbolicState(atoms, values)
 
     def text(self, show=lambda n: n) -> str:
         return "(" + " ".join(show(x) for x in (self.name,) + self.args) + ")"
@@ -147,14 +177,43 @@ def _join_order(lits: list[Literal], index: _Index, bound: set[str] | None = Non
     return order
 
 
+def fluent_functions(task: LiftedTask) -> set[str]:
+    """Functions some action changes; the others are static (their :init values are constants)."""
+    return {e.fluent[1] for a in task.actions for e in a.num_eff}
+
+
+def _numeric_parts(schema: ActionSchema, binding: dict[str, str], task: LiftedTask, keep: set[str]):
+    """The ground numeric conditions and effects, static functions folded in; None when the
+    action can never apply (a static fluent without value, a constant condition that is false)."""
+    try:
+        pre = []
+        for c in schema.num_pre:
+            l, r = (fold(substitute(e, binding), task.init_values, keep) for e in (c.left, c.right))
+            if isinstance(l, Fraction) and isinstance(r, Fraction):
+                if not compare(c.op, l, r):
+                    return None
+                continue
+            pre.append((c.op, l, r))
+        eff = []
+        for e in schema.num_eff:
+            f = substitute(e.fluent, binding)
+            eff.append((e.op, (f[1],) + tuple(f[2]), fold(substitute(e.value, binding), task.init_values, keep)))
+        return tuple(pre), tuple(eff)
+    except NumericError:
+        return None
+
+
 def ground(task: LiftedTask, init: set[Atom]) -> tuple[list[GroundAction], set[Atom]]:
-    """Ground actions reachable from `init`; returns them and the static atoms (true forever)."""
+    """Ground actions reachable from `init` (numeric conditions are relaxed away for reachability,
+    then folded into the actions); returns them and the static atoms (true forever)."""
+    keep = fluent_functions(task)
     fluents = fluent_predicates(task)
     static = {a for a in init if a[0] not in fluents}
     index = _Index()
     for a in init:
         index.add(a)
     found: dict[tuple, GroundAction] = {}
+    never: set[tuple] = set()  # bindings whose numeric part can never hold
     delta: dict[str, set[Atom]] | None = None  # None: the first round joins everything
     while delta is None or delta:
         new_atoms: dict[str, set[Atom]] = defaultdict(set)
@@ -167,7 +226,11 @@ def ground(task: LiftedTask, init: set[Atom]) -> tuple[list[GroundAction], set[A
             bindings = [b for anchor in runs for b in _bindings(schema, task, index, static, fluents, anchor)]
             for binding in bindings:
                 key = (schema.name,) + tuple(binding[v] for v, _ in schema.params)
-                if key in found:
+                if key in found or key in never:
+                    continue
+                numeric = _numeric_parts(schema, binding, task, keep) if schema.num_pre or schema.num_eff else ((), ())
+                if numeric is None:
+                    never.add(key)
                     continue
                 ga = GroundAction(
                     schema.name, key[1:],
@@ -175,6 +238,7 @@ def ground(task: LiftedTask, init: set[Atom]) -> tuple[list[GroundAction], set[A
                     frozenset(_subst(l, binding) for l in schema.pre if not l.positive and l.pred in fluents),
                     frozenset(_subst(l, binding) for l in schema.add),
                     frozenset(_subst(l, binding) for l in schema.delete),
+                    *numeric,
                 )
                 found[key] = ga
                 for atom in ga.add:

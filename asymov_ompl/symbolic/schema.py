@@ -9,10 +9,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from pddl.core import Domain, Problem
+from pddl.logic import functions as nf
 from pddl.logic.base import And, Not
 from pddl.logic.predicates import EqualTo, Predicate
 
 from ..errors import InputError
+from .numeric import Expr, Fluent, exact, fluents_of
 from .pddl_io import find_atom_line, find_line
 
 Atom = tuple[str, ...]  # (predicate, arg, ...)
@@ -30,12 +32,32 @@ class Literal:
 
 
 @dataclass(frozen=True)
+class Comparison:
+    """A numeric condition `(op left right)`, op one of numeric.COMPARISONS."""
+
+    op: str
+    left: Expr
+    right: Expr
+
+
+@dataclass(frozen=True)
+class NumericEffect:
+    """`(op (f args) value)`, op one of numeric.ASSIGNMENTS."""
+
+    op: str
+    fluent: tuple  # ("f", name, args)
+    value: Expr
+
+
+@dataclass(frozen=True)
 class ActionSchema:
     name: str
     params: tuple[tuple[str, str], ...]  # (?var, type)
     pre: tuple[Literal, ...]
     add: tuple[Literal, ...]
     delete: tuple[Literal, ...]
+    num_pre: tuple[Comparison, ...] = ()
+    num_eff: tuple[NumericEffect, ...] = ()
 
 
 @dataclass
@@ -71,6 +93,15 @@ class LiftedTask:
     problem_file: Path
     domain_text: str
     problem_text: str
+    functions: dict[str, tuple[tuple[str, str], ...]] = field(default_factory=dict)  # name -> params
+    init_values: dict[Fluent, "Fraction"] = field(default_factory=dict)  # (= (f ...) v) of :init
+    goal_num: tuple[Comparison, ...] = ()
+    metric: tuple[str, Expr] | None = None  # ('minimize' | 'maximize', expression)
+
+    @property
+    def numeric(self) -> bool:
+        """Whether the task has numeric fluents (functions some action changes or tests)."""
+        return bool(self.functions)
 
     def is_subtype(self, t: str, ancestor: str) -> bool:
         while t is not None:
@@ -90,16 +121,66 @@ def _type_of(tags, names: Names) -> str:
     return names.add(tags[0]) if tags else ROOT_TYPE
 
 
-def _literals(formula, where: str, names: Names) -> list[Literal]:
-    """Flatten a conjunction of literals; anything else is named as unsupported."""
+_COMPARISON = {nf.LesserThan: "<", nf.LesserEqualThan: "<=", nf.EqualTo: "=", nf.GreaterEqualThan: ">=",
+               nf.GreaterThan: ">"}
+_NEGATED = {"<": ">=", "<=": ">", ">=": "<", ">": "<="}
+_ASSIGNMENT = {nf.Assign: "assign", nf.Increase: "increase", nf.Decrease: "decrease", nf.ScaleUp: "scale-up",
+               nf.ScaleDown: "scale-down"}
+_OPERATOR = {nf.Plus: "+", nf.Minus: "-", nf.Times: "*", nf.Divide: "/"}
+
+
+def _expr(node, where: str, names: Names) -> Expr:
+    if isinstance(node, nf.NumericValue):
+        return exact(node.value)
+    if isinstance(node, nf.NumericFunction):
+        return ("f", names.add(node.name), tuple(names.add(str(t)) for t in node.terms))
+    if isinstance(node, nf.UnaryMinus):
+        return ("neg", _expr(node.argument, where, names))
+    op = _OPERATOR.get(type(node))
+    if op is not None:
+        return (op,) + tuple(_expr(e, where, names) for e in node.operands)
+    raise ValueError(f"{where}: {type(node).__name__} numeric expressions are not supported")
+
+
+def _items(formula, where: str, names: Names) -> list:
+    """Flatten a conjunction into literals, numeric comparisons and numeric effects; anything
+    else is named as unsupported."""
     if isinstance(formula, And):
         out = []
         for op in formula.operands:
-            out += _literals(op, where, names)
+            out += _items(op, where, names)
         return out
     positive = True
     if isinstance(formula, Not):
         positive, formula = False, formula.argument
+    op = _COMPARISON.get(type(formula))
+    if op is not None:
+        left, right = (_expr(e, where, names) for e in formula.operands)
+        if not positive:
+            if op == "=":
+                raise ValueError(f"{where}: a negated numeric equality is not supported (write < or >)")
+            op = _NEGATED[op]
+        return [Comparison(op, left, right)]
+    op = _ASSIGNMENT.get(type(formula))
+    if op is not None and positive:
+        fluent, value = formula.operands
+        if not isinstance(fluent, nf.NumericFunction):
+            raise ValueError(f"{where}: {op} needs a function term as its first argument")
+        return [NumericEffect(op, _expr(fluent, where, names), _expr(value, where, names))]
+    return _literal(formula, positive, where, names)
+
+
+def _literals(formula, where: str, names: Names) -> list[Literal]:
+    """The literals of a conjunction (no numeric part allowed)."""
+    out = _items(formula, where, names)
+    bad = [x for x in out if not isinstance(x, Literal)]
+    if bad:
+        raise ValueError(f"{where}: numeric {'conditions' if isinstance(bad[0], Comparison) else 'effects'} "
+                         f"are not supported here")
+    return out
+
+
+def _literal(formula, positive: bool, where: str, names: Names) -> list[Literal]:
     if isinstance(formula, EqualTo):
         return [Literal("=", (names.add(str(formula.left)), names.add(str(formula.right))), positive)]
     if isinstance(formula, Predicate):
@@ -119,17 +200,26 @@ def lift(domain: Domain, domain_text: str, domain_file: Path, problem: Problem, 
     for t, parent in domain.types.items():
         types[names.add(str(t))] = names.add(str(parent)) if parent else None
     preds = {}
+    functions = {}
     actions = []
     try:
         for p in domain.predicates:
             preds[names.add(p.name)] = tuple((names.add("?" + t.name), _type_of(t.type_tags, names)) for t in p.terms)
-        for a in domain.actions:
+        for f in domain.functions:
+            functions[names.add(f.name)] = tuple((names.add("?" + t.name), _type_of(t.type_tags, names))
+                                                 for t in f.terms)
+        for a in sorted(domain.actions, key=lambda a: (_action_offset(domain_text, a.name), a.name)):
             where = f"action {a.name}"
             params = tuple((names.add("?" + v.name), _type_of(v.type_tags, names)) for v in a.parameters)
-            pre = tuple(_literals(a.precondition, where + " precondition", names)) if a.precondition else ()
-            eff = _literals(a.effect, where + " effect", names) if a.effect else []
-            actions.append(ActionSchema(names.add(a.name), params, pre,
-                                        tuple(e for e in eff if e.positive), tuple(e for e in eff if not e.positive)))
+            pre = _items(a.precondition, where + " precondition", names) if a.precondition else []
+            eff = _items(a.effect, where + " effect", names) if a.effect else []
+            if any(isinstance(x, NumericEffect) for x in pre) or any(isinstance(x, Comparison) for x in eff):
+                raise ValueError(f"{where}: a numeric effect in a precondition or a comparison in an effect")
+            lits = [e for e in eff if isinstance(e, Literal)]
+            actions.append(ActionSchema(names.add(a.name), params, tuple(x for x in pre if isinstance(x, Literal)),
+                                        tuple(e for e in lits if e.positive), tuple(e for e in lits if not e.positive),
+                                        tuple(x for x in pre if isinstance(x, Comparison)),
+                                        tuple(e for e in eff if isinstance(e, NumericEffect))))
         objects = {}
         for c in domain.constants:
             objects[names.add(c.name)] = _type_of(c.type_tags, names)
@@ -140,20 +230,54 @@ def lift(domain: Domain, domain_text: str, domain_file: Path, problem: Problem, 
         word = str(exc).split(":")[0].split()[-1]
         raise InputError(str(exc), file=domain_file, line=find_line(domain_text, word)) from None
     init = set()
-    for f in problem.init:
+    values = {}
+    for f in sorted(problem.init, key=str):
+        if isinstance(f, nf.EqualTo) and isinstance(f.operands[0], nf.NumericFunction) \
+                and isinstance(f.operands[1], nf.NumericValue):
+            fn = f.operands[0]
+            key = (names.add(fn.name),) + tuple(names.add(str(t)) for t in fn.terms)
+            if key in values:
+                raise InputError(f":init gives ({' '.join(names.show(x) for x in key)}) two values",
+                                 file=problem_file, line=find_line(problem_text, fn.name))
+            values[key] = exact(f.operands[1].value)
+            continue
         if not isinstance(f, Predicate):
-            raise InputError(f"only ground atoms are supported in :init, got {f}", file=problem_file,
-                             line=find_line(problem_text, ":init"))
+            raise InputError(f"only ground atoms and (= (function ...) number) are supported in :init, got {f}",
+                             file=problem_file, line=find_line(problem_text, ":init"))
         init.add((names.add(f.name),) + tuple(names.add(str(t)) for t in f.terms))
     try:
-        goal = tuple(_literals(problem.goal, "goal", names))
+        items = _items(problem.goal, "goal", names)
+        if any(isinstance(x, NumericEffect) for x in items):
+            raise ValueError("goal: numeric effects are not allowed in a goal")
+        goal = tuple(x for x in items if isinstance(x, Literal))
+        goal_num = tuple(x for x in items if isinstance(x, Comparison))
+        metric = None
+        if problem.metric is not None:
+            metric = (str(problem.metric.optimization).lower(), _metric_expr(problem.metric.expression, names))
     except ValueError as exc:
         raise InputError(str(exc), file=problem_file, line=find_line(problem_text, ":goal")) from None
     task = LiftedTask(names.add(domain.name), tuple(sorted(str(r) for r in domain.requirements)), types, preds,
                       tuple(actions), objects, constants, init, goal, names, domain_file, problem_file,
-                      domain_text, problem_text)
+                      domain_text, problem_text, functions, values, goal_num, metric)
     _check_names(task)
     return task
+
+
+TOTAL_TIME = "total-time"  # in a metric: the number of actions of the (sequential) plan
+
+
+def _metric_expr(node, names: Names) -> Expr:
+    if isinstance(node, nf.NumericFunction) and node.name.lower() == TOTAL_TIME and not node.terms:
+        return ("f", TOTAL_TIME, ())
+    return _expr(node, ":metric", names)
+
+
+def _action_offset(text: str, name: str) -> int:
+    """Where `(:action name` stands in the domain text: actions are kept in file order."""
+    import re
+
+    m = re.search(r"\(\s*:action\s+" + re.escape(name) + r"(?![\w\-])", text, re.IGNORECASE)
+    return m.start() if m else len(text)
 
 
 def _check_names(task: LiftedTask) -> None:
@@ -177,14 +301,50 @@ def _check_names(task: LiftedTask) -> None:
                 raise InputError(f"{where}: '{task.names.show(a)}' is neither a constant nor an object",
                                  file=file, line=find_line(text, a))
 
+    def check_fluent(f: tuple, file: Path, text: str, where: str, variables: set[str]):
+        name, args = f[0], f[1:]
+        if name == TOTAL_TIME and where == ":metric":
+            return
+        if name not in task.functions:
+            raise InputError(f"{where}: function '{task.names.show(name)}' is not declared in :functions",
+                             file=file, line=find_line(text, name))
+        if len(args) != len(task.functions[name]):
+            raise InputError(f"{where}: function '{task.names.show(name)}' takes {len(task.functions[name])} "
+                             f"arguments, got {len(args)}", file=file, line=find_line(text, name))
+        for i, (a, (_, want)) in enumerate(zip(args, task.functions[name])):
+            if a.startswith("?"):
+                if a not in variables:
+                    raise InputError(f"{where}: variable {a} is not a parameter", file=file, line=find_line(text, a))
+            elif a not in task.objects:
+                raise InputError(f"{where}: '{task.names.show(a)}' is neither a constant nor an object",
+                                 file=file, line=find_line(text, a))
+
+    def numeric_fluents(items) -> list:
+        out = []
+        for x in items:
+            exprs = (x.left, x.right) if isinstance(x, Comparison) else (x.fluent, x.value)
+            for e in exprs:
+                out += sorted(fluents_of(e))
+        return out
+
     for a in task.actions:
         variables = {v for v, _ in a.params}
+        where = f"action {task.names.show(a.name)}"
         for lit in a.pre + a.add + a.delete:
-            check(lit, task.domain_file, task.domain_text, f"action {task.names.show(a.name)}", variables)
-    for atom in task.init:
+            check(lit, task.domain_file, task.domain_text, where, variables)
+        for f in numeric_fluents(a.num_pre + a.num_eff):
+            check_fluent(f, task.domain_file, task.domain_text, where, variables)
+    for atom in sorted(task.init):
         check(Literal(atom[0], atom[1:]), task.problem_file, task.problem_text, ":init", set())
+    for f in sorted(task.init_values):
+        check_fluent(f, task.problem_file, task.problem_text, ":init", set())
     for lit in task.goal:
         check(lit, task.problem_file, task.problem_text, ":goal", set())
+    for f in numeric_fluents(task.goal_num):
+        check_fluent(f, task.problem_file, task.problem_text, ":goal", set())
+    if task.metric is not None:
+        for f in sorted(fluents_of(task.metric[1])):
+            check_fluent(f, task.problem_file, task.problem_text, ":metric", set())
 
 
 def check_types(task: LiftedTask) -> None:

@@ -1,7 +1,8 @@
 """The grounded symbolic task: states, applicable actions, successors, goal test.
 
-A symbolic state is the frozenset of its true fluent atoms; static atoms (the user's fixed facts and
-the basic vocabulary's) live in `static`. `problem_text` writes the whole task back as PDDL for the
+A symbolic state (state.py) holds the true fluent atoms and the values of the numeric fluents;
+static atoms (the user's fixed facts and the basic vocabulary's) live in `static`, the values of
+static functions in `static_values`. `problem_text` writes the whole task back as PDDL for the
 task planners, which see every derived object and fact.
 """
 from __future__ import annotations
@@ -12,10 +13,14 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..scene.model import Scene
+from fractions import Fraction
+
 from .effects import classify
-from .grounding import GroundAction, ground
+from .grounding import GroundAction, fluent_functions, ground
+from .numeric import Fluent, NumericError, compare, evaluate, expr_text, fluent_text, number_text
 from .pddl_io import find_line, parse_domain, parse_problem
-from .schema import Atom, LiftedTask, Literal, check_types, lift
+from .schema import TOTAL_TIME, Atom, Comparison, LiftedTask, Literal, NumericEffect, check_types, lift
+from .state import SymbolicState
 from .vocabulary import Vocabulary, derive
 
 
@@ -28,11 +33,13 @@ class SymbolicTask:
     vocabulary: Vocabulary
     actions: list[GroundAction]
     static: frozenset[Atom]
-    init: frozenset[Atom]  # fluent atoms of the initial state
+    init: SymbolicState  # fluent atoms and values of the initial state
     goal_pos: frozenset[Atom]
     goal_neg: frozenset[Atom]
+    static_values: dict[Fluent, Fraction] = None  # values of the functions no action changes
 
     def __post_init__(self):
+        self.static_values = dict(self.static_values or {})
         self._effects: dict = {}
         self._by_key = {(a.name, a.args): a for a in self.actions}
         self._by_pre: dict[Atom, list[GroundAction]] = defaultdict(list)
@@ -43,9 +50,13 @@ class SymbolicTask:
             else:
                 self._no_pre.append(a)
 
-    def applicable(self, state: frozenset[Atom]) -> list[GroundAction]:
+    @property
+    def numeric(self) -> bool:
+        return self.lifted.numeric
+
+    def applicable(self, state: SymbolicState) -> list[GroundAction]:
         out = [a for a in self._no_pre if a.applicable(state)]
-        for atom in state:
+        for atom in state.atoms:
             out += [a for a in self._by_pre.get(atom, ()) if a.applicable(state)]
         return sorted(out, key=lambda a: (a.name, a.args))
 
@@ -56,8 +67,29 @@ class SymbolicTask:
             e = self._effects[action] = classify(action, self.vocabulary)
         return e
 
-    def is_goal(self, state: frozenset[Atom]) -> bool:
-        return self.goal_pos <= state and not (self.goal_neg & state)
+    def is_goal(self, state: SymbolicState) -> bool:
+        if not self.goal_pos <= state.atoms or self.goal_neg & state.atoms:
+            return False
+        return not self.lifted.goal_num or self._numeric_goal(state)
+
+    def _numeric_goal(self, state: SymbolicState) -> bool:
+        values = {**self.static_values, **state.value_map}
+        try:
+            return all(compare(c.op, evaluate(c.left, values), evaluate(c.right, values))
+                       for c in self.lifted.goal_num)
+        except NumericError:
+            return False
+
+    def metric_value(self, state: SymbolicState, length: int) -> Fraction | None:
+        """The value of the problem's :metric after a plan of `length` actions ending in `state`
+        (total-time counts the actions); None without a metric or when it has no value."""
+        if self.lifted.metric is None:
+            return None
+        values = {**self.static_values, **state.value_map, (TOTAL_TIME,): Fraction(length)}
+        try:
+            return evaluate(self.lifted.metric[1], values)
+        except NumericError:
+            return None
 
     def show(self, name: str) -> str:
         return self.lifted.names.show(name)
@@ -89,16 +121,21 @@ class SymbolicTask:
             lines.append(f"    ({p} {' '.join(f'{v} - {t}' for v, t in params)})")
         lines += [f"    {p}" for p in predicates]
         lines.append("  )")
+        if lt.functions:
+            lines.append("  (:functions")
+            for f, params in sorted(lt.functions.items()):
+                lines.append(f"    ({f} {' '.join(f'{v} - {t}' for v, t in params)})")
+            lines.append("  )")
         for a in lt.actions:
-            pre = [_lit(l) for l in a.pre] + list(constraints.get(a.name, []))
-            eff = [_lit(l) for l in a.add] + [_lit(l) for l in a.delete]
+            pre = [_lit(l) for l in a.pre] + [_comparison(c) for c in a.num_pre] + list(constraints.get(a.name, []))
+            eff = [_lit(l) for l in a.add] + [_lit(l) for l in a.delete] + [_numeric_effect(e) for e in a.num_eff]
             lines += [f"  (:action {a.name}",
                       f"    :parameters ({' '.join(f'{v} - {t}' for v, t in a.params)})",
                       f"    :precondition (and {' '.join(pre)})",
                       f"    :effect (and {' '.join(eff)}))"]
         return "\n".join(lines) + ")\n"
 
-    def problem_text(self, state: frozenset[Atom] | None = None, extra: frozenset[Atom] = frozenset()) -> str:
+    def problem_text(self, state: SymbolicState | None = None, extra: frozenset[Atom] = frozenset()) -> str:
         """The task as a PDDL problem from `state`, with `extra` static atoms (learned facts)."""
         state = self.init if state is None else state
         lt = self.lifted
@@ -109,16 +146,29 @@ class SymbolicTask:
         lines = [f"(define (problem {lt.names.show(lt.domain_name)}-task)", f"  (:domain {lt.domain_name})", "  (:objects"]
         lines += [f"    {' '.join(os)} - {t}" for t, os in sorted(by_type.items())]
         lines += ["  )", "  (:init"]
-        lines += [f"    ({' '.join(a)})" for a in sorted(self.static | state | extra)]
+        lines += [f"    ({' '.join(a)})" for a in sorted(self.static | state.atoms | extra)]
+        values = {**self.static_values, **state.value_map}
+        lines += [f"    (= {fluent_text(f)} {number_text(v)})" for f, v in sorted(values.items())]
         lines += ["  )", "  (:goal (and"]
-        lines += [f"    {_lit(l)}" for l in lt.goal]
-        lines += ["  )))"]
+        lines += [f"    {_lit(l)}" for l in lt.goal] + [f"    {_comparison(c)}" for c in lt.goal_num]
+        lines += ["  ))"]
+        if lt.metric is not None:
+            lines += [f"  (:metric {lt.metric[0]} {expr_text(lt.metric[1])})"]
+        lines += [")"]
         return "\n".join(lines) + "\n"
 
 
 def _lit(l: Literal) -> str:
     s = f"({' '.join((l.pred,) + l.args)})"
     return s if l.positive else f"(not {s})"
+
+
+def _comparison(c: Comparison) -> str:
+    return f"({c.op} {expr_text(c.left)} {expr_text(c.right)})"
+
+
+def _numeric_effect(e: NumericEffect) -> str:
+    return f"({e.op} {expr_text(e.fluent)} {expr_text(e.value)})"
 
 
 def load_task(domain_file: str | Path, problem_file: str | Path, scene: Scene) -> SymbolicTask:
@@ -133,18 +183,22 @@ def load_task(domain_file: str | Path, problem_file: str | Path, scene: Scene) -
         lifted.objects[name] = t
     init_all = set(lifted.init) | vocab.facts | vocab.initial_on
     actions, static = ground(lifted, init_all)
+    changing = fluent_functions(lifted)
+    static_values = {f: v for f, v in lifted.init_values.items() if f[0] not in changing}
+    fluent_values = {f: v for f, v in lifted.init_values.items() if f[0] in changing}
     if not actions:
         raise InputError("no action of the domain is applicable in any reachable state: check the "
                          "preconditions against the derived facts (`asymov check` lists them)",
                          file=domain_file, line=find_line(dtext, ":action"))
-    fluent = frozenset(a for a in init_all if a not in static)
+    fluent = SymbolicState(frozenset(a for a in init_all if a not in static), fluent_values)
     goal_pos = frozenset((l.pred,) + l.args for l in lifted.goal if l.positive)
     goal_neg = frozenset((l.pred,) + l.args for l in lifted.goal if not l.positive)
     static = frozenset(static)
-    unreachable = [g for g in goal_pos if g not in static and not any(g in a.add for a in actions) and g not in fluent]
+    unreachable = [g for g in sorted(goal_pos) if g not in static and not any(g in a.add for a in actions)
+                   and g not in fluent.atoms]
     if unreachable:
         g = unreachable[0]
         raise InputError(f"goal atom ({' '.join(lifted.names.show(x) for x in g)}) can never become true",
                          file=problem_file, line=find_line(ptext, g[0]))
     goal_pos = frozenset(g for g in goal_pos if g not in static)
-    return SymbolicTask(lifted, vocab, actions, static, fluent, goal_pos, goal_neg)
+    return SymbolicTask(lifted, vocab, actions, static, fluent, goal_pos, goal_neg, static_values)

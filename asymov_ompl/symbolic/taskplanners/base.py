@@ -1,13 +1,18 @@
-"""The interface between the search and a classical task planner, plus PDDL :init rewriting.
+"""The interface between the search and a task planner, plus PDDL :init rewriting.
 
 The search asks for a plan from many symbolic states of one problem (same domain, objects and
-goal), so a backend is prepared once and then solved from a set of true atoms.
+goal), so a backend is prepared once and then solved from a state: its true atoms (statics
+included) and the values of its numeric fluents (the static functions' values stay those of the
+prepared problem).
 """
 from __future__ import annotations
 
 import abc
 import re
 import time
+
+from ..numeric import fluent_text, number_text
+from ..state import SymbolicState
 
 Atom = tuple[str, ...]  # lower-case predicate then arguments: ("on", "r", "p-r-ti-start")
 Action = tuple[str, ...]  # lower-case action name then arguments: ("transit", "r", "p1", "p2")
@@ -18,15 +23,16 @@ class TaskPlanner(abc.ABC):
     """One classical planner backend."""
 
     name: str = "?"
+    numeric: bool = False  # plans with numeric fluents (PDDL 2.1 level 2)
 
     @abc.abstractmethod
     def prepare(self, domain_text: str, problem_text: str) -> None:
         """Take the domain and a full problem (every object and static fact); called once."""
 
     @abc.abstractmethod
-    def solve(self, init: frozenset[Atom]) -> Plan | None:
-        """A plan from the state whose true atoms are `init` (statics included), or None when the
-        planner proves there is none. Raises BackendError when it cannot tell."""
+    def solve(self, state: SymbolicState) -> Plan | None:
+        """A plan from `state` (its atoms include the statics), or None when the planner proves
+        there is none. Raises BackendError when it cannot tell."""
 
     def close(self) -> None:
         """Release what the backend holds (nothing by default)."""
@@ -44,17 +50,18 @@ class CachedTaskPlanner(TaskPlanner):
     def __init__(self, backend: TaskPlanner):
         self.backend = backend
         self.name = backend.name
+        self.numeric = backend.numeric
         self.calls = 0  # real backend calls
         self.cache_hits = 0
         self.time_s = 0.0  # wall time spent in backend calls
-        self._cache: dict[frozenset[Atom], tuple[Action, ...] | None] = {}
+        self._cache: dict[SymbolicState, tuple[Action, ...] | None] = {}
 
     def prepare(self, domain_text: str, problem_text: str) -> None:
         self._cache.clear()
         self.backend.prepare(domain_text, problem_text)
 
-    def solve(self, init: frozenset[Atom]) -> Plan | None:
-        key = frozenset(init)
+    def solve(self, state: SymbolicState) -> Plan | None:
+        key = as_state(state)
         if key in self._cache:
             self.cache_hits += 1
         else:
@@ -70,6 +77,11 @@ class CachedTaskPlanner(TaskPlanner):
 
     def close(self) -> None:
         self.backend.close()
+
+
+def as_state(state) -> SymbolicState:
+    """A SymbolicState from a state or a plain set of atoms (no numeric values)."""
+    return state if isinstance(state, SymbolicState) else SymbolicState(frozenset(state))
 
 
 # --- PDDL text helpers ---------------------------------------------------------------------------
@@ -141,8 +153,8 @@ def init_atoms(problem_text: str) -> frozenset[Atom]:
 class ProblemTemplate:
     """A problem's text split around its :init, so that each state's problem is one join.
 
-    Numeric assignments `(= (f ...) v)` of the original :init are kept: atoms carry no numbers,
-    and in the classical use they are static (action costs).
+    The numeric assignments `(= (f ...) v)` of the original :init are kept, except those of the
+    fluents the state gives a value: the static functions' values (and action costs) stay.
     """
 
     def __init__(self, problem_text: str):
@@ -150,14 +162,20 @@ class ProblemTemplate:
         start, end = _init_block(text)
         (block,) = _parse_sexps(text[start:end])
         self.head, self.tail = text[:start], text[end:]
-        self.numeric = [_render(e) for e in block[1:] if e and e[0] == "="]
+        self.numeric = {}  # fluent text -> its `(= ...)` line
+        for e in block[1:]:
+            if e and e[0] == "=" and len(e) == 3 and isinstance(e[1], list):
+                self.numeric[_render(e[1])] = _render(e)
 
-    def with_init(self, init: frozenset[Atom]) -> str:
-        lines = ["(" + " ".join(atom) + ")" for atom in sorted(init)] + self.numeric
+    def with_init(self, state) -> str:
+        state = as_state(state)
+        given = {fluent_text(f): f"(= {fluent_text(f)} {number_text(v)})" for f, v in state.values}
+        lines = ["(" + " ".join(atom) + ")" for atom in sorted(state.atoms)]
+        lines += [line for f, line in self.numeric.items() if f not in given] + [given[f] for f in sorted(given)]
         block = "(:init\n    " + "\n    ".join(lines) + ")" if lines else "(:init)"
         return self.head + block + self.tail
 
 
-def problem_with_init(problem_text: str, init: frozenset[Atom]) -> str:
+def problem_with_init(problem_text: str, init) -> str:
     """The problem with its :init replaced by `init`, comments stripped (see ProblemTemplate)."""
     return ProblemTemplate(problem_text).with_init(init)

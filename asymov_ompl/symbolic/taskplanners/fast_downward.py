@@ -23,7 +23,7 @@ from fast_downward.translate.main import pddl_to_sas
 from fast_downward.translate.pddl_parser import ParseError, lisp_parser, parsing_functions
 
 from ...errors import BackendError
-from .base import Atom, Plan, ProblemTemplate, TaskPlanner
+from .base import as_state, Atom, Plan, ProblemTemplate, TaskPlanner
 
 _UNSOLVABLE_EXIT_CODES = (11, 12)  # SEARCH_UNSOLVABLE, SEARCH_UNSOLVED_INCOMPLETE (see below)
 _VALUE = re.compile(r"(?:Atom|NegatedAtom) (\S+?)\((.*)\)$")
@@ -220,10 +220,14 @@ class FastDownwardPlanner(TaskPlanner):
         self._domain = domain_text
         self._task = translate(domain_text, problem_text)
 
-    def solve(self, init: frozenset[Atom]) -> Plan | None:
+    def solve(self, state) -> Plan | None:
         if self._task is None:
             raise RuntimeError("FastDownwardPlanner.solve() called before prepare()")
-        init = frozenset(init)
+        state = as_state(state)
+        if state.values:
+            raise BackendError("fast-downward plans classical PDDL only, and this state has numeric "
+                               "fluents: use --task-planner kairos (or metric-ff)")
+        init = state.atoms
         task = self._task
         values = task.state_for(init)
         if values is None:

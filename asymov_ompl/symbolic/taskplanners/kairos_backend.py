@@ -15,7 +15,8 @@ from __future__ import annotations
 import importlib.metadata
 
 from ...errors import BackendError
-from .base import Atom, Plan, ProblemTemplate, TaskPlanner
+from ..state import SymbolicState
+from .base import Plan, ProblemTemplate, TaskPlanner
 
 # Chosen on measurements (benchmarks/taskplanners.py): on GHTP-3 `novelty` returns the plan
 # lengths of Fast Downward's weighted A* (28 from the start) where `ff` and `goals` return 32.
@@ -40,6 +41,7 @@ class KairosPlanner(TaskPlanner):
     """Kairos' search on the problem from each state, in process."""
 
     name = "kairos"
+    numeric = True
 
     def __init__(self, search: str = DEFAULT_SEARCH, timeout_s: float = 30.0):
         self._k = _kairos()
@@ -60,17 +62,17 @@ class KairosPlanner(TaskPlanner):
         self._template = ProblemTemplate(problem_text)
         self._problem_for(frozenset())  # fail now on a problem Kairos cannot read
 
-    def _problem_for(self, init: frozenset[Atom]):
+    def _problem_for(self, state):
         try:
-            return self._k.parse_problem(self._template.with_init(init), self._domain)
+            return self._k.parse_problem(self._template.with_init(state), self._domain)
         except self._k.PddlError as e:
             raise BackendError(f"kairos: cannot read the problem it was given: {e}") from None
 
-    def solve(self, init: frozenset[Atom]) -> Plan | None:
+    def solve(self, state: SymbolicState) -> Plan | None:
         if self._template is None:
             raise RuntimeError("KairosPlanner.solve() called before prepare()")
         k = self._k
-        result = self._planner.solve(self._problem_for(frozenset(init)), anytime=False,
+        result = self._planner.solve(self._problem_for(state), anytime=False,
                                      search=self.search, threads=1, timeout=self.timeout_s,
                                      log_level="ERROR")
         if result.status == k.Status.SOLVED:

@@ -78,6 +78,7 @@ class MetricFFPlanner(TaskPlanner):
     """Metric-FF run on the domain and a problem rewritten with each state's :init."""
 
     name = "metric-ff"
+    numeric = True
 
     def __init__(self, binary: str | None = None, timeout_s: float = 30,
                  options: tuple[str, ...] = ("-s", "0")):
@@ -91,13 +92,13 @@ class MetricFFPlanner(TaskPlanner):
         self._template = ProblemTemplate(problem_text)  # fails now on a problem we cannot rewrite
         self._domain = domain_text
 
-    def solve(self, init: frozenset[Atom]) -> Plan | None:
+    def solve(self, state) -> Plan | None:
         if self._domain is None:
             raise RuntimeError("MetricFFPlanner.solve() called before prepare()")
         # Short relative names in the working directory: FF copies file names into 256 bytes.
         with tempfile.TemporaryDirectory(prefix="ff") as tmp:
             Path(tmp, "d.pddl").write_text(self._domain)
-            Path(tmp, "p.pddl").write_text(self._template.with_init(frozenset(init)))
+            Path(tmp, "p.pddl").write_text(self._template.with_init(state))
             command = [self.binary, "-o", "d.pddl", "-f", "p.pddl", *self.options]
             try:
                 run = subprocess.run(command, cwd=tmp, capture_output=True, text=True,

@@ -1,0 +1,174 @@
+"""Numeric fluents (PDDL 2.1): reading, grounding, exact states, the numeric task planner, the
+battery example end to end and the validator's numeric replay."""
+import json
+import subprocess
+import sys
+from fractions import Fraction
+from pathlib import Path
+
+import pytest
+
+from asymov_ompl.symbolic import grounding as G
+from asymov_ompl.symbolic.numeric import exact, number_text, quantize
+from asymov_ompl.symbolic.pddl_io import parse_domain, parse_problem
+from asymov_ompl.symbolic.schema import Comparison, NumericEffect, lift
+from asymov_ompl.symbolic.state import SymbolicState
+from asymov_ompl.symbolic.taskplanners import make_task_planner
+from asymov_ompl.symbolic.taskplanners.base import ProblemTemplate
+
+ROOT = Path(__file__).resolve().parent.parent
+BATTERY = ROOT / "domains" / "battery"
+
+DOMAIN = """(define (domain rover) (:requirements :strips :typing :fluents)
+ (:types loc rob)
+ (:predicates (at ?r - rob ?l - loc) (charger ?l - loc) (link ?a ?b - loc))
+ (:functions (battery ?r - rob) (cap ?r - rob) (dist ?a ?b - loc) (moves) (scale ?r - rob))
+ (:action move :parameters (?r - rob ?a ?b - loc)
+  :precondition (and (at ?r ?a) (link ?a ?b) (>= (battery ?r) (dist ?a ?b)) (not (> (dist ?a ?b) 2)))
+  :effect (and (not (at ?r ?a)) (at ?r ?b) (decrease (battery ?r) (dist ?a ?b)) (increase (moves) 1)))
+ (:action reload :parameters (?r - rob ?a - loc) :precondition (and (at ?r ?a) (charger ?a))
+  :effect (and (assign (battery ?r) (cap ?r)) (scale-up (scale ?r) 2) (scale-down (cap ?r) 2))))
+"""
+PROBLEM = """(define (problem p) (:domain rover) (:objects r - rob a b c d - loc)
+ (:init (at r a) (link a b) (link b c) (link c d) (link b a) (link a d) (charger b)
+  (= (battery r) 2.5) (= (cap r) 3) (= (moves) 0) (= (scale r) 1)
+  (= (dist a b) 1.25) (= (dist b a) 1.25) (= (dist b c) 0.1) (= (dist c d) 1.5))
+ (:goal (and (at r d) (<= (moves) 5))) (:metric minimize (total-time)))
+"""
+
+
+def lifted(tmp_path, domain=DOMAIN, problem=PROBLEM):
+    d, p = tmp_path / "d.pddl", tmp_path / "p.pddl"
+    d.write_text(domain)
+    p.write_text(problem)
+    (dd, dt), (pp, pt) = parse_domain(d), parse_problem(p)
+    return lift(dd, dt, d, pp, pt, p)
+
+
+def test_every_numeric_construct_is_read(tmp_path):
+    t = lifted(tmp_path)
+    move, reload = t.actions
+    assert move.name == "move" and reload.name == "reload"  # file order, not the parser's set order
+    assert Comparison(">=", ("f", "battery", ("?r",)), ("f", "dist", ("?a", "?b"))) in move.num_pre
+    # a negated comparison is its complement
+    assert Comparison("<=", ("f", "dist", ("?a", "?b")), Fraction(2)) in move.num_pre
+    assert [e.op for e in move.num_eff + reload.num_eff] == ["decrease", "increase", "assign", "scale-up",
+                                                             "scale-down"]
+    assert t.init_values[("battery", "r")] == Fraction(5, 2)
+    assert t.init_values[("dist", "b", "c")] == Fraction(1, 10)  # exact, not the binary float
+    assert t.goal_num == (Comparison("<=", ("f", "moves", ()), Fraction(5)),)
+    assert t.metric == ("minimize", ("f", "total-time", ()))
+    assert t.numeric
+
+
+def test_grounding_folds_static_functions_and_drops_what_can_never_apply(tmp_path):
+    t = lifted(tmp_path)
+    actions, static = G.ground(t, set(t.init))
+    moves = {a.args: a for a in actions if a.name == "move"}
+    # (dist c d) = 1.5 is folded in; (dist a d) has no value: that move can never apply
+    assert ("r", "a", "d") not in moves
+    m = moves[("r", "c", "d")]
+    assert m.num_pre == ((">=", ("f", "battery", ("r",)), Fraction(3, 2)),)
+    assert ("decrease", ("battery", "r"), Fraction(3, 2)) in m.num_eff
+
+
+def test_states_with_equal_atoms_and_values_are_equal_whatever_the_arithmetic(tmp_path):
+    t = lifted(tmp_path)
+    actions, _ = G.ground(t, set(t.init))
+    by = {(a.name,) + a.args: a for a in actions}
+    at_b = frozenset({("at", "r", "b")})
+    s = SymbolicState(at_b, {("battery", "r"): exact(0.3), ("moves",): Fraction(0), ("cap", "r"): Fraction(3),
+                             ("scale", "r"): Fraction(1)})
+    start = s
+    for _ in range(3):  # three moves of 0.1 from 0.3: exactly 0 (binary floats leave 5.5e-17)
+        s = SymbolicState(at_b, by[("move", "r", "b", "c")].apply(s).values)
+    assert s.value(("battery", "r")) == 0
+    assert not by[("move", "r", "b", "c")].applicable(s)
+    same = SymbolicState(at_b, {("battery", "r"): Fraction(0), ("moves",): Fraction(3), ("cap", "r"): Fraction(3),
+                                ("scale", "r"): Fraction(1)})
+    assert s == same and hash(s) == hash(same)
+    # every right-hand side reads the values before the action
+    r = by[("reload", "r", "b")].apply(start)
+    assert (r.value(("battery", "r")), r.value(("cap", "r")), r.value(("scale", "r"))) == (3, Fraction(3, 2), 2)
+
+
+def test_numbers_are_written_exactly_for_the_task_planner():
+    assert [number_text(x) for x in (Fraction(1, 10), Fraction(-5, 4), Fraction(7), exact(2.5))] == \
+        ["0.1", "-1.25", "7", "2.5"]
+    assert quantize(0.1 + 0.2) == Fraction(3, 10)
+    template = ProblemTemplate(PROBLEM)
+    text = template.with_init(SymbolicState({("at", "r", "b")}, {("battery", "r"): Fraction(1, 4)}))
+    assert "(= (battery r) 0.25)" in text and "(= (battery r) 2.5)" not in text
+    assert "(= (dist b c) 0.1)" in text  # static values stay
+
+
+def test_kairos_plans_from_a_state_with_values(tmp_path):
+    planner = make_task_planner("kairos")
+    planner.prepare(DOMAIN, PROBLEM)
+    atoms = frozenset({("at", "r", "b"), ("link", "a", "b"), ("link", "b", "c"), ("link", "c", "d"),
+                       ("link", "b", "a"), ("link", "a", "d"), ("charger", "b")})
+    full = {("battery", "r"): Fraction(3), ("moves",): Fraction(0), ("scale", "r"): Fraction(1), ("cap", "r"): Fraction(3)}
+    assert planner.solve(SymbolicState(atoms, full)) == [("move", "r", "b", "c"), ("move", "r", "c", "d")]
+    low = {**full, ("battery", "r"): Fraction(1, 2)}  # 0.1 + 1.5 needed: reload first
+    assert planner.solve(SymbolicState(atoms, low))[0] == ("reload", "r", "b")
+
+
+def run_cli(*args, cwd=ROOT):
+    return subprocess.run([sys.executable, "-m", "asymov_ompl.cli", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True, timeout=600)
+
+
+@pytest.fixture(scope="module")
+def battery_plan(tmp_path_factory):
+    out = tmp_path_factory.mktemp("battery") / "plan.json"
+    run = run_cli("plan", BATTERY / "domain.pddl", BATTERY / "problem.pddl", BATTERY / "scene.yaml",
+                  "--seed", "1", "--json", out)
+    assert run.returncode == 0, run.stderr
+    return json.loads(out.read_text())
+
+
+def test_battery_plan_reloads_once_and_never_runs_the_battery_below_zero(battery_plan):
+    plan = battery_plan["plan"]
+    # 14 motions of the 28-action plan, a battery of 10: one reload and a detour to the charger
+    assert len(plan) == 30
+    assert [s["action"].lower() for s in plan].count("reload") == 1
+    charges = [s["values"]["(battery R)"] for s in plan]
+    assert min(charges) >= 0
+    assert battery_plan["numeric"]["initial"] == {"(battery R)": 10}
+    assert battery_plan["numeric"]["metric"] == {"optimization": "minimize", "expression": "(total-time)",
+                                                 "value": 30}
+    at_reload = [s["action"].lower() for s in plan].index("reload")
+    assert charges[-1] == 10 - sum(1 for s in plan[at_reload:] if s["motion"] is not None)
+
+
+def test_validator_replays_the_values(battery_plan, tmp_path):
+    good = tmp_path / "good.json"
+    good.write_text(json.dumps(battery_plan))
+    args = [BATTERY / "domain.pddl", BATTERY / "problem.pddl", BATTERY / "scene.yaml"]
+    assert run_cli("validate", *args, good).returncode == 0
+    # the same plan with a battery of 5: the sixth motion has no charge left
+    weak = tmp_path / "p5.pddl"
+    weak.write_text((BATTERY / "problem.pddl").read_text().replace("(= (battery R) 10)", "(= (battery R) 5)"))
+    doc = dict(battery_plan)
+    doc["plan"] = [{k: v for k, v in s.items() if k != "values"} for s in battery_plan["plan"]]
+    doc.pop("numeric")
+    plain = tmp_path / "plain.json"
+    plain.write_text(json.dumps(doc))
+    run = run_cli("validate", args[0], weak, args[2], plain)
+    assert run.returncode == 1
+    assert "numeric precondition (>= (battery R) 1) is false (0 >= 1)" in run.stdout + run.stderr
+    # a reported value the replay does not give
+    lied = json.loads(json.dumps(battery_plan))
+    lied["plan"][0]["values"]["(battery R)"] = 10
+    bad = tmp_path / "lied.json"
+    bad.write_text(json.dumps(lied))
+    run = run_cli("validate", *args, bad)
+    assert run.returncode == 1 and "reports (battery R) = 10, the replay gives 9" in run.stdout + run.stderr
+
+
+def test_a_classical_backend_is_refused_for_a_numeric_domain(tmp_path):
+    pytest.importorskip("fast_downward")
+    run = run_cli("plan", BATTERY / "domain.pddl", BATTERY / "problem.pddl", BATTERY / "scene.yaml",
+                  "--task-planner", "fast-downward", "--time-limit", "5")
+    assert run.returncode == 3
+    assert "fast-downward plans classical PDDL only" in run.stderr and "kairos" in run.stderr
