@@ -14,6 +14,7 @@ import lark
 from pddl.core import Domain, Problem
 
 from ..errors import InputError
+from .constructs import check_domain, check_problem
 
 
 @functools.cache
@@ -94,14 +95,29 @@ def _line_of_message(text: str, message: str) -> int | None:
     return None
 
 
+def _parse_supported(path: Path, text: str, make_parser, check):
+    """Parse, then refuse the constructs the planner does not support at their own line
+    (constructs.py). When the package fails, an unsupported construct is what to report: its error
+    for one (a syntax or a requirement error) does not name it."""
+    try:
+        ast = _parse(path, text, make_parser)
+    except InputError as exc:
+        failed = exc
+    else:
+        check(text, path)
+        return ast
+    check(text, path)
+    raise failed
+
+
 def parse_domain(path: str | Path) -> tuple[Domain, str]:
     """Parse a domain file; returns the AST and the text (kept for locating later errors)."""
     path = Path(path)
     text = _read(path)
-    return _parse(path, text, _domain_parser), text
+    return _parse_supported(path, text, _domain_parser, check_domain), text
 
 
 def parse_problem(path: str | Path) -> tuple[Problem, str]:
     path = Path(path)
     text = _read(path)
-    return _parse(path, text, _problem_parser), text
+    return _parse_supported(path, text, _problem_parser, check_problem), text
