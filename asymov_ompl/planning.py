@@ -14,7 +14,7 @@ from .errors import BackendError
 from .plan.plan_io import annotate_numeric, plan_document, plan_steps
 from .roadmaps.roadmap import set_seed
 from .roadmaps.context import ObjectContacts
-from .roadmaps.roadmap_set import RoadmapSet
+from .roadmaps.roadmap_set import RoadmapSet, TimeLimitReached
 from .scene.loader import load_scene
 from .oracle.knowledge import GeometricKnowledge
 from .oracle.layer import GeometricLayer
@@ -61,6 +61,14 @@ def cache_dir_for(scene_path: Path, option: str | None) -> Path | None:
     return Path(option)
 
 
+def _inputs(domain, problem, scene_path, opt: PlanOptions, backend_options, backend, precompute, expansion) -> dict:
+    """The plan document's `inputs`: what a run is reproduced from."""
+    return {"domain": str(domain), "problem": str(problem), "scene": str(scene_path), "seed": opt.seed,
+            "task_planner": opt.task_planner, "task_planner_options": backend_options,
+            "task_planner_runs": str(backend.binary), "platform": platform_name(), "precompute": precompute,
+            "expansion": expansion, "reinstantiation": opt.reinstantiation, "postprocess": opt.postprocess}
+
+
 def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, opt: PlanOptions) -> PlanRun:
     t_start = time.perf_counter()
     set_seed(opt.seed + 1)  # OMPL ignores a seed of 0; must precede every OMPL sampler
@@ -80,7 +88,15 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
     try:
         stats = SearchStats()
         roadmaps = RoadmapSet(scene, task.vocabulary, opt.seed, cache_dir_for(scene_path, opt.roadmap_cache))
-        roadmaps.build(precompute)
+        roadmaps.deadline = t_start + opt.time_limit_s  # the limit covers the roadmaps and the search
+        try:
+            roadmaps.build(precompute)
+        except TimeLimitReached as e:
+            reason = f"time limit reached ({opt.time_limit_s:g} s) {e}"
+            doc = plan_document(False, [], stats.as_dict(), _inputs(domain, problem, scene_path, opt, backend_options,
+                                                                    backend, precompute, expansion),
+                                {"reason": reason, "failures": []})
+            return PlanRun(False, doc, scene, task, reason)
         stats.roadmap_time_s = roadmaps.build_time_s
         ctx = ObjectContacts(roadmaps, scene)
         geometry = GeometricLayer(scene, task, roadmaps, ctx)
@@ -88,7 +104,7 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
         heuristic = PlanLengthHeuristic(task, planner, geometry, knowledge)
         search = HybridSearch(task, geometry, heuristic,
                               SearchOptions(max_steps=opt.max_steps, time_limit_s=opt.time_limit_s,
-                                            expansion=expansion, reinstantiation=opt.reinstantiation,
+                                            deadline=roadmaps.deadline, expansion=expansion, reinstantiation=opt.reinstantiation,
                                             verbose=opt.verbose), rng, stats, knowledge)
         result = search.run()
     finally:
@@ -104,14 +120,10 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
     st = stats.as_dict()
     st["total_time_s"] = time.perf_counter() - t_start
     st["roadmaps_from_cache"] = sorted(roadmaps.loaded_from_cache)
-    inputs = {"domain": str(domain), "problem": str(problem), "scene": str(scene_path), "seed": opt.seed,
-              "task_planner": opt.task_planner, "task_planner_options": backend_options,
-              "task_planner_runs": str(backend.binary), "platform": platform_name(), "precompute": precompute, "expansion": expansion,
-              "reinstantiation": opt.reinstantiation}
+    inputs = _inputs(domain, problem, scene_path, opt, backend_options, backend, precompute, expansion)
     extra = {}
     if not result.solved:
         extra = {"reason": result.reason, "failures": result.failures}
-    inputs["postprocess"] = opt.postprocess
     doc = plan_document(result.solved, steps, st, inputs, extra)
     # the independent validator reads the input files itself (parsed and lifted, not grounded)
     check = load_inputs(domain, problem, scene) if result.solved and (opt.postprocess or opt.validate) else None

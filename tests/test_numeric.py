@@ -172,3 +172,83 @@ def test_a_classical_backend_is_refused_for_a_numeric_domain(tmp_path):
                   "--task-planner", "fast-downward", "--time-limit", "5")
     assert run.returncode == 3
     assert "fast-downward plans classical PDDL only" in run.stderr and "kairos" in run.stderr
+
+
+# --- a quantity measured by geometry: (trajectory-length ?p1 ?p2) ----------------------------------
+LENGTH = ROOT / "domains" / "battery-length"
+
+
+@pytest.fixture(scope="module")
+def length_plan(tmp_path_factory):
+    out = tmp_path_factory.mktemp("length") / "plan.json"
+    run = run_cli("plan", LENGTH / "domain.pddl", LENGTH / "problem.pddl", BATTERY / "scene.yaml",
+                  "--seed", "2", "--json", out)
+    assert run.returncode == 0, run.stderr
+    return json.loads(out.read_text())
+
+
+def xy_length(path) -> float:
+    return sum(((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2) ** 0.5 for a, b in zip(path, path[1:]))
+
+
+def test_each_motion_spends_its_own_trajectory_length(length_plan):
+    charge = length_plan["numeric"]["initial"]["(battery R)"]
+    for step in length_plan["plan"]:
+        if step["action"].lower() == "reload":
+            charge = 60
+        elif step["motion"] is not None:
+            charge -= xy_length(step["motion"]["path"])
+        assert step["values"]["(battery R)"] == pytest.approx(charge, abs=1e-5)
+        assert step["values"]["(battery R)"] >= 0
+
+
+def test_validator_measures_the_trajectories_itself(length_plan, tmp_path):
+    args = [LENGTH / "domain.pddl", LENGTH / "problem.pddl", BATTERY / "scene.yaml"]
+    good = tmp_path / "good.json"
+    good.write_text(json.dumps(length_plan))
+    assert run_cli("validate", *args, good).returncode == 0
+    # a battery that holds 30 m less: some motion of the same plan cannot be paid for
+    spent = sum(xy_length(s["motion"]["path"]) for s in length_plan["plan"] if s["motion"])
+    weak = tmp_path / "weak.pddl"
+    weak.write_text(args[1].read_text().replace("(= (battery R) 60)", f"(= (battery R) {spent - 30:.3f})"))
+    doc = json.loads(json.dumps(length_plan))
+    for s in doc["plan"]:
+        s.pop("values")
+    doc.pop("numeric")
+    plain = tmp_path / "plain.json"
+    plain.write_text(json.dumps(doc))
+    run = run_cli("validate", args[0], weak, args[2], plain)
+    assert run.returncode == 1
+    assert "numeric precondition (>= (battery R) (trajectory-length P-R-" in run.stdout
+
+
+@pytest.mark.parametrize("change, message", [
+    (("(trajectory-length ?p1 ?p2 - position))", "(trajectory-length ?p1 - position))"),
+     "'trajectory-length' takes 1 arguments, got 2"),
+    (("(decrease (battery ?r) (trajectory-length ?p1 ?p2))))\n\n  ;; a robot carrying",
+      "(decrease (battery ?r) (trajectory-length ?p2 ?p1))))\n\n  ;; a robot carrying"),
+     "only the motion from"),
+    (("(assign (battery ?r) (capacity ?r))", "(and (assign (battery ?r) (capacity ?r)) "
+                                             "(assign (trajectory-length ?p ?p) 0))"),
+     "an effect cannot change it"),
+])
+def test_a_measured_function_used_wrongly_is_bad_input(tmp_path, change, message):
+    text = (LENGTH / "domain.pddl").read_text()
+    assert change[0] in text
+    domain = tmp_path / "domain.pddl"
+    domain.write_text(text.replace(change[0], change[1], 1))
+    run = run_cli("check", domain, LENGTH / "problem.pddl", BATTERY / "scene.yaml")
+    assert run.returncode == 2 and message in run.stderr, run.stderr
+    assert f"{domain}:" in run.stderr
+
+
+def test_more_charge_dominates_and_other_values_must_agree():
+    from asymov_ompl.scene.loader import load_scene
+    from asymov_ompl.symbolic.task import load_task
+
+    task = load_task(BATTERY / "domain.pddl", BATTERY / "problem.pddl", load_scene(BATTERY / "scene.yaml"))
+    atoms = task.init.atoms
+    more, less = (SymbolicState(atoms, {("battery", "r"): Fraction(v)}) for v in (7, 3))
+    assert task.dominates(more, less) and not task.dominates(less, more)
+    other = SymbolicState(atoms - {next(iter(atoms))}, more.values)
+    assert not task.dominates(more, other)

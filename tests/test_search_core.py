@@ -169,3 +169,45 @@ def test_every_action_keeps_a_floor_of_probability():
     floor = s.opt.epsilon / 2
     assert picks.count(1) / len(picks) >= 0.8 * floor
     assert s._choose([float("inf")]) is None
+
+
+class SlowPlanner:
+    """A task planner that would think for a minute (unless told to stop earlier, as the real
+    backends do when `timeout_s` is given)."""
+
+    name, numeric, binary = "slow", True, "slow"
+
+    def __init__(self, task):
+        self.real = make_task_planner()
+        self.calls, self.limits = 0, []
+
+    def prepare(self, domain, problem):
+        self.real.prepare(domain, problem)
+
+    def solve(self, state, timeout_s=None):
+        import time
+
+        from asymov_ompl.symbolic.taskplanners.base import DeadlineReached
+
+        self.calls += 1
+        self.limits.append(timeout_s)
+        time.sleep(min(60.0, timeout_s if timeout_s is not None else 60.0))
+        if timeout_s is not None and timeout_s < 60.0:
+            raise DeadlineReached()
+        return self.real.solve(state)
+
+    def close(self):
+        pass
+
+
+def test_the_time_limit_stops_a_task_planner_call_in_flight(task):
+    import time
+
+    slow = SlowPlanner(task)
+    heuristic = PlanLengthHeuristic(task, CachedTaskPlanner(slow), FakeOracle(task))
+    opts = SearchOptions(max_steps=200, time_limit_s=2.0, expansion=False)
+    t0 = time.perf_counter()
+    result = HybridSearch(task, heuristic.geometry, heuristic, opts, random.Random(0), SearchStats()).run()
+    assert not result.solved and result.reason == "time limit reached (2 s)"
+    assert slow.limits and all(x is not None and x <= 2.0 for x in slow.limits)
+    assert time.perf_counter() - t0 < 30  # not the minute the call would have taken

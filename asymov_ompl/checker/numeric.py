@@ -14,6 +14,10 @@ from fractions import Fraction
 from ..symbolic.schema import ActionSchema, Comparison, LiftedTask, TOTAL_TIME
 
 REPORT_TOLERANCE = 1e-9  # relative: a reported value is a JSON float
+# docs/pddl-vocabulary.md: (trajectory-length from to), read by the motion from `from` to `to`, is
+# the xy length of that step's path (metres) rounded to the nearest micrometre
+TRAJECTORY_LENGTH = "trajectory-length"
+MICROMETRE = Fraction(1, 10**6)
 
 
 class Undefined(Exception):
@@ -28,6 +32,19 @@ class NumericState:
         self.show_name = show_name or lifted.names.show  # how a plan document spells a name
         self.values: dict[tuple[str, ...], Fraction] = dict(lifted.init_values)
         self.steps = 0
+        self.measured: dict[tuple[str, ...], Fraction] = {}  # this step's trajectory length
+
+    def measure(self, start: str | None = None, goal: str | None = None, motion=None) -> None:
+        """The current step's measured values: its path's length, if it moves from start to goal."""
+        self.measured = {}
+        if start is None or not isinstance(motion, dict):
+            return
+        try:
+            xy = [(float(q[0]), float(q[1])) for q in motion["path"]]
+        except (KeyError, TypeError, ValueError, IndexError):
+            return  # the geometric replay reports the malformed path
+        length = sum(math.hypot(x1 - x0, y1 - y0) for (x0, y0), (x1, y1) in zip(xy, xy[1:]))
+        self.measured[(TRAJECTORY_LENGTH, start, goal)] = Fraction(round(length * 10**6)) * MICROMETRE
 
     # --- expressions -------------------------------------------------------------------------
     def value(self, expr, binding: dict[str, str]) -> Fraction:
@@ -38,6 +55,11 @@ class NumericState:
             key = (expr[1],) + tuple(binding.get(a, a) for a in expr[2])
             if key == (TOTAL_TIME,):
                 return Fraction(self.steps)
+            if key[0] == TRAJECTORY_LENGTH and key not in self.values:
+                if key not in self.measured:
+                    raise Undefined(f"{self.show(key)} is measured only in the motion from "
+                                    f"{self.show_name(key[1])} to {self.show_name(key[2])}")
+                return self.measured[key]
             if key not in self.values:
                 raise Undefined(self.show(key) + " has no value")
             return self.values[key]

@@ -127,10 +127,11 @@ class _Replay:
             self.site[o.pddl_name.lower()] = scene.placement(o.initial)
         self.checked = 0
         self.i, self.action = -1, None  # where we are, for the messages
-        # the collision rule's history: a carried object is held above the stack it was just
-        # taken from, and raised above a stack only when it is put there by the next action
-        self.picked: str | None = None  # site the carried object was taken from by the last action
-        self.next_step = None
+        # the collision rule's history, per holder (a composition), whatever the other robots do:
+        # a carried object is held above the stack it was just taken from (until its holder's first
+        # motion), and raised above a stack only when its holder's next action puts it there
+        self.taken: dict[str, str] = {}  # composition -> site its object was taken from, before it moved
+        self.steps: list = []
 
     # violations
     def fail(self, kind: str, message: str, time: float | None = None, **details):
@@ -142,10 +143,9 @@ class _Replay:
             self.fail("format", "the plan document must be a mapping with a 'plan' list")
         if plan.get("solved") is False:
             self.fail("format", "the plan document says solved: false; there is no plan to check")
-        steps = plan["plan"]
+        steps = self.steps = plan["plan"]
         for i, step in enumerate(steps):
             self.i, self.action = i, ""
-            self.next_step = steps[i + 1] if i + 1 < len(steps) else None
             self.step(step)
         self.i, self.action = len(plan["plan"]), None
         for lit in self.lifted.goal:
@@ -189,25 +189,24 @@ class _Replay:
         for lit in schema.pre:
             if not self.holds(lit, binding):
                 self.fail("symbolic", f"precondition {_show(lit, binding)} is false")
-        why = self.numeric.failed_precondition(schema, binding)
-        if why:
-            self.fail("numeric", why)
         ground = lambda lits: {(l.pred,) + tuple(binding.get(a, a) for a in l.args) for l in lits}
         delete, add = ground(schema.delete), ground(schema.add)
         kind, *what = self.change(delete, add) or (None,)
         motion = step.get("motion")
+        self.numeric.measure(what[1].name, what[2].name, motion) if kind == "motion" else self.numeric.measure()
+        why = self.numeric.failed_precondition(schema, binding)
+        if why:
+            self.fail("numeric", why)
         if kind == "motion" and motion is None:
             self.fail("format", f"the action moves {what[0].upper()}, but the step has no motion")
         if kind != "motion" and motion is not None:
             self.fail("format", "the action moves no robot along a roadmap, so it must have no motion")
         if kind == "motion":
             self.motion(*what, motion)
-            self.picked = None
         elif kind == "take":
             self.take(*what)
         elif kind == "put":
             self.put(*what)
-            self.picked = None
         self.state = (self.state - delete) | add
         why = self.numeric.apply(schema, binding)
         if why:
@@ -284,6 +283,7 @@ class _Replay:
         self.check_kinematics(x, path)
         self.check_at(path[-1], p2)
         self.config[x] = path[-1]
+        self.taken.pop(x, None)
 
     def check_motion_format(self, x: str, p2: Position, motion) -> None:
         if not isinstance(motion, dict) or not isinstance(motion.get("path"), list) or not motion["path"]:
@@ -350,16 +350,34 @@ class _Replay:
         ts.append(np.array([last / n]))
         return np.concatenate(qs), np.concatenate(ts)
 
-    def put_site(self, step, entity: str) -> str | None:
-        """The site where `step` puts down what `entity` carries, if it is that put."""
+    def on_changes(self, step) -> tuple[dict[str, str], dict[str, str]] | None:
+        """The `on` atoms a later step would delete and add ({entity: position} each), read from its
+        schema as written (None when the step cannot be read: it is checked when its turn comes)."""
         try:
             schema = self.schemas[step["action"].lower()]
             binding = {v: a.lower() for (v, _), a in zip(schema.params, step["args"])}
-            gone = {binding.get(l.args[0], l.args[0]) for l in schema.delete if l.pred == "on"}
-            came = {binding.get(l.args[0], l.args[0]): binding.get(l.args[1], l.args[1])
-                    for l in schema.add if l.pred == "on"}
+            on = lambda lits: {binding.get(l.args[0], l.args[0]): binding.get(l.args[1], l.args[1])
+                               for l in lits if l.pred == "on"}
+            return on(schema.delete), on(schema.add)
         except (KeyError, TypeError, AttributeError, IndexError):
             return None
+
+    def next_of(self, entity: str):
+        """The next step after this one that moves `entity` or puts down what it carries (one
+        whose `on` effects change where it is); the other robots' steps and symbolic ones are
+        not its. A step that cannot be read stops the look-ahead (it is nobody's put)."""
+        for step in self.steps[self.i + 1:]:
+            change = self.on_changes(step)
+            if change is None or (entity in change[0] and change[1].get(entity) != change[0][entity]):
+                return step
+        return None
+
+    def put_site(self, step, entity: str) -> str | None:
+        """The site where `step` puts down what `entity` carries, if it is that put."""
+        change = self.on_changes(step)
+        if change is None:
+            return None
+        gone, came = {e for e, p in change[0].items() if change[1].get(e) != p}, change[1]
         if gone != {entity} or entity not in self.vocab.composed:
             return None
         o = self.vocab.composed[entity][1]
@@ -370,10 +388,12 @@ class _Replay:
         """What the mover can hit: (label, exempt object or None, part, world pose (1, 3))."""
         below = set()
         sites = []
-        if p1.site and self.picked == p1.site:
-            sites.append(p1.site)  # just taken from there
-        if p2.site and self.next_step is not None and self.put_site(self.next_step, x) == p2.site:
-            sites.append(p2.site)  # put there next
+        taken = self.taken.get(x) if p1.site and self.taken.get(x) == p1.site else None
+        if taken is not None:
+            sites.append(p1.site)  # just taken from there (its holder has not moved since)
+        then = self.next_of(x) if p2.site else None
+        if then is not None and self.put_site(then, x) == p2.site:
+            sites.append(p2.site)  # put there by its holder's next action
         for site in sites:
             s = self.scene.placement(site)
             below |= {o for o, at in self.site.items() if at.column == s.column and at.level < s.level}
@@ -387,8 +407,18 @@ class _Replay:
                      compose(xyyaw(at.pose)[None], p.at)) for p in shape_parts(obj.shapes)]
         for e, q in self.config.items():
             if e != x:
-                out += [(label, None, p, compose(q[None], p.at)) for label, p in self.parts(e)]
+                load = self.vocab.composed.get(e, (None, None))[1] if self.apart(taken, e) else None
+                out += [(label, None if label.endswith(" body") else load, p, compose(q[None], p.at))
+                        for label, p in self.parts(e)]
         return out
+
+    def apart(self, taken: str | None, e: str) -> bool:
+        """Whether the mover's object, just taken from site `taken`, and the one `e` carries pass one
+        above the other: `e` took it from another level of that column and has not moved since."""
+        if taken is None or e not in self.taken:
+            return False
+        a, b = self.scene.placement(taken), self.scene.placement(self.taken[e])
+        return a.column == b.column and a.level != b.level
 
     def check_collisions(self, x: str, p1: Position, p2: Position, path: np.ndarray, last: int) -> None:
         parts = self.parts(x)
@@ -441,7 +471,7 @@ class _Replay:
                                   f"{self.name(o)} at site {site.name}: the grasp point is {gap:.4f} m "
                                   f"away", gap=gap)
         self.config[rc] = self.config.pop(r)
-        self.picked = site.name
+        self.taken[rc] = site.name
         del self.site[o]
 
     def put(self, rc: str, p2: Position | None) -> None:
@@ -456,6 +486,7 @@ class _Replay:
             self.fail("endpoint", f"object {self.name(o)} is held at (x={held[0]:.4f}, y={held[1]:.4f}), "
                                   f"{gap:.4f} m from site {site.name} where it is put", gap=gap)
         self.config[r] = self.config.pop(rc)
+        self.taken.pop(rc, None)
         self.site[o] = site
 
 

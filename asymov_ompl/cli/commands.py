@@ -19,7 +19,7 @@ from .common import EXIT_REJECTED, MAX_SEED, PositiveSeconds, fail as _fail
 @click.option("--seed", type=click.IntRange(0, MAX_SEED), default=0, show_default=True,
               help="Fixes every random choice (OMPL's too).")
 @click.option("--time-limit", type=PositiveSeconds(), default=60.0, show_default=True,
-              help="Search time limit, seconds.")
+              help="Time limit on planning (roadmap building and search; post-processing and validation come after), seconds.")
 @click.option("--max-steps", type=click.IntRange(min=1), default=5000, show_default=True,
               help="Limit on extend-state steps.")
 @click.option("--task-planner", type=click.Choice(BACKEND_NAMES), default=DEFAULT_BACKEND,
@@ -132,7 +132,6 @@ def _write_outputs(doc: dict, run, outputs: dict) -> list[str]:
 def check(domain, problem, scene, as_json, task_planner):
     """Lint the three files together; list the derived symbolic positions and facts."""
     from ..scene.loader import load_scene
-    from ..symbolic.effects import EffectError, classify
     from ..symbolic.task import load_task
     from ..symbolic.taskplanners import backend_report, platform_name
 
@@ -141,12 +140,6 @@ def check(domain, problem, scene, as_json, task_planner):
         task = load_task(domain, problem, sc)
     except AsymovError as exc:
         _fail(exc)
-    bad = []
-    for a in task.actions:
-        try:
-            classify(a, task.vocabulary)
-        except EffectError as exc:
-            bad.append(str(exc))
     v = task.vocabulary
     show = task.show
     usable, what = backend_report()[task_planner]
@@ -158,7 +151,7 @@ def check(domain, problem, scene, as_json, task_planner):
                                       "object": pos.obj, "site": pos.site} for p, pos in sorted(v.positions.items())},
             "composed": {rc.upper(): [show(r), show(o)] for rc, (r, o) in sorted(v.composed.items())},
             "facts": sorted(" ".join(a) for a in v.facts | v.initial_on),
-            "ground_actions": len(task.actions), "problems": bad, "task_planner": backend}, indent=1))
+            "ground_actions": len(task.actions), "task_planner": backend}, indent=1))
     else:
         click.echo(f"{Path(domain).name} + {Path(problem).name} + {Path(scene).name}: "
                    f"{len(task.actions)} ground actions, {len(v.positions)} symbolic positions, "
@@ -173,10 +166,6 @@ def check(domain, problem, scene, as_json, task_planner):
         click.echo("derived facts:")
         for a in sorted(v.facts | v.initial_on):
             click.echo(f"  ({' '.join(x.upper() if x in v.new_objects else show(x) for x in a)})")
-    if bad:
-        for b in bad:
-            click.echo(f"asymov: error: {Path(domain)}: {b}", err=True)
-        sys.exit(EXIT_BAD_INPUT)
     if not usable:
         click.echo(f"asymov: error: {what}", err=True)
         sys.exit(EXIT_BACKEND)

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..roadmaps.context import ObjectContacts
 from ..roadmaps.roadmap_set import RoadmapSet
-from ..scene.collision_rule import held_above
+from ..scene.collision_rule import held_above, held_apart
 from ..scene.model import Pose, Scene
 from ..search.oracle import Config, Geo, MotionRecord, Outcome
 from ..symbolic.effects import Compose, Decompose, GeometricEffect, Motion
@@ -25,9 +25,25 @@ from ..symbolic.state import SymbolicState
 from ..symbolic.task import SymbolicTask
 
 # Geo: sorted ((entity, value), ...); value = ("node", roadmap key, id) | ("site", site name)
-# Two marks of the collision rule's history live in the instantiation too:
-PICKED = "~picked"  # ("picked", site): the carried object was just taken there (held above that stack)
-RAISED = "~raised"  # ("raised", site): it was raised above that stack to be put there: the put must follow
+# Two marks of the collision rule's history live in the instantiation too, one of each per holder
+# (composed robot), keyed mark(PICKED, holder) and mark(RAISED, holder); the other robots' actions
+# leave them as they are:
+PICKED = "~picked"  # ("picked", site): its object was just taken there (held above that stack)
+RAISED = "~raised"  # ("raised", site): it was raised above that stack to be put there: its put must follow
+
+
+def mark(kind: str, holder: str) -> str:
+    """The instantiation's key of a mark (PICKED or RAISED) of one holder."""
+    return f"{kind} {holder}"
+
+
+def holder_of(effect: GeometricEffect) -> str | None:
+    """The composed robot an effect moves or puts down (a take makes one: not its holder yet)."""
+    if isinstance(effect, Motion):
+        return effect.entity
+    if isinstance(effect, Decompose):
+        return effect.composite
+    return None
 
 
 @dataclass
@@ -41,6 +57,7 @@ class _MotionContext:
     exempt_goal: set  # ...of them, those below the target site (raised to be put there)
     goal_site: str | None
     avoid_by: dict  # edges known blocked by placed objects -> the objects
+    apart: set = frozenset()  # cache keys of the loads of others held apart from the carried one
 
 
 class GeometricLayer:
@@ -75,11 +92,12 @@ class GeometricLayer:
         """Validate the action's geometric effect in the context `geo`; a motion may be told to
         end at one of `goal_instances` only (re-instantiation of its target position)."""
         g = dict(geo)
-        raised = g.get(RAISED)
+        holder = holder_of(effect)
+        raised = g.get(mark(RAISED, holder)) if holder is not None else None
         if raised is not None and not (isinstance(effect, Decompose)
                                        and self.vocab.positions[effect.obj_pos].site == raised[1]):
-            return Outcome(False, reason=f"the carried object is held raised above {raised[1]} (over the objects "
-                                         f"stacked there): only putting it there can follow")
+            return Outcome(False, reason=f"{holder.upper()} holds its object raised above {raised[1]} (over the "
+                                         f"objects stacked there): only putting it there can follow")
         if effect is None:
             return Outcome(True, geo)
         if isinstance(effect, Motion):
@@ -105,6 +123,16 @@ class GeometricLayer:
     def connected(self, motion: Motion) -> bool:
         return self.rm.connected(motion.start, motion.goal)
 
+    def length_bound(self, motion: Motion) -> float:
+        """The smallest xy distance between a node of the start and one of the goal position: no
+        trajectory between them is shorter (0 while either has no node)."""
+        a, b = (sorted(self.rm.position_nodes(p)) for p in (motion.start, motion.goal))
+        if not a or not b:
+            return 0.0
+        states = self.rm.roadmaps[self.rm.key_of(motion.entity)].states
+        pa, pb = states[a][:, :2], states[b][:, :2]
+        return float(np.sqrt(((pa[:, None, :] - pb[None, :, :]) ** 2).sum(axis=-1)).min())
+
     def expand(self, motions) -> None:
         keys = [self.rm.key_of(m.entity) for m in motions] or sorted(self.rm.roadmaps)
         self.rm.expand(list(dict.fromkeys(keys)))
@@ -120,7 +148,9 @@ class GeometricLayer:
 
     # --- context --------------------------------------------------------------------------------
     def _others(self, g: dict, mover: str) -> list[tuple[str, tuple, tuple]]:
-        """(name, shapes, pose) of every placed object and every other active robot, plus a cache key."""
+        """(name, shapes, pose) of every placed object and every other active robot, plus a cache key.
+        A composed robot whose object was just taken (not moved since) is two entries of its name:
+        its body, and its load (cache key ("load", entity, roadmap, node, site taken from))."""
         out = []
         for ent, val in sorted(g.items()):
             if ent == mover or ent.startswith("~"):
@@ -132,8 +162,22 @@ class GeometricLayer:
             else:
                 key, node = val[1], val[2]
                 q = self.rm.roadmaps[key].states[node]
+                picked = g.get(mark(PICKED, ent))
+                if picked is not None:
+                    parts = self.rm.footprints[key].parts
+                    out.append((ent, parts["body"], Pose(*q), ("body", ent, key, node)))
+                    out.append((ent, parts["held"], Pose(*q), ("load", ent, key, node, picked[1])))
+                    continue
                 out.append((ent, self.rm.footprint_shapes(key), Pose(*q), ("node", ent, key, node)))
         return out
+
+    def _apart(self, others, site: str | None) -> set[tuple]:
+        """Cache keys of the loads (just taken, see _others) that an object carried just after being
+        taken from `site` passes above or below: those taken from another level of its column."""
+        if site is None:
+            return set()
+        at = self._sites[site]
+        return {o[3] for o in others if o[3][0] == "load" and held_apart(at, self._sites[o[3][4]])}
 
     def _exempt(self, obj_sites: dict[str, str], *sites: str | None) -> set[str]:
         """Objects stacked below the given sites: the carried object is held above them."""
@@ -141,8 +185,9 @@ class GeometricLayer:
                           (self._sites[s] for s in sites if s is not None))
 
     def _blockers(self, key: str, what: tuple, states: np.ndarray, others, exempt: set[str],
-                  cache: dict) -> list[str]:
-        """Names of the others that collide with the mover at `states` (cached per item)."""
+                  cache: dict, apart: set[tuple] = frozenset()) -> list[str]:
+        """Names of the others that collide with the mover at `states` (cached per item); the
+        carried object is not checked against the `exempt` names nor the loads in `apart`."""
         t0 = time.perf_counter()
         hit = []
         checker = self.rm.context_checker(key)
@@ -154,8 +199,8 @@ class GeometricLayer:
                 parts = checker.part_hits(states, [(name, shapes, pose)])
                 res = (bool(parts.get("body")), bool(parts.get("held")))
                 cache[ck] = res
-            if res[0] or (res[1] and name not in exempt):
-                hit.append(name)
+            if (res[0] or (res[1] and name not in exempt and okey not in apart)) and name not in hit:
+                hit.append(name)  # (a robot's body and its load are two entries of one name)
         self._lazy_time += time.perf_counter() - t0
         return hit
 
@@ -168,12 +213,15 @@ class GeometricLayer:
         p1, p2 = self.vocab.positions[m.start], self.vocab.positions[m.goal]
         exempt_goal: set[str] = set()
         exempt: set[str] = set()
+        apart: set[tuple] = set()
         if m.roadmap == "ta":
             # the collision rule: held above the stack it was just taken from, and raised above the
-            # stack it is brought to only to be put there (then the put must follow)
-            picked = g.get(PICKED)
+            # stack it is brought to only to be put there (then its put must follow); the marks are
+            # the mover's own, whatever the other robots did since
+            picked = g.get(mark(PICKED, m.entity))
             if picked is not None and picked[1] == p1.site:
                 exempt = self._exempt(obj_sites, p1.site)
+                apart = self._apart(others, p1.site)
             exempt_goal = self._exempt(obj_sites, p2.site) - exempt
             exempt = exempt | exempt_goal
         # placed objects: edges already found blocked by an object at its site are skipped by the
@@ -186,7 +234,7 @@ class GeometricLayer:
                 if body or (held and counts):
                     avoid_by.setdefault(e, set()).add(name)
         return _MotionContext(key, self.rm.roadmaps[key], others, placed, moving, exempt, exempt_goal, p2.site,
-                              avoid_by)
+                              avoid_by, apart)
 
     def _free_nodes(self, mc: _MotionContext, nodes) -> tuple[set[int], set[str]]:
         """The nodes where the mover is free in the context, and the objects that block the others."""
@@ -199,7 +247,7 @@ class GeometricLayer:
                     hits.add(name)
             if mc.moving:
                 hits |= set(self._blockers(mc.key, ("n", n), mc.roadmap.states[n:n + 1], mc.moving, mc.exempt,
-                                           self._node_cache))
+                                           self._node_cache, mc.apart))
             if hits:
                 blocked_by |= hits
             else:
@@ -254,7 +302,7 @@ class GeometricLayer:
                     if (lambda r: r[0] or (r[1] and counts))(self.ctx.edge_hit(key, name, site, i, j))]
             if mc.moving:
                 hits += self._blockers(key, ("e", *e), roadmap.edge_states(*e), mc.moving, mc.exempt,
-                                       self._edge_cache)
+                                       self._edge_cache, mc.apart)
             if hits:
                 found_by[e] = set(hits)
             return not hits
@@ -272,12 +320,14 @@ class GeometricLayer:
             return Outcome(False, reason=why, blocking=tuple(blocking))
         path = roadmap.path_states(nodes)
         g[m.entity] = ("node", key, nodes[-1])
-        g.pop(PICKED, None)
+        g.pop(mark(PICKED, m.entity), None)
         if mc.exempt_goal:
             over = [o for o in mc.others if o[0] in mc.exempt_goal]
             if self.rm.context_checker(key).part_hits(path, [o[:3] for o in over]).get("held"):
-                g[RAISED] = ("raised", mc.goal_site)
-        return Outcome(True, tuple(sorted(g.items())), motion=MotionRecord(m.entity, m.roadmap, key, tuple(nodes), path))
+                g[mark(RAISED, m.entity)] = ("raised", mc.goal_site)
+        length = float(np.hypot(*np.diff(np.asarray(path)[:, :2], axis=0).T).sum()) if len(path) > 1 else 0.0
+        return Outcome(True, tuple(sorted(g.items())),
+                       motion=MotionRecord(m.entity, m.roadmap, key, tuple(nodes), path, length))
 
     @staticmethod
     def _cut_by(roadmap, start: int, blocked_by: dict[tuple[int, int], set[str]]) -> list[str]:
@@ -310,12 +360,12 @@ class GeometricLayer:
             return Outcome(False, reason=f"the grasp is not a node of {c.composite_pos.upper()}")
         g.pop(c.robot)
         g.pop(c.obj)
-        g[PICKED] = ("picked", osite[1])
+        g[mark(PICKED, c.composite)] = ("picked", osite[1])
         others = self._others(g, c.composite)
         obj_sites = {e: v[1] for e, v in g.items() if v[0] == "site"}
         exempt = self._exempt(obj_sites, osite[1])
         hits = self._blockers(key, ("n", node), self.rm.roadmaps[key].states[node:node + 1], others, exempt,
-                              self._node_cache)
+                              self._node_cache, self._apart(others, osite[1]))
         if hits:
             return Outcome(False, reason=f"taking {c.obj.upper()} collides with {', '.join(hits).upper()}",
                            blocking=tuple(hits))
@@ -334,8 +384,8 @@ class GeometricLayer:
         if node is None:
             return Outcome(False, reason=f"the release configuration is not a node of {d.robot_pos.upper()}")
         g.pop(d.composite)
-        g.pop(RAISED, None)
-        g.pop(PICKED, None)
+        g.pop(mark(RAISED, d.composite), None)
+        g.pop(mark(PICKED, d.composite), None)
         g[d.robot] = ("node", key, node)
         g[d.obj] = ("site", site)
         return Outcome(True, tuple(sorted(g.items())))

@@ -4,6 +4,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+
 from ..symbolic.numeric import expr_text, fluent_text
 from ..symbolic.task import SymbolicTask
 from .files import write_text
@@ -33,9 +35,17 @@ def plan_text(steps: list[dict]) -> str:
     return "".join(f"({' '.join([s['action']] + s['args'])})\n" for s in steps)
 
 
+def path_length(path) -> float:
+    """xy length of a trajectory, metres (what (trajectory-length from to) reads)."""
+    p = np.asarray(path, dtype=float).reshape(-1, 3)
+    return float(np.hypot(*np.diff(p[:, :2], axis=0).T).sum()) if len(p) > 1 else 0.0
+
+
 def annotate_numeric(doc: dict, task: SymbolicTask) -> None:
     """Write the numeric fluents' values after each step, the initial ones and the metric's value
-    into a solved plan document (docs/plan-format.md); nothing for a task without numbers."""
+    into a solved plan document (docs/plan-format.md); nothing for a task without numbers. The
+    values are the task's semantics replayed on the document's own trajectories (post-processing
+    may have shortened them); the validator checks them independently."""
     if not (task.numeric or task.lifted.metric):
         return
     show = lambda n: show_arg(task, n)
@@ -44,9 +54,10 @@ def annotate_numeric(doc: dict, task: SymbolicTask) -> None:
     numeric = {"initial": values(state)}
     for step in doc["plan"]:
         action = task.action(step["action"], tuple(step["args"]))
-        if action is None or not action.applicable(state):
-            raise ValueError(f"plan step {step['action']} {step['args']} does not apply")  # a planner bug
-        state = action.apply(state)
+        if action is None:
+            raise ValueError(f"plan step {step['action']} {step['args']} is not a ground action")  # a bug
+        motion = step.get("motion")
+        state = action.apply(state, task.measured(action, path_length(motion["path"]) if motion else None))
         step["values"] = values(state)
     if task.lifted.metric is not None:
         value = task.metric_value(state, len(doc["plan"]))

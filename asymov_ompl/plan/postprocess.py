@@ -13,7 +13,8 @@ initial state) still reaches the goal:
 Smoothing: OMPL's PathSimplifier on the robot's own space, checked as the planner checks (the
 roadmap's footprint and step) against the static world and the objects and robots where they are at
 that step (the carried object exempt from the objects below the site it was just taken from and
-the one it is put on next, docs/scene-format.md "Collision rule").
+the one it is put on next, by its holder's own previous and next actions whatever the other robots
+do in between: docs/scene-format.md "Collision rule").
 """
 from __future__ import annotations
 
@@ -31,21 +32,15 @@ from ..geometry.collision import Footprint, StaticChecker
 from ..geometry.shapes import compose, shape_radius
 from ..roadmaps.roadmap_set import RoadmapSet
 from ..roadmaps.spaces import make_space
-from ..scene.collision_rule import held_above
+from ..scene.collision_rule import held_above, held_apart
 from ..scene.model import Pose, Robot, Scene
 from ..symbolic.effects import Compose, Decompose, Motion, classify
 from ..symbolic.task import SymbolicTask
-from .plan_io import show_arg
+from .plan_io import path_length, show_arg
 
 SAME_TOL = 1e-6  # m and rad: "the same configuration" (the validator's endpoint tolerance)
 GAIN_TOL = 1e-6  # m: a smoothed path must be shorter by more than this to be kept
 SIMPLIFY_ROUNDS = 8  # rope shortcut + collapse rounds at most (each is deterministic)
-
-
-def path_length(path) -> float:
-    """xy length of a trajectory, metres."""
-    p = np.asarray(path, dtype=float).reshape(-1, 3)
-    return float(np.hypot(*np.diff(p[:, :2], axis=0).T).sum()) if len(p) > 1 else 0.0
 
 
 def plan_path_length(doc: dict) -> float:
@@ -226,13 +221,14 @@ def _smooth(steps: list[dict], task: SymbolicTask, scene: Scene, roadmaps: Roadm
     smoothed, statics = 0, {}  # one StaticChecker per roadmap (its clearance grid takes a while)
     for i, step, eff, config, site in replay:
         if isinstance(eff, Motion):
-            before = replay[i - 1][2] if i > 0 else None
-            after = replay[i + 1][2] if i + 1 < len(replay) else None
+            earlier = replay[i - 1::-1] if i > 0 else []
+            before = _holders_step(earlier, eff.entity)
+            after = _holders_step(replay[i + 1:], eff.entity)
             key = roadmaps.key_of(eff.entity)
             if key not in statics:
                 statics[key] = StaticChecker(scene.workspace, scene.obstacles, roadmaps.checked[key])
             valid = context_validity(eff, config, site, _held_over(eff, before, after, task), task, scene,
-                                     roadmaps, statics[key])
+                                     roadmaps, statics[key], _loads_apart(eff, before, earlier, config, task, scene))
             path = _shorten(step["motion"]["path"], eff, valid, task, scene, roadmaps)
             if path is not None:
                 step["motion"] = dict(step["motion"], path=path)  # same ends: the replay goes on
@@ -240,9 +236,37 @@ def _smooth(steps: list[dict], task: SymbolicTask, scene: Scene, roadmaps: Roadm
     return steps, smoothed
 
 
+def _holders_step(replay, entity: str):
+    """The effect of the first step of `replay` (world_replay entries, in the order to look) that
+    makes, moves or puts down `entity`, or None: the other robots' steps and the purely symbolic
+    ones leave a holder's collision rule as it is."""
+    for _, _, eff, _, _ in replay:
+        if (isinstance(eff, Motion) and eff.entity == entity) or \
+                (isinstance(eff, (Compose, Decompose)) and eff.composite == entity):
+            return eff
+    return None
+
+
+def _loads_apart(m: Motion, before, earlier, config: dict, task: SymbolicTask, scene: Scene) -> set[str]:
+    """The other composed robots whose objects the one carried in motion m passes above or below
+    (the collision rule): m is the first motion after its take, and each of them took its object
+    from another level of that column and has not moved since (its last step is that take)."""
+    pos = task.vocabulary.positions
+    if m.roadmap != "ta" or not isinstance(before, Compose) or pos[before.obj_pos].site != pos[m.start].site:
+        return set()
+    mine = scene.placement(pos[m.start].site)
+    out = set()
+    for e in config:
+        took = _holders_step(earlier, e) if e != m.entity and e in task.vocabulary.composed else None
+        if isinstance(took, Compose) and held_apart(mine, scene.placement(pos[took.obj_pos].site)):
+            out.add(e)
+    return out
+
+
 def _held_over(m: Motion, before, after, task: SymbolicTask) -> list[str]:
     """The sites whose lower objects the carried object is held above during motion m (the
-    collision rule): the one it was just taken from, the one it is put on next."""
+    collision rule), given its holder's step before m and after it: the one it was just taken
+    from, the one it is put on next."""
     if m.roadmap != "ta":
         return []
     pos = task.vocabulary.positions
@@ -268,17 +292,26 @@ def footprint_of(entity: str, task: SymbolicTask, scene: Scene) -> tuple[Robot, 
 
 
 def context_validity(m: Motion, config: dict, site: dict, held_over: list[str], task: SymbolicTask,
-                     scene: Scene, roadmaps: RoadmapSet, static: StaticChecker):
+                     scene: Scene, roadmaps: RoadmapSet, static: StaticChecker, apart=frozenset()):
     """`valid(x, y, yaw)` of the mover of motion m in the world (config, site) of its step, as the
     planner checks it: the roadmap's footprint, `static` (for that footprint) and the roadmap's
-    context checker, the carried object exempt from the objects below the sites in `held_over`."""
+    context checker, the carried object exempt from the objects below the sites in `held_over`
+    and from the objects the composed robots in `apart` carry (their bodies still count)."""
     vocab = task.vocabulary
     key = roadmaps.key_of(m.entity)
     fp = roadmaps.checked[key]  # the footprint as the planner checks it (grown by its margin)
     others = [(o, scene.object(vocab.entity_of[o]).shapes, scene.placement(s).pose) for o, s in site.items()]
-    others += [(e, roadmaps.footprint_shapes(roadmaps.key_of(e)), Pose(*q)) for e, q in config.items()
-               if e != m.entity]
+    loads = {e: f"{e} load" for e in apart}  # names of their objects' entries, apart from their bodies
+    for e, q in config.items():
+        if e == m.entity:
+            continue
+        parts = roadmaps.footprints[roadmaps.key_of(e)].parts
+        if e in loads:
+            others += [(e, parts["body"], Pose(*q)), (loads[e], parts["held"], Pose(*q))]
+        else:
+            others.append((e, roadmaps.footprint_shapes(roadmaps.key_of(e)), Pose(*q)))
     exempt = held_above({o: scene.placement(s) for o, s in site.items()}, map(scene.placement, held_over))
+    exempt |= set(loads.values())
     context = roadmaps.context_checker(key)
     parts = [(sh.at.x, sh.at.y, shape_radius(sh)) for _, sh in fp.shapes()]
     discs = [(*compose(pose.xyyaw(), sh.at.xyyaw())[:2], shape_radius(sh)) for _, shapes, pose in others

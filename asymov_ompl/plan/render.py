@@ -25,7 +25,8 @@ from ..scene.model import Scene, Shape
 from ..symbolic.effects import Compose, Decompose, Motion
 from ..symbolic.task import SymbolicTask
 from .files import atomic_path
-from .postprocess import advance, footprint_of, path_length, world_replay
+from .plan_io import path_length
+from .postprocess import advance, footprint_of, world_replay
 
 PANEL_W = 3.5  # inches per panel of the figure
 TITLE_H = 0.32  # inches above each panel for its title

@@ -29,6 +29,10 @@ log = logging.getLogger(__name__)
 GRASP_TOL = 1e-6
 
 
+class TimeLimitReached(Exception):
+    """The run's time limit came while the roadmaps were still being built."""
+
+
 class RoadmapSet:
     def __init__(self, scene: Scene, vocab: Vocabulary, seed: int, cache_dir: Path | None):
         self.scene, self.vocab, self.seed, self.cache_dir = scene, vocab, seed, cache_dir
@@ -45,6 +49,7 @@ class RoadmapSet:
         self.loaded_from_cache: list[str] = []
         self.build_time_s = 0.0
         self.version = 0  # bumped by every change of any roadmap (connectivity answers expire)
+        self.deadline: float | None = None  # perf_counter time: the run's time limit (growth stops there)
         self.expansions = 0
         self.grow_time_s = 0.0
         self._pos_comps: dict[str, frozenset[int]] = {}
@@ -86,9 +91,17 @@ class RoadmapSet:
         self._static[key] = StaticChecker(self.scene.workspace, self.scene.obstacles, checked)
 
     # --- building ---------------------------------------------------------------------------
+    def _budget(self) -> float | None:
+        """Seconds a growth may take: what is left before the run's deadline (at most 300 s, the
+        guard against a space with no valid sample), or 300 s without one."""
+        if self.deadline is None:
+            return 300.0
+        return max(0.01, min(300.0, self.deadline - time.perf_counter()))
+
     def build(self, precompute: bool) -> None:
         """Load each roadmap from the cache or build it: grow (when precomputing), add the
-        configurations of its positions. Roadmaps are built in a fixed order (determinism)."""
+        configurations of its positions. Roadmaps are built in a fixed order (determinism).
+        Past `self.deadline` (perf_counter time), TimeLimitReached (nothing half-grown is cached)."""
         t0 = time.perf_counter()
         self._check_start()
         graphs, made, writable = {}, {}, True
@@ -107,7 +120,10 @@ class RoadmapSet:
             if arrays is None:
                 rm = Roadmap(key, space, valid, self.settings[key])
                 if precompute:
-                    rm.grow_to(self.settings[key].milestones)
+                    want = self.settings[key].milestones
+                    got = rm.grow_to(want, self._budget())
+                    if got < want and self.deadline is not None and time.perf_counter() >= self.deadline:
+                        raise TimeLimitReached(f"while building the {key} roadmap ({got} of {want} milestones)")
                 rm.add_configurations(configs)
                 if self.cache_dir is not None and writable:
                     try:
@@ -156,7 +172,7 @@ class RoadmapSet:
         added = {}
         for key in keys:
             rm, k = self.roadmaps[key], self.settings[key].expand_milestones
-            added[key] = rm.grow_by(max(1, k // 2)) + rm.expand_by(max(1, k - k // 2))
+            added[key] = rm.grow_by(max(1, k // 2), self._budget()) + rm.expand_by(max(1, k - k // 2), self._budget())
         self.expansions += 1
         self.version += 1
         self._pos_comps = {}

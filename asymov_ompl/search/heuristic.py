@@ -10,19 +10,30 @@ that use such a motion are dropped; the states of the front then need new values
 first repaired from the few plans the task planner returned last (one of them usually passes
 close by), so that one call serves many states. The task planner is called only for states that
 no known plan reaches.
+
+A quantity geometry measures (a trajectory's length, known once its motion is validated) is seen
+two ways. The search's own applicability test uses a lower bound per motion (the closest nodes of
+its two positions), so it never rules out a motion that could be afforded, and every successor
+carries the measured value. The task planner sees them as 0: its plans stay optimistic, but
+it cannot foresee that long trajectories will need a recharge. (Measured on GHTP-3 with a battery
+in metres: Kairos' numeric search takes 2-24 s per call, or times out, with a cost per motion of
+the right size, against 0.1 s with none; benchmarks/README.md.)
 """
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 import time
 from collections import deque
 
 from ..errors import BackendError
 from ..symbolic.effects import Motion
 from ..symbolic.grounding import GroundAction
+from ..symbolic.numeric import functions_of, quantize_down
+from ..symbolic.vocabulary import GEOMETRIC_FUNCTIONS
 from ..symbolic.state import SymbolicState
 from ..symbolic.task import SymbolicTask
-from ..symbolic.taskplanners.base import CachedTaskPlanner
+from ..symbolic.taskplanners.base import CachedTaskPlanner, DeadlineReached
 from .oracle import GeometryOracle, Knowledge
 from .stats import process_cpu_s
 
@@ -48,29 +59,61 @@ class PlanLengthHeuristic:
         self.time_s = 0.0
         self.cpu_s = 0.0  # task planner's CPU included, wherever it runs
         self.epoch = 0  # bumped whenever values may have changed (roadmaps grew, knowledge grew)
+        self.deadline: float | None = None  # perf_counter time past which no call may run
+        # fluents geometry measures (trajectory lengths): the task planner sees lower bounds
+        self._measured = {f: task.effect(a) for a in task.actions for f in a.geometric}
+        # fluents whose changes the task planner does not see (they spend measured quantities):
+        # states that differ only by them have one plan (each trajectory gives a new value)
+        self._unseen = {e.fluent[1] for a in task.lifted.actions for e in a.num_eff
+                        if functions_of(e.value) & set(GEOMETRIC_FUNCTIONS)}
+        self._by_view: dict[SymbolicState, tuple[GroundAction, ...]] = {}
+        self._refresh_estimates()
         self.prepare()
 
     def prepare(self) -> None:
         k = self.knowledge
         facts = k.facts if k else frozenset()
+        measured = self._constants()
         if k and facts:
-            domain = self.task.domain_text(k.constraints(), (k.predicate(),))
+            domain = self.task.domain_text(k.constraints(), (k.predicate(),), measured=measured)
         else:
-            domain = self.task.domain_text()
+            domain = self.task.domain_text(measured=measured)
         self.planner.prepare(domain, self.task.problem_text(extra=facts))
         self._facts = facts
+
+    # --- measured quantities ---------------------------------------------------------------------
+    def _constants(self) -> dict:
+        """Action schema -> the value the task planner sees for its measured fluents: 0, a bound
+        that holds for any trajectory. (Any other constant makes every charge level a new
+        state for Kairos' numeric search: 0.004 m a motion on a 60 m battery times it out.)"""
+        return {a.name: Fraction(0) for a in self.task.actions if a.geometric}
 
     def knowledge_changed(self) -> None:
         """Prepare the task planner again and drop the kept plans that are no longer allowed."""
         self.prepare()
         # more knowledge only removes plans: a state proven unsolvable stays so
         self.plans = {s: p for s, p in self.plans.items() if p is None or self._valid(s, p)}
+        self._by_view.clear()
         self.recent.clear()
         self._along = None
         self.epoch += 1
 
     def roadmaps_changed(self) -> None:
         self.epoch += 1
+        if self._refresh_estimates():  # new nodes may lower a bound: what was unsolvable may not be
+            self.prepare()
+            self.plans = {s: p for s, p in self.plans.items() if p is not None}
+            self.recent.clear()
+            self._along = None
+
+    def _refresh_estimates(self) -> bool:
+        """Set the lower bounds of the measured fluents from the roadmaps; whether one changed."""
+        if not self._measured or self.geometry is None:
+            return False
+        new = {f: quantize_down(self.geometry.length_bound(m)) for f, m in self._measured.items()}
+        changed = new != self.task.estimates
+        self.task.estimates.update(new)
+        return changed
 
     # --- values --------------------------------------------------------------------------------
     def value(self, state: State, parent: State | None = None) -> float:
@@ -81,6 +124,8 @@ class PlanLengthHeuristic:
             t0, c0 = time.perf_counter(), process_cpu_s()
             try:
                 sources = [self.plans.get(parent)] if parent is not None else []
+                if self._unseen:
+                    sources.insert(0, self._by_view.get(self._view(state)))
                 if parent is None or parent not in self.plans:
                     sources += [p for _, p in self.recent]
                 plan = next(filter(None, (self._repair(state, p) for p in sources)), None)
@@ -122,7 +167,10 @@ class PlanLengthHeuristic:
 
     # --- plans -----------------------------------------------------------------------------------
     def _call(self, state: State) -> tuple[GroundAction, ...] | None:
-        raw = self.planner.solve(SymbolicState(self.task.static | state.atoms | self._facts, state.values))
+        left = None if self.deadline is None else self.deadline - time.perf_counter()
+        if left is not None and left <= 0:
+            raise DeadlineReached()
+        raw = self.planner.solve(SymbolicState(self.task.static | state.atoms | self._facts, state.values), left)
         if raw is None:
             return None
         plan = []
@@ -132,7 +180,7 @@ class PlanLengthHeuristic:
                 raise BackendError(f"task planner {self.planner.name} returned ({name} {' '.join(args)}), "
                                    f"which is not a ground action of the task")
             plan.append(a)
-        if not self._valid(state, plan):
+        if not self._valid(state, plan) and not self._measured:  # (measured: the planner's costs are estimates)
             raise BackendError(f"task planner {self.planner.name} returned a plan that does not reach the goal "
                                f"or uses a motion known to be blocked")
         return tuple(plan)
@@ -149,8 +197,16 @@ class PlanLengthHeuristic:
                 break
             if s not in self.plans or len(known) > len(plan) - i:
                 self.plans[s] = plan[i:]
+            if self._unseen:
+                v = self._view(s)
+                if v not in self._by_view or len(self._by_view[v]) > len(plan) - i:
+                    self._by_view[v] = plan[i:]
             if i < len(plan):
                 s = plan[i].apply(s)
+
+    def _view(self, state: State) -> State:
+        """The state as the task planner tells it apart: without the unseen fluents' values."""
+        return SymbolicState(state.atoms, [(f, v) for f, v in state.values if f[0] not in self._unseen])
 
     def _valid(self, state: State, plan) -> bool:
         """Symbolically valid, reaches the goal, and uses no motion known to be blocked."""

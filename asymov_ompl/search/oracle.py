@@ -26,6 +26,7 @@ class MotionRecord:
     roadmap_key: str
     nodes: tuple[int, ...]
     path: object  # (K, dim) array: the dense trajectory
+    length: float = 0.0  # metres: what a numeric task reads as (trajectory-length from to)
 
 
 @dataclass(frozen=True)
@@ -56,6 +57,9 @@ class GeometryOracle(Protocol):
 
     def connected(self, motion: Motion) -> bool:
         """Whether the mover's roadmap connects the motion's ends at all (no context)."""
+
+    def length_bound(self, motion: Motion) -> float:
+        """A lower bound on the length of any trajectory the motion can be given."""
 
     def expand(self, motions: Iterable[Motion]) -> None:
         """Grow the roadmaps of these motions' movers."""

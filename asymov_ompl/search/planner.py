@@ -23,6 +23,7 @@ from ..symbolic.state import SymbolicState
 from ..symbolic.task import SymbolicTask
 from .heuristic import PlanLengthHeuristic
 from .oracle import GeometryOracle, Knowledge, Outcome
+from ..symbolic.taskplanners.base import DeadlineReached
 from .stats import SearchStats, process_cpu_s
 
 
@@ -36,6 +37,7 @@ REINSTANTIATION_TRIES = 3  # other instances of an earlier target tried per fail
 class SearchOptions:
     max_steps: int = 5000
     time_limit_s: float = 60.0
+    deadline: float | None = None  # perf_counter time to stop at (the run's limit); None: start + time_limit_s
     temperature: float = 0.3  # softmax temperature over successor scores (plan-length units)
     epsilon: float = 0.05  # share of the choice spread uniformly over all candidate actions
     state_epsilon: float = 0.05  # chance of extending a random front state instead of the best
@@ -87,10 +89,35 @@ class HybridSearch:
 
     def run(self) -> SearchResult:
         t0, c0 = time.perf_counter(), process_cpu_s()
+        end = self.opt.deadline if self.opt.deadline is not None else t0 + self.opt.time_limit_s
+        self.heuristic.deadline = end  # a task-planner call stops there too
+        self._front: list[Node] = []
+        goal, reason = None, ""
+        try:
+            goal, reason = self._search(t0, end)
+        except DeadlineReached:
+            reason = f"time limit reached ({self.opt.time_limit_s:g} s)"
+        self.stats.wall_time_s = time.perf_counter() - t0
+        self.stats.cpu_time_s = process_cpu_s() - c0
+        for name, value in self.geometry.counters().items():
+            setattr(self.stats, name, value)
+        self.stats.front_size = len(self._front)
+        steps = []
+        n = goal
+        while n is not None and n.parent is not None:
+            steps.append((n.action, n.outcome))
+            n = n.parent
+        steps.reverse()
+        self.stats.plan_length = len(steps)
+        fails = [{"action": a, "reason": r, "count": c} for (a, r), c in self.failure_reasons.most_common(5)]
+        return SearchResult(goal is not None, steps, self.stats, reason, fails)
+
+    def _search(self, t0: float, end: float) -> tuple[Node | None, str]:
+        """The main loop: the goal node (or None) and why it stopped."""
         root = Node(self.task.init, self.geometry.initial(), 0, self.heuristic.value(self.task.init),
                     epoch=self.heuristic.epoch)
-        front = [root]
-        seen = {(root.sym, root.geo): root}
+        front = self._front = [root]
+        seen: dict[tuple, list[Node]] = {(root.sym.atoms, root.geo): [root]}  # states met, by atoms and geometry
         goal = root if self.task.is_goal(root.sym) else None
         reason = ""
         while goal is None:
@@ -100,16 +127,15 @@ class HybridSearch:
             if self.stats.steps >= self.opt.max_steps:
                 reason = f"step limit reached ({self.opt.max_steps} steps)"
                 break
-            if time.perf_counter() - t0 > self.opt.time_limit_s:
+            if time.perf_counter() > end:
                 reason = f"time limit reached ({self.opt.time_limit_s:g} s)"
                 break
             node = self._pick(front)
             self.stats.steps += 1
             for child in self._extend(node, front):
-                key = (child.sym, child.geo)
-                old = seen.get(key)
-                if old is None or old.g > child.g:
-                    seen[key] = child
+                met = seen.setdefault((child.sym.atoms, child.geo), [])
+                if not any(old.g <= child.g and self.task.dominates(old.sym, child.sym) for old in met):
+                    met.append(child)
                     front.append(child)
                     self.stats.states_generated += 1
                     if self.task.is_goal(child.sym) and goal is None:
@@ -121,20 +147,7 @@ class HybridSearch:
                       f"{self.stats.validations_failed}/"
                       f"{self.stats.validations} validations failed, {time.perf_counter() - t0:.2f} s",
                       file=sys.stderr, flush=True)
-        self.stats.wall_time_s = time.perf_counter() - t0
-        self.stats.cpu_time_s = process_cpu_s() - c0
-        for name, value in self.geometry.counters().items():
-            setattr(self.stats, name, value)
-        self.stats.front_size = len(front)
-        steps = []
-        n = goal
-        while n is not None and n.parent is not None:
-            steps.append((n.action, n.outcome))
-            n = n.parent
-        steps.reverse()
-        self.stats.plan_length = len(steps)
-        fails = [{"action": a, "reason": r, "count": c} for (a, r), c in self.failure_reasons.most_common(5)]
-        return SearchResult(goal is not None, steps, self.stats, reason, fails)
+        return goal, reason
 
     # --- one step ----------------------------------------------------------------------------
     def _pick(self, front: list[Node]) -> Node:
@@ -186,6 +199,10 @@ class HybridSearch:
         effect = self.task.effect(a)
         self.stats.validations += 1
         outcome = self.geometry.apply(node.geo, node.sym, a, effect)
+        succ = self._successor(node.sym, a, outcome)
+        if succ is None and outcome.ok:
+            length = f" ({outcome.motion.length:.3f} m)" if outcome.motion is not None else ""
+            outcome = Outcome(False, reason=f"its trajectory{length} makes a numeric precondition false")
         if not outcome.ok:
             self.stats.validations_failed += 1
             node.failures += 1
@@ -201,8 +218,17 @@ class HybridSearch:
             if self.opt.reinstantiation and isinstance(effect, Motion):
                 return self._reinstantiate(node, a, effect, outcome, score)
             return []
-        succ = a.apply(node.sym)
         return [Node(succ, outcome.geo, node.g + 1, score - 1, node, a, outcome, epoch=self.heuristic.epoch)]
+
+    def _successor(self, sym: SymbolicState, a: GroundAction, outcome: Outcome) -> SymbolicState | None:
+        """The symbolic successor once geometry validated `a` (None if it did not): a numeric
+        task may read the validated trajectory's length, and the action must still apply with it."""
+        if not outcome.ok:
+            return None
+        measured = self.task.measured(a, outcome.motion.length if outcome.motion is not None else None)
+        if self.task.numeric and not a.applicable(sym, measured):
+            return None
+        return a.apply(sym, measured)
 
     def _proven_impossible(self, state, a: GroundAction) -> bool:
         """A motion that an object where it stands provably blocks (oracle/knowledge.py): trying
@@ -270,23 +296,25 @@ class HybridSearch:
                 break
             self.stats.reinstantiation_attempts += 1
             out = self.geometry.apply(before.geo, before.sym, step.action, motion, goal_instances=frozenset(cands))
-            if not out.ok:
+            sym = self._successor(before.sym, step.action, out)
+            if sym is None:
                 break
             end = out.motion.nodes[-1]
             used.add(end)
             cands.discard(end)
-            new = [Node(step.sym, out.geo, before.g + 1, step.h, before, step.action, out, epoch=step.epoch)]
+            new = [Node(sym, out.geo, before.g + 1, step.h, before, step.action, out, epoch=step.epoch)]
             for orig in chain[at + 1:]:
                 o = self.geometry.apply(new[-1].geo, new[-1].sym, orig.action, self.task.effect(orig.action))
-                if not o.ok:
+                sym = self._successor(new[-1].sym, orig.action, o)
+                if sym is None:
                     break
-                new.append(Node(orig.sym, o.geo, new[-1].g + 1, orig.h, new[-1], orig.action, o, epoch=orig.epoch))
+                new.append(Node(sym, o.geo, new[-1].g + 1, orig.h, new[-1], orig.action, o, epoch=orig.epoch))
             else:
                 last = new[-1]
                 o = self.geometry.apply(last.geo, last.sym, a, self.task.effect(a))
-                if o.ok:
-                    new.append(Node(a.apply(last.sym), o.geo, last.g + 1, score - 1, last, a, o,
-                                    epoch=self.heuristic.epoch))
+                sym = self._successor(last.sym, a, o)
+                if sym is not None:
+                    new.append(Node(sym, o.geo, last.g + 1, score - 1, last, a, o, epoch=self.heuristic.epoch))
                     return new
         return []
 

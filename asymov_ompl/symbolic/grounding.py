@@ -10,10 +10,11 @@ from the ground actions.
 from __future__ import annotations
 
 from collections import defaultdict
-from dataclasses import dataclass
+from collections import ChainMap
+from dataclasses import dataclass, field
 from fractions import Fraction
 
-from .numeric import Expr, Fluent, NumericError, compare, evaluate, fold, substitute, update
+from .numeric import Expr, Fluent, NumericError, compare, evaluate, fluents_of, fold, substitute, update
 from .schema import ActionSchema, Atom, LiftedTask, Literal
 from .state import SymbolicState
 
@@ -28,12 +29,22 @@ class GroundAction:
     delete: frozenset[Atom]
     num_pre: tuple[tuple[str, Expr, Expr], ...] = ()  # (op, left, right), static functions folded in
     num_eff: tuple[tuple[str, Fluent, Expr], ...] = ()  # (op, fluent, value)
+    geometric: tuple[Fluent, ...] = ()  # fluents measured by geometry that its numeric parts read
+    # their values until measured: one dict shared by the task's actions (SymbolicTask.estimates)
+    estimates: dict | None = field(default=None, compare=False, hash=False, repr=False)
 
-    def applicable(self, state: SymbolicState) -> bool:
+    def applicable(self, state: SymbolicState, measured: dict | None = None) -> bool:
+        """Whether the action applies; `measured` gives the values geometry measured for this
+        step (its trajectory's length), else the estimates stand for them."""
         atoms = state.atoms
         if not self.pre <= atoms or self.pre_neg & atoms:
             return False
-        return self._numeric_ok(state.value_map) if self.num_pre or self.num_eff else True
+        return self._numeric_ok(self._values(state, measured)) if self.num_pre or self.num_eff else True
+
+    def _values(self, state: SymbolicState, measured: dict | None):
+        if not self.geometric:
+            return state.value_map
+        return ChainMap(measured or {}, state.value_map, self.estimates or {})
 
     def _numeric_ok(self, values) -> bool:
         """Numeric preconditions hold, and every effect has a value (PDDL 2.1: an action whose
@@ -52,12 +63,12 @@ class GroundAction:
             new[f] = update(op, new.get(f, values.get(f)), evaluate(e, values))
         return new
 
-    def apply(self, state: SymbolicState) -> SymbolicState:
+    def apply(self, state: SymbolicState, measured: dict | None = None) -> SymbolicState:
         atoms = (state.atoms - self.delete) | self.add
         if not self.num_eff:
             return state.with_atoms(atoms)
         values = dict(state.value_map)
-        values.update(self._new_values(values))
+        values.update(self._new_values(self._values(state, measured)))
         return SymbolicState(atoms, values)
 
     def text(self, show=lambda n: n) -> str:
@@ -203,10 +214,22 @@ def _numeric_parts(schema: ActionSchema, binding: dict[str, str], task: LiftedTa
         return None
 
 
-def ground(task: LiftedTask, init: set[Atom]) -> tuple[list[GroundAction], set[Atom]]:
+def _read_fluents(numeric) -> set[Fluent]:
+    pre, eff = numeric
+    out = set()
+    for _, l, r in pre:
+        out |= fluents_of(l) | fluents_of(r)
+    for _, _, e in eff:
+        out |= fluents_of(e)
+    return out
+
+
+def ground(task: LiftedTask, init: set[Atom], measured: frozenset[str] = frozenset()
+           ) -> tuple[list[GroundAction], set[Atom]]:
     """Ground actions reachable from `init` (numeric conditions are relaxed away for reachability,
-    then folded into the actions); returns them and the static atoms (true forever)."""
-    keep = fluent_functions(task)
+    then folded into the actions); returns them and the static atoms (true forever). Functions in
+    `measured` have no :init values: geometry gives them (they stay unfolded)."""
+    keep = fluent_functions(task) | set(measured)
     fluents = fluent_predicates(task)
     static = {a for a in init if a[0] not in fluents}
     index = _Index()
@@ -232,13 +255,14 @@ def ground(task: LiftedTask, init: set[Atom]) -> tuple[list[GroundAction], set[A
                 if numeric is None:
                     never.add(key)
                     continue
+                geo = tuple(sorted({f for f in _read_fluents(numeric) if f[0] in measured}))
                 ga = GroundAction(
                     schema.name, key[1:],
                     frozenset(_subst(l, binding) for l in schema.pre if l.positive and l.pred in fluents),
                     frozenset(_subst(l, binding) for l in schema.pre if not l.positive and l.pred in fluents),
                     frozenset(_subst(l, binding) for l in schema.add),
                     frozenset(_subst(l, binding) for l in schema.delete),
-                    *numeric,
+                    *numeric, geo,
                 )
                 found[key] = ga
                 for atom in ga.add:

@@ -11,6 +11,7 @@ grounding), or `(op, operand, ...)` with op in `+ - * /` and `neg`.
 """
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 from typing import Mapping, Union
 
@@ -39,6 +40,11 @@ def quantize(x: float) -> Fraction:
     return Fraction(round(x / float(QUANTUM))) * QUANTUM
 
 
+def quantize_down(x: float) -> Fraction:
+    """A measured lower bound as a value: rounded down to QUANTUM, so that it stays one."""
+    return Fraction(math.floor(x / float(QUANTUM))) * QUANTUM
+
+
 def fluents_of(expr: Expr) -> set[Fluent]:
     if isinstance(expr, Fraction):
         return set()
@@ -52,6 +58,15 @@ def fluents_of(expr: Expr) -> set[Fluent]:
 
 def functions_of(expr: Expr) -> set[str]:
     return {f[0] for f in fluents_of(expr)}
+
+
+def replace_functions(expr: Expr, names, value: Fraction) -> Expr:
+    """The expression with every term of the functions `names` replaced by `value`."""
+    if isinstance(expr, Fraction):
+        return expr
+    if expr[0] == "f":
+        return value if expr[1] in names else expr
+    return (expr[0],) + tuple(replace_functions(e, names, value) for e in expr[1:])
 
 
 def substitute(expr: Expr, binding: Mapping[str, str]) -> Expr:

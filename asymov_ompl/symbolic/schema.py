@@ -15,7 +15,7 @@ from pddl.logic.predicates import EqualTo, Predicate
 
 from ..errors import InputError
 from .numeric import Expr, Fluent, exact, fluents_of
-from .pddl_io import find_atom_line, find_line
+from .pddl_io import find_atom_line, find_line, strip_comments
 
 Atom = tuple[str, ...]  # (predicate, arg, ...)
 
@@ -272,11 +272,17 @@ def _metric_expr(node, names: Names) -> Expr:
     return _expr(node, ":metric", names)
 
 
+def action_line(text: str, name: str) -> int | None:
+    """Line (1-based) of `(:action name` in the domain text."""
+    at = _action_offset(text, name)
+    return strip_comments(text).count("\n", 0, at) + 1 if at < len(text) else None
+
+
 def _action_offset(text: str, name: str) -> int:
     """Where `(:action name` stands in the domain text: actions are kept in file order."""
     import re
 
-    m = re.search(r"\(\s*:action\s+" + re.escape(name) + r"(?![\w\-])", text, re.IGNORECASE)
+    m = re.search(r"\(\s*:action\s+" + re.escape(name) + r"(?![\w\-])", strip_comments(text), re.IGNORECASE)
     return m.start() if m else len(text)
 
 
@@ -293,7 +299,10 @@ def _check_names(task: LiftedTask) -> None:
             raise InputError(f"{where}: predicate '{task.names.show(lit.pred)}' takes "
                              f"{len(task.predicates[lit.pred])} arguments, got {len(lit.args)}",
                              file=file, line=find_line(text, lit.pred))
-        for a in lit.args:
+        check_args(lit.args, file, text, where, variables)
+
+    def check_args(args, file: Path, text: str, where: str, variables: set[str]):
+        for a in args:
             if a.startswith("?"):
                 if a not in variables:
                     raise InputError(f"{where}: variable {a} is not a parameter", file=file, line=find_line(text, a))
@@ -311,13 +320,7 @@ def _check_names(task: LiftedTask) -> None:
         if len(args) != len(task.functions[name]):
             raise InputError(f"{where}: function '{task.names.show(name)}' takes {len(task.functions[name])} "
                              f"arguments, got {len(args)}", file=file, line=find_line(text, name))
-        for i, (a, (_, want)) in enumerate(zip(args, task.functions[name])):
-            if a.startswith("?"):
-                if a not in variables:
-                    raise InputError(f"{where}: variable {a} is not a parameter", file=file, line=find_line(text, a))
-            elif a not in task.objects:
-                raise InputError(f"{where}: '{task.names.show(a)}' is neither a constant nor an object",
-                                 file=file, line=find_line(text, a))
+        check_args(args, file, text, where, variables)
 
     def numeric_fluents(items) -> list:
         out = []

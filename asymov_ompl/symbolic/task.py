@@ -15,13 +15,15 @@ from ..errors import InputError
 from ..scene.model import Scene
 from fractions import Fraction
 
-from .effects import classify
+from .effects import EffectError, Motion, classify
 from .grounding import GroundAction, fluent_functions, ground
-from .numeric import Fluent, NumericError, compare, evaluate, expr_text, fluent_text, number_text
+from .numeric import (Fluent, NumericError, compare, evaluate, expr_text, fluent_text, fluents_of, number_text,
+                      quantize, replace_functions)
 from .pddl_io import find_line, parse_domain, parse_problem
-from .schema import TOTAL_TIME, Atom, Comparison, LiftedTask, Literal, NumericEffect, check_types, lift
+from .schema import (TOTAL_TIME, Atom, Comparison, LiftedTask, Literal, NumericEffect, action_line, check_types,
+                     lift)
 from .state import SymbolicState
-from .vocabulary import Vocabulary, derive
+from .vocabulary import GEOMETRIC_FUNCTIONS, Vocabulary, derive
 
 
 _MISSING = object()
@@ -40,6 +42,15 @@ class SymbolicTask:
 
     def __post_init__(self):
         self.static_values = dict(self.static_values or {})
+        # values of the fluents geometry measures, until it does (lower bounds, set by whoever
+        # knows the roadmaps; 0 before): one dict, shared with the ground actions that read them
+        self.estimates: dict[Fluent, Fraction] = {}
+        for a in self.actions:
+            if a.geometric:
+                object.__setattr__(a, "estimates", self.estimates)
+                for f in a.geometric:
+                    self.estimates.setdefault(f, Fraction(0))
+        self._better = _better_directions(self.lifted)
         self._effects: dict = {}
         self._by_key = {(a.name, a.args): a for a in self.actions}
         self._by_pre: dict[Atom, list[GroundAction]] = defaultdict(list)
@@ -53,6 +64,34 @@ class SymbolicTask:
     @property
     def numeric(self) -> bool:
         return self.lifted.numeric
+
+    def dominates(self, a: SymbolicState, b: SymbolicState) -> bool:
+        """Whether state `a` is at least as good as `b` for every plan: the same atoms, and each
+        numeric value equal or better in the only direction the domain ever tests it (more charge
+        where it is only required to be large enough). Two states that differ only by a battery
+        level are otherwise two states, and a search over them never meets a state twice."""
+        if a.atoms != b.atoms:
+            return False
+        if a.values == b.values:
+            return True
+        av, bv = a.value_map, b.value_map
+        if av.keys() != bv.keys():
+            return False
+        for f, x in av.items():
+            y = bv[f]
+            if x == y:
+                continue
+            d = self._better.get(f[0], 0)
+            if d == 0 or (x - y) * d < 0:
+                return False
+        return True
+
+    def measured(self, action: GroundAction, length: float | None) -> dict[Fluent, Fraction] | None:
+        """The values geometry gives `action`'s fluents once its trajectory (of `length` m) is
+        validated; None for an action that reads none."""
+        if not action.geometric or length is None:
+            return None
+        return {f: quantize(length) for f in action.geometric}
 
     def applicable(self, state: SymbolicState) -> list[GroundAction]:
         out = [a for a in self._no_pre if a.applicable(state)]
@@ -98,14 +137,17 @@ class SymbolicTask:
         return self._by_key.get((name.lower(), tuple(a.lower() for a in args)))
 
     # --- PDDL text for the task planners -------------------------------------------------------
-    def domain_text(self, constraints: dict[str, list[str]] | None = None, predicates: tuple[str, ...] = ()) -> str:
+    def domain_text(self, constraints: dict[str, list[str]] | None = None, predicates: tuple[str, ...] = (),
+                    measured: dict[str, Fraction] | None = None) -> str:
         """The domain as PDDL; `constraints` adds preconditions (PDDL text) to named actions and
-        `predicates` declares the predicates they use.
+        `predicates` declares the predicates they use; `measured` (action name -> value) writes
+        the fluents geometry measures as that constant in the action.
 
         The search uses this to hand geometric knowledge to the task planner (oracle/knowledge.py).
         """
-        if not constraints and not predicates:
+        if not constraints and not predicates and not measured:
             return self.lifted.domain_text
+        measured = measured or {}
         constraints = constraints or {}
         lt = self.lifted
         req = set(lt.requirements) | {":typing", ":negative-preconditions", ":equality", ":existential-preconditions"}
@@ -121,14 +163,17 @@ class SymbolicTask:
             lines.append(f"    ({p} {' '.join(f'{v} - {t}' for v, t in params)})")
         lines += [f"    {p}" for p in predicates]
         lines.append("  )")
-        if lt.functions:
+        functions = {f: p for f, p in lt.functions.items() if f not in GEOMETRIC_FUNCTIONS or not measured}
+        if functions:
             lines.append("  (:functions")
-            for f, params in sorted(lt.functions.items()):
+            for f, params in sorted(functions.items()):
                 lines.append(f"    ({f} {' '.join(f'{v} - {t}' for v, t in params)})")
             lines.append("  )")
         for a in lt.actions:
-            pre = [_lit(l) for l in a.pre] + [_comparison(c) for c in a.num_pre] + list(constraints.get(a.name, []))
-            eff = [_lit(l) for l in a.add] + [_lit(l) for l in a.delete] + [_numeric_effect(e) for e in a.num_eff]
+            fix = (lambda e: e) if a.name not in measured else \
+                (lambda e, c=measured[a.name]: replace_functions(e, GEOMETRIC_FUNCTIONS, c))
+            pre = [_lit(l) for l in a.pre] + [_comparison(c, fix) for c in a.num_pre] + list(constraints.get(a.name, []))
+            eff = [_lit(l) for l in a.add] + [_lit(l) for l in a.delete] + [_numeric_effect(e, fix) for e in a.num_eff]
             lines += [f"  (:action {a.name}",
                       f"    :parameters ({' '.join(f'{v} - {t}' for v, t in a.params)})",
                       f"    :precondition (and {' '.join(pre)})",
@@ -163,12 +208,12 @@ def _lit(l: Literal) -> str:
     return s if l.positive else f"(not {s})"
 
 
-def _comparison(c: Comparison) -> str:
-    return f"({c.op} {expr_text(c.left)} {expr_text(c.right)})"
+def _comparison(c: Comparison, fix=lambda e: e) -> str:
+    return f"({c.op} {expr_text(fix(c.left))} {expr_text(fix(c.right))})"
 
 
-def _numeric_effect(e: NumericEffect) -> str:
-    return f"({e.op} {expr_text(e.fluent)} {expr_text(e.value)})"
+def _numeric_effect(e: NumericEffect, fix=lambda e: e) -> str:
+    return f"({e.op} {expr_text(e.fluent)} {expr_text(fix(e.value))})"
 
 
 def load_task(domain_file: str | Path, problem_file: str | Path, scene: Scene) -> SymbolicTask:
@@ -182,7 +227,8 @@ def load_task(domain_file: str | Path, problem_file: str | Path, scene: Scene) -
     for name, t in vocab.new_objects.items():
         lifted.objects[name] = t
     init_all = set(lifted.init) | vocab.facts | vocab.initial_on
-    actions, static = ground(lifted, init_all)
+    measured = frozenset(f for f in GEOMETRIC_FUNCTIONS if f in lifted.functions)
+    actions, static = ground(lifted, init_all, measured)
     changing = fluent_functions(lifted)
     static_values = {f: v for f, v in lifted.init_values.items() if f[0] not in changing}
     fluent_values = {f: v for f, v in lifted.init_values.items() if f[0] in changing}
@@ -201,4 +247,59 @@ def load_task(domain_file: str | Path, problem_file: str | Path, scene: Scene) -
         raise InputError(f"goal atom ({' '.join(lifted.names.show(x) for x in g)}) can never become true",
                          file=problem_file, line=find_line(ptext, g[0]))
     goal_pos = frozenset(g for g in goal_pos if g not in static)
-    return SymbolicTask(lifted, vocab, actions, static, fluent, goal_pos, goal_neg, static_values)
+    task = SymbolicTask(lifted, vocab, actions, static, fluent, goal_pos, goal_neg, static_values)
+    _check_effects(task)
+    _check_measured(task)
+    return task
+
+
+def _better_directions(lt: LiftedTask) -> dict[str, int]:
+    """Function -> +1 if a larger value can only help (every test has it alone on the large side
+    of > or >=, no other fluent's effect and no metric reads it), -1 for the mirror case; absent:
+    no direction (states must agree on it)."""
+    sides: dict[str, set[int]] = {}
+    unusable: set[str] = set()
+    for c in [c for a in lt.actions for c in a.num_pre] + list(lt.goal_num):
+        for side, sign in ((c.left, 1), (c.right, -1)):
+            if c.op in ("<", "<="):
+                sign = -sign
+            names = {f[0] for f in fluents_of(side)}
+            if c.op == "=" or not (isinstance(side, tuple) and side[0] == "f"):
+                unusable |= names
+            else:
+                sides.setdefault(side[1], set()).add(sign)
+    for a in lt.actions:
+        for e in a.num_eff:
+            unusable |= {f[0] for f in fluents_of(e.value)} - {e.fluent[1]} if e.op in ("increase", "decrease", "assign") \
+                else {f[0] for f in fluents_of(e.value)} | {e.fluent[1]}
+            if e.fluent[1] in {f[0] for f in fluents_of(e.value)}:
+                unusable.add(e.fluent[1])
+    if lt.metric is not None:
+        unusable |= {f[0] for f in fluents_of(lt.metric[1])}
+    return {f: s.pop() for f, s in sides.items() if len(s) == 1 and f not in unusable}
+
+
+def _check_effects(task: SymbolicTask) -> None:
+    """Every ground action's `on` effects have a geometric meaning (symbolic/effects.py)."""
+    for a in task.actions:
+        try:
+            task.effect(a)
+        except EffectError as exc:
+            lt = task.lifted
+            raise InputError(f"action {task.show(a.name)}: {exc}", file=lt.domain_file,
+                             line=action_line(lt.domain_text, a.name)) from None
+
+
+def _check_measured(task: SymbolicTask) -> None:
+    """A measured fluent may be read only by the motion it measures: (trajectory-length p1 p2) in
+    an action that moves something from p1 to p2."""
+    for a in task.actions:
+        if not a.geometric:
+            continue
+        m = task.effect(a)
+        for f in a.geometric:
+            if not isinstance(m, Motion) or f[1:] != (m.start, m.goal):
+                lt = task.lifted
+                raise InputError(f"{a.text(task.show)}: ({' '.join(task.show(x) for x in f)}) is the length of "
+                                 f"a trajectory: only the motion from {task.show(f[1])} to {task.show(f[2])} can "
+                                 f"read it", file=lt.domain_file, line=action_line(lt.domain_text, a.name))

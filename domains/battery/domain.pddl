@@ -50,7 +50,7 @@
   ;; purely symbolic (paper 3.2, RELOAD.BATTERY): at a pose whose purpose is `reload`, charge up
   (:action RELOAD
     :parameters (?r - robot ?p - position)
-    :precondition (and (on ?r ?p) (has-purpose ?p reload) (< (battery ?r) (capacity ?r)))
+    :precondition (and (on ?r ?p) (has-purpose ?p reload))
     :effect (assign (battery ?r) (capacity ?r)))
 
   ;; take the top disk of a stack: the robot and the disk compose

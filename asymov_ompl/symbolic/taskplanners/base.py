@@ -19,6 +19,17 @@ Action = tuple[str, ...]  # lower-case action name then arguments: ("transit", "
 Plan = list[Action]
 
 
+class DeadlineReached(Exception):
+    """A solve stopped at the caller's `timeout_s` (the run's time limit), not at its own."""
+
+
+def capped(own_s: float, timeout_s: float | None) -> tuple[float, bool]:
+    """The time a call may take and whether the caller's limit, not the backend's, sets it."""
+    if timeout_s is None or timeout_s >= own_s:
+        return own_s, False
+    return max(timeout_s, 0.001), True
+
+
 class TaskPlanner(abc.ABC):
     """One classical planner backend."""
 
@@ -30,9 +41,10 @@ class TaskPlanner(abc.ABC):
         """Take the domain and a full problem (every object and static fact); called once."""
 
     @abc.abstractmethod
-    def solve(self, state: SymbolicState) -> Plan | None:
+    def solve(self, state: SymbolicState, timeout_s: float | None = None) -> Plan | None:
         """A plan from `state` (its atoms include the statics), or None when the planner proves
-        there is none. Raises BackendError when it cannot tell."""
+        there is none. Raises BackendError when it cannot tell, DeadlineReached when it stopped
+        at `timeout_s` (shorter than its own time-out: what is left of the run's time limit)."""
 
     def close(self) -> None:
         """Release what the backend holds (nothing by default)."""
@@ -60,14 +72,14 @@ class CachedTaskPlanner(TaskPlanner):
         self._cache.clear()
         self.backend.prepare(domain_text, problem_text)
 
-    def solve(self, state: SymbolicState) -> Plan | None:
+    def solve(self, state: SymbolicState, timeout_s: float | None = None) -> Plan | None:
         key = as_state(state)
         if key in self._cache:
             self.cache_hits += 1
         else:
             start = time.perf_counter()
             try:
-                plan = self.backend.solve(key)
+                plan = self.backend.solve(key, timeout_s)
             finally:
                 self.calls += 1
                 self.time_s += time.perf_counter() - start

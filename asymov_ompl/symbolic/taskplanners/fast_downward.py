@@ -23,7 +23,7 @@ from fast_downward.translate.main import pddl_to_sas
 from fast_downward.translate.pddl_parser import ParseError, lisp_parser, parsing_functions
 
 from ...errors import BackendError
-from .base import as_state, Atom, Plan, ProblemTemplate, TaskPlanner
+from .base import DeadlineReached, as_state, Atom, Plan, ProblemTemplate, TaskPlanner, capped
 
 _UNSOLVABLE_EXIT_CODES = (11, 12)  # SEARCH_UNSOLVABLE, SEARCH_UNSOLVED_INCOMPLETE (see below)
 _VALUE = re.compile(r"(?:Atom|NegatedAtom) (\S+?)\((.*)\)$")
@@ -220,7 +220,7 @@ class FastDownwardPlanner(TaskPlanner):
         self._domain = domain_text
         self._task = translate(domain_text, problem_text)
 
-    def solve(self, state) -> Plan | None:
+    def solve(self, state, timeout_s: float | None = None) -> Plan | None:
         if self._task is None:
             raise RuntimeError("FastDownwardPlanner.solve() called before prepare()")
         state = as_state(state)
@@ -236,16 +236,19 @@ class FastDownwardPlanner(TaskPlanner):
             values = task.init_values
         if task.trivial is not None:
             return [] if task.trivial else None
-        return self._search(task.sas_text(values))
+        return self._search(task.sas_text(values), timeout_s)
 
-    def _search(self, sas_text: str) -> Plan | None:
+    def _search(self, sas_text: str, timeout_s: float | None = None) -> Plan | None:
+        limit, by_caller = capped(self.timeout_s, timeout_s)
         with tempfile.TemporaryDirectory(prefix="asymov-fd-") as tmp:
             plan_file = os.path.join(tmp, "plan")
             command = [str(self.binary), "--search", self.search, "--internal-plan-file", plan_file]
             try:
                 run = subprocess.run(command, input=sas_text, capture_output=True, text=True,
-                                     cwd=tmp, timeout=self.timeout_s)
+                                     cwd=tmp, timeout=limit)
             except subprocess.TimeoutExpired:
+                if by_caller:
+                    raise DeadlineReached() from None
                 raise BackendError(f"fast-downward: no answer within {self.timeout_s} s "
                                    f"(search {self.search!r})") from None
             except OSError as e:

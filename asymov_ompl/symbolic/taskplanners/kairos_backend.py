@@ -16,7 +16,7 @@ import importlib.metadata
 
 from ...errors import BackendError
 from ..state import SymbolicState
-from .base import Plan, ProblemTemplate, TaskPlanner
+from .base import DeadlineReached, Plan, ProblemTemplate, TaskPlanner, capped
 
 # Chosen on measurements (benchmarks/taskplanners.py): on GHTP-3 `novelty` returns the plan
 # lengths of Fast Downward's weighted A* (28 from the start) where `ff` and `goals` return 32.
@@ -68,17 +68,20 @@ class KairosPlanner(TaskPlanner):
         except self._k.PddlError as e:
             raise BackendError(f"kairos: cannot read the problem it was given: {e}") from None
 
-    def solve(self, state: SymbolicState) -> Plan | None:
+    def solve(self, state: SymbolicState, timeout_s: float | None = None) -> Plan | None:
         if self._template is None:
             raise RuntimeError("KairosPlanner.solve() called before prepare()")
         k = self._k
+        limit, by_caller = capped(self.timeout_s, timeout_s)
         result = self._planner.solve(self._problem_for(state), anytime=False,
-                                     search=self.search, threads=1, timeout=self.timeout_s,
+                                     search=self.search, threads=1, timeout=limit,
                                      log_level="ERROR")
         if result.status == k.Status.SOLVED:
             return [(step.name.lower(), *(a.lower() for a in step.args)) for step in result.plan.steps]
         if result.status == k.Status.UNSOLVABLE:
             return None
+        if by_caller and result.status == k.Status.TIMEOUT:
+            raise DeadlineReached()
         detail = "; ".join(str(d) for d in result.diagnostics)
         raise BackendError(f"kairos: no plan and no proof that none exists ({result.status.name}, "
                            f"{result.stop_reason.name}, search {self.search!r}, timeout "

@@ -13,7 +13,7 @@ import tempfile
 from pathlib import Path
 
 from ...errors import BackendError
-from .base import Atom, Plan, ProblemTemplate, TaskPlanner
+from .base import Atom, DeadlineReached, Plan, ProblemTemplate, TaskPlanner, capped
 
 _FOUND = "found legal plan as follows"
 _EMPTY_PLAN = "goal can be simplified to true"
@@ -92,9 +92,10 @@ class MetricFFPlanner(TaskPlanner):
         self._template = ProblemTemplate(problem_text)  # fails now on a problem we cannot rewrite
         self._domain = domain_text
 
-    def solve(self, state) -> Plan | None:
+    def solve(self, state, timeout_s: float | None = None) -> Plan | None:
         if self._domain is None:
             raise RuntimeError("MetricFFPlanner.solve() called before prepare()")
+        limit, by_caller = capped(self.timeout_s, timeout_s)
         # Short relative names in the working directory: FF copies file names into 256 bytes.
         with tempfile.TemporaryDirectory(prefix="ff") as tmp:
             Path(tmp, "d.pddl").write_text(self._domain)
@@ -102,8 +103,10 @@ class MetricFFPlanner(TaskPlanner):
             command = [self.binary, "-o", "d.pddl", "-f", "p.pddl", *self.options]
             try:
                 run = subprocess.run(command, cwd=tmp, capture_output=True, text=True,
-                                     errors="replace", timeout=self.timeout_s)
+                                     errors="replace", timeout=limit)
             except subprocess.TimeoutExpired:
+                if by_caller:
+                    raise DeadlineReached() from None
                 raise BackendError(f"metric-ff: no answer within {self.timeout_s} s") from None
             except OSError as e:
                 raise BackendError(f"metric-ff: cannot run {self.binary}: {e}") from e
