@@ -76,6 +76,25 @@ def test_instance1_reuses_the_roadmap_cache(instance1, cache, tmp_path):
     assert doc["plan"] == first["plan"]  # same seed, same roadmaps: the same plan
 
 
+def test_a_partly_cached_run_gives_the_plan_of_a_cold_one(instance1, cache, tmp_path):
+    """One of four cached roadmaps is missing (as after a scene edit): the cache is all or nothing,
+    since a roadmap built after others draws OMPL's random numbers in sequence."""
+    import shutil
+
+    partial = tmp_path / "partial"
+    shutil.copytree(cache, partial)
+    dropped = sorted(partial.glob("r_ti-*.npz"))
+    assert dropped
+    for f in dropped:
+        f.unlink()
+    out = tmp_path / "partial.json"
+    r = asymov("plan", DOMAIN, PROBLEM, SCENE1, "--seed", 1, "--json", out, "--roadmap-cache", partial)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(out.read_text())
+    assert doc["stats"]["roadmaps_from_cache"] == []
+    assert doc["plan"] == json.loads(instance1[1].read_text())["plan"]
+
+
 def test_seed_fixes_every_random_choice(tmp_path):
     runs = []
     for k in range(2):

@@ -104,36 +104,42 @@ class RoadmapSet:
         Past `self.deadline` (perf_counter time), TimeLimitReached (nothing half-grown is cached)."""
         t0 = time.perf_counter()
         self._check_start()
-        graphs, made, writable = {}, {}, True
+        graphs, made, digests, writable = {}, {}, {}, True
         for key in sorted(self.footprints):
             robot = self.scene.robot(self._robot_of[key])
             space = make_space(robot, self.scene.workspace)
-            valid = self._static[key].is_valid
-            configs = self._configs_of(key)
-            digest = cache.digest(space.signature(), _footprint_sig(self.checked[key]), _world_sig(self.scene),
-                                  _settings_sig(self.settings[key]), configs, {"seed": self.seed, "precompute": precompute})
-            arrays = None
+            made[key] = (space, self._static[key].is_valid)
+            digests[key] = cache.digest(space.signature(), _footprint_sig(self.checked[key]), _world_sig(self.scene),
+                                        _settings_sig(self.settings[key]), self._configs_of(key),
+                                        {"seed": self.seed, "precompute": precompute})
             if self.cache_dir is not None:
-                arrays = cache.load_arrays(self.cache_dir, key, digest, space)
+                arrays = cache.load_arrays(self.cache_dir, key, digests[key], space)
                 if arrays is not None:
-                    self.loaded_from_cache.append(key)
-            if arrays is None:
-                rm = Roadmap(key, space, valid, self.settings[key])
-                if precompute:
-                    want = self.settings[key].milestones
-                    got = rm.grow_to(want, self._budget())
-                    if got < want and self.deadline is not None and time.perf_counter() >= self.deadline:
-                        raise TimeLimitReached(f"while building the {key} roadmap ({got} of {want} milestones)")
-                rm.add_configurations(configs)
-                if self.cache_dir is not None and writable:
-                    try:
-                        cache.save(rm, self.cache_dir, digest)
-                    except OSError as e:  # a cache is a convenience: the run goes on without it
-                        log.warning("asymov: warning: cannot write the roadmap cache in %s (%s): "
-                                    "planning without it", self.cache_dir, e)
-                        writable = False
-                arrays = rm.to_arrays()
-            graphs[key], made[key] = arrays, (space, valid)
+                    graphs[key] = arrays
+        # All or nothing: a roadmap built after others draws OMPL's random numbers in sequence, so
+        # building some and loading the rest would give other roadmaps than a cold run.
+        if len(graphs) < len(made):
+            graphs = {}
+        self.loaded_from_cache = sorted(graphs)
+        for key in sorted(made):
+            if key in graphs:
+                continue
+            space, valid = made[key]
+            rm = Roadmap(key, space, valid, self.settings[key])
+            if precompute:
+                want = self.settings[key].milestones
+                got = rm.grow_to(want, self._budget())
+                if got < want and self.deadline is not None and time.perf_counter() >= self.deadline:
+                    raise TimeLimitReached(f"while building the {key} roadmap ({got} of {want} milestones)")
+            rm.add_configurations(self._configs_of(key))
+            if self.cache_dir is not None and writable:
+                try:
+                    cache.save(rm, self.cache_dir, digests[key])
+                except OSError as e:  # a cache is a convenience: the run goes on without it
+                    log.warning("asymov: warning: cannot write the roadmap cache in %s (%s): "
+                                "planning without it", self.cache_dir, e)
+                    writable = False
+            graphs[key] = rm.to_arrays()
         # What the search samples (expansions) must not depend on whether the roadmaps were built
         # or loaded: restart OMPL's seeds from this run's seed, then make every roadmap as the
         # cache gives it back (a fresh PRM whose random numbers nothing has drawn from yet).
