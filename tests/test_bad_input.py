@@ -185,3 +185,25 @@ def test_a_cache_that_cannot_be_written_is_a_warning_and_a_cache_that_is_a_file_
     assert r.stderr.count("cannot write the roadmap cache") == 1 and "planning without it" in r.stderr
     r = asymov("plan", DOMAIN, PROBLEM, SCENE1, "--roadmap-cache", tmp_path / ".asymov-cache", timeout=60)
     assert r.returncode == 2 and "--roadmap-cache:" in r.stderr and "is a file" in r.stderr
+
+
+@pytest.mark.parametrize("which", ["domain", "problem"])
+def test_pddl_nested_too_deep_is_bad_input_at_its_line(tmp_path, which):
+    """100 000 nested (and ...: the readers recurse; refused at the line where the nesting gets too
+    deep, not a RecursionError (exit 4) nor a task-planner failure (exit 3)."""
+    n = 100_000
+    domain, problem = DOMAIN.read_text(), PROBLEM.read_text()
+    if which == "domain":
+        domain = domain.replace(":precondition (and (on ?r ?p1)", ":precondition (and " + "(and " * n
+                                + "(on ?r ?p1)" + ")" * n, 1)
+    else:
+        problem = problem.replace("(:goal (and (on_top stack-3 S)", "(:goal (and " + "(and " * n
+                                  + "(on_top stack-3 S)" + ")" * n, 1)
+    d, p = tmp_path / "domain.pddl", tmp_path / "problem.pddl"
+    d.write_text(domain)
+    p.write_text(problem)
+    r = asymov("check", d, p, SCENE1)
+    assert r.returncode == 2, r.stderr
+    bad = d if which == "domain" else p
+    line = next(i for i, l in enumerate(bad.read_text().splitlines(), 1) if "(and (and (and" in l)
+    assert f"{bad}:{line}: parentheses nested deeper than 64 levels" in r.stderr

@@ -37,13 +37,15 @@ class NumericState:
     def measure(self, start: str | None = None, goal: str | None = None, motion=None) -> None:
         """The current step's measured values: its path's length, if it moves from start to goal."""
         self.measured = {}
-        if start is None or not isinstance(motion, dict):
+        if start is None or not isinstance(motion, dict) or TRAJECTORY_LENGTH not in self.lifted.functions:
             return
         try:
             xy = [(float(q[0]), float(q[1])) for q in motion["path"]]
         except (KeyError, TypeError, ValueError, IndexError):
             return  # the geometric replay reports the malformed path
         length = sum(math.hypot(x1 - x0, y1 - y0) for (x0, y0), (x1, y1) in zip(xy, xy[1:]))
+        if not math.isfinite(length):
+            return  # the geometric replay reports the path
         self.measured[(TRAJECTORY_LENGTH, start, goal)] = Fraction(round(length * 10**6)) * MICROMETRE
 
     # --- expressions -------------------------------------------------------------------------

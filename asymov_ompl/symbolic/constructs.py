@@ -75,6 +75,14 @@ class Unreadable(Exception):
     """Unbalanced parentheses: left to the PDDL parser to report."""
 
 
+MAX_DEPTH = 64  # parentheses deep; real domains stay under 15, and the readers recurse
+
+
+class TooDeep(Exception):
+    def __init__(self, line: int):
+        self.line = line
+
+
 def read(text: str) -> list:
     """The top-level s-expressions of a PDDL text (`;` comments removed)."""
     stack = [Group()]
@@ -88,6 +96,8 @@ def read(text: str) -> list:
             g.line = line
             stack[-1].append(g)
             stack.append(g)
+            if len(stack) > MAX_DEPTH + 1:
+                raise TooDeep(line)
         elif tok == ")":
             if len(stack) == 1:
                 raise Unreadable
@@ -123,6 +133,9 @@ def _check(text: str, path, walk) -> None:
         tree = read(text)
     except Unreadable:
         return
+    except TooDeep as t:
+        raise InputError(f"parentheses nested deeper than {MAX_DEPTH} levels (no PDDL construct the planner "
+                         f"supports needs that many)", file=path, line=t.line) from None
     try:
         for top in tree:
             if isinstance(top, Group) and top.head == "define":
