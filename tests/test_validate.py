@@ -215,3 +215,41 @@ def test_shares_nothing_with_the_planners_checking_path():
             f"print(sorted(m for m in sys.modules if m.split('.')[0] in ('coal', 'ompl') or m.startswith({forbidden!r})))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
     assert out.stdout.strip() == "[]"
+
+
+def _out_and_back(plan, index, k0, count, dx=0.0, dyaw=0.0):
+    """Insert after state k0 of motion `index` a detour of tiny steps: `count` steps of dx across
+    the heading (or dyaw of turn on the spot), then as many back; the path then goes on as it was.
+    Each step is under any absolute slack; what they add up to is no car motion."""
+    import math as m
+
+    path = plan["plan"][index]["motion"]["path"]
+    q = path[k0]
+    steps = list(range(1, count + 1)) + list(range(count - 1, -1, -1))
+    detour = [[q[0] - i * dx * m.sin(q[2]), q[1] + i * dx * m.cos(q[2]), q[2] + i * dyaw] for i in steps]
+    path[k0 + 1:k0 + 1] = detour
+    return plan
+
+
+def test_a_slide_made_of_tiny_steps_is_kinematics():
+    v = first(check(_out_and_back(valid_plan(), 0, 5, 50, dx=0.001)))  # 5 cm sideways in 1 mm steps
+    assert (v.index, v.kind) == (0, "kinematics") and "sideways" in v.message, v.message
+
+
+def test_a_turn_on_the_spot_made_of_tiny_steps_is_kinematics():
+    v = first(check(_out_and_back(valid_plan(), 0, 5, 300, dyaw=0.001)))  # 0.3 rad in 0.001 rad steps
+    assert (v.index, v.kind) == (0, "kinematics") and "tighter than" in v.message, v.message
+
+
+def test_a_drift_across_the_heading_while_driving_is_kinematics():
+    import math as m
+
+    plan = valid_plan()
+    path = plan["plan"][0]["motion"]["path"]
+    n = len(path) - 1
+    for i, s in enumerate(path[1:-1], 1):  # 2.5 mm a state (5 %) across the heading, and back by the end
+        off = 0.0025 * min(i, n - i)
+        s[0] -= m.sin(s[2]) * off
+        s[1] += m.cos(s[2]) * off
+    v = first(check(plan))
+    assert (v.index, v.kind) == (0, "kinematics") and "sideways" in v.message, v.message

@@ -27,6 +27,11 @@ from ..symbolic.vocabulary import Position, Vocabulary, derive
 
 POS_TOL = 1e-6  # m: continuity and endpoint tolerance
 YAW_TOL = 1e-6  # rad
+# kinematics: slack on each step for the paths' 9-decimal rounding, and per metre travelled (a
+# car may deviate this much from an exact arc between two recorded states); no slack that lets
+# many small steps add up to a slide or a turn on the spot
+STEP_SLACK = 1e-6  # m or rad per step
+LATERAL_PER_METRE = 0.03  # m sideways per m travelled (the planner's smoothed paths: up to 1.3 % where arcs join)
 MAX_STEP = 0.25  # m between consecutive path states
 MAX_TURN = 0.5  # rad between consecutive path states
 
@@ -315,8 +320,10 @@ class _Replay:
         side = np.maximum(*(np.abs(step[:, 1] * np.cos(y) - step[:, 0] * np.sin(y))
                             for y in (path[:-1, 2], path[1:, 2])))
         limit = d / robot.turning_radius * (1 + self.tolerance)
-        tight = turn > limit + 1e-3
-        sideways = side > d * np.minimum(1.0, limit) + 1e-3
+        tight = turn > limit + STEP_SLACK
+        # with a total turn t between two states (arcs and straight pieces, however arranged) the
+        # chord leaves the heading at either end by at most t: across it, at most d sin t
+        sideways = side > d * (np.sin(np.minimum(turn, np.pi / 2)) + LATERAL_PER_METRE) + STEP_SLACK
         backwards = forward < -POS_TOL if robot.space == "dubins" else np.zeros(n, dtype=bool)
         bad = np.flatnonzero(tight | sideways | backwards)
         if not len(bad):
