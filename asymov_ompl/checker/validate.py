@@ -198,7 +198,10 @@ class _Replay:
         delete, add = ground(schema.delete), ground(schema.add)
         kind, *what = self.change(delete, add) or (None,)
         motion = step.get("motion")
-        self.numeric.measure(what[1].name, what[2].name, motion) if kind == "motion" else self.numeric.measure()
+        if kind == "motion":
+            self.numeric.measure(what[1].name, what[2].name, motion)
+        else:
+            self.numeric.measure()
         why = self.numeric.failed_precondition(schema, binding)
         if why:
             self.fail("numeric", why)

@@ -104,13 +104,13 @@ class RoadmapSet:
         Past `self.deadline` (perf_counter time), TimeLimitReached (nothing half-grown is cached)."""
         t0 = time.perf_counter()
         self._check_start()
-        graphs, made, digests, writable = {}, {}, {}, True
+        graphs, made, digests, configs, writable = {}, {}, {}, {}, True
         for key in sorted(self.footprints):
             robot = self.scene.robot(self._robot_of[key])
             space = make_space(robot, self.scene.workspace)
-            made[key] = (space, self._static[key].is_valid)
+            made[key], configs[key] = (space, self._static[key].is_valid), self._configs_of(key)
             digests[key] = cache.digest(space.signature(), _footprint_sig(self.checked[key]), _world_sig(self.scene),
-                                        _settings_sig(self.settings[key]), self._configs_of(key),
+                                        _settings_sig(self.settings[key]), configs[key],
                                         {"seed": self.seed, "precompute": precompute})
             if self.cache_dir is not None:
                 arrays = cache.load_arrays(self.cache_dir, key, digests[key], space)
@@ -131,7 +131,7 @@ class RoadmapSet:
                 got = rm.grow_to(want, self._budget())
                 if got < want and self.deadline is not None and time.perf_counter() >= self.deadline:
                     raise TimeLimitReached(f"while building the {key} roadmap ({got} of {want} milestones)")
-            rm.add_configurations(self._configs_of(key))
+            rm.add_configurations(configs[key])
             if self.cache_dir is not None and writable:
                 try:
                     cache.save(rm, self.cache_dir, digests[key])

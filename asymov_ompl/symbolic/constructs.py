@@ -215,16 +215,21 @@ def _timed(g: Group) -> bool:
         or (g.head == "over" and isinstance(g[1], Word) and g[1].lower() == "all"))
 
 
+def _conjunction(g: Group, where: str, visit) -> bool:
+    """Visit the parts of an `(and ...)` (an empty `()` has none); whether `g` was one."""
+    if g and g.head != "and":
+        return False
+    for x in g[1:]:
+        if isinstance(x, Group):
+            visit(x, where)
+    return True
+
+
 def _condition(g: Group, where: str) -> None:
     """A precondition or a goal: a conjunction of literals and numeric comparisons."""
-    if not g:
+    if _conjunction(g, where, _condition):
         return
     head = g.head
-    if head == "and":
-        for x in g[1:]:
-            if isinstance(x, Group):
-                _condition(x, where)
-        return
     if head == "not":
         inner = g[1] if len(g) > 1 else None
         if isinstance(inner, Group):
@@ -254,14 +259,9 @@ def _condition(g: Group, where: str) -> None:
 
 def _effect(g: Group, where: str) -> None:
     """An effect: a conjunction of literals and numeric effects."""
-    if not g:
+    if _conjunction(g, where, _effect):
         return
     head = g.head
-    if head == "and":
-        for x in g[1:]:
-            if isinstance(x, Group):
-                _effect(x, where)
-        return
     if head == "not":
         inner = g[1] if len(g) > 1 else None
         if isinstance(inner, Group):

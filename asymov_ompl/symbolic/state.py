@@ -48,9 +48,6 @@ class SymbolicState:
     def __hash__(self) -> int:
         return self._hash
 
-    def __lt__(self, other: SymbolicState) -> bool:  # a total order, for deterministic sorting
-        return (sorted(self.atoms), self.values) < (sorted(other.atoms), other.values)
-
     def __repr__(self) -> str:
         vals = ", ".join(f"{' '.join(f)}={v}" for f, v in self.values)
         return f"SymbolicState({len(self.atoms)} atoms{'; ' + vals if vals else ''})"

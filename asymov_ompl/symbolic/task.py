@@ -17,7 +17,7 @@ from fractions import Fraction
 
 from .effects import EffectError, Motion, classify
 from .grounding import GroundAction, fluent_functions, ground
-from .numeric import (Fluent, NumericError, compare, evaluate, expr_text, fluent_text, fluents_of, number_text,
+from .numeric import (Fluent, NumericError, compare, evaluate, expr_text, fluent_text, functions_of, number_text,
                       quantize, replace_functions)
 from .pddl_io import find_line, parse_domain, parse_problem
 from .schema import (TOTAL_TIME, Atom, Comparison, LiftedTask, Literal, NumericEffect, action_line, check_types,
@@ -263,19 +263,15 @@ def _better_directions(lt: LiftedTask) -> dict[str, int]:
         for side, sign in ((c.left, 1), (c.right, -1)):
             if c.op in ("<", "<="):
                 sign = -sign
-            names = {f[0] for f in fluents_of(side)}
             if c.op == "=" or not (isinstance(side, tuple) and side[0] == "f"):
-                unusable |= names
+                unusable |= functions_of(side)
             else:
                 sides.setdefault(side[1], set()).add(sign)
     for a in lt.actions:
-        for e in a.num_eff:
-            unusable |= {f[0] for f in fluents_of(e.value)} - {e.fluent[1]} if e.op in ("increase", "decrease", "assign") \
-                else {f[0] for f in fluents_of(e.value)} | {e.fluent[1]}
-            if e.fluent[1] in {f[0] for f in fluents_of(e.value)}:
-                unusable.add(e.fluent[1])
+        for e in a.num_eff:  # what an effect reads has no direction; a scaled fluent neither
+            unusable |= functions_of(e.value) | ({e.fluent[1]} if e.op.startswith("scale") else set())
     if lt.metric is not None:
-        unusable |= {f[0] for f in fluents_of(lt.metric[1])}
+        unusable |= functions_of(lt.metric[1])
     return {f: s.pop() for f, s in sides.items() if len(s) == 1 and f not in unusable}
 
 
