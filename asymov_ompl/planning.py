@@ -8,10 +8,12 @@ import random
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 from .checker.validate import load_inputs, validate_plan
 from .errors import BackendError
 from .plan.plan_io import annotate_numeric, plan_document, plan_steps
+from .plan.schedule import schedule_plan
 from .roadmaps.roadmap import set_seed
 from .roadmaps.context import ObjectContacts
 from .roadmaps.roadmap_set import RoadmapSet, TimeLimitReached
@@ -40,6 +42,8 @@ class PlanOptions:
     verbose: bool = False
     validate: bool = True
     postprocess: bool = True
+    improve_s: float = 0.0  # anytime improvement after the first plan, seconds (0: off; docs/search.md)
+    on_improve: Callable[[int, int, float], None] | None = None  # told each shorter plan: (old, new, s)
 
 
 @dataclass
@@ -100,12 +104,13 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
         stats.roadmap_time_s = roadmaps.build_time_s
         ctx = ObjectContacts(roadmaps, scene)
         geometry = GeometricLayer(scene, task, roadmaps, ctx)
-        knowledge = GeometricKnowledge(task, roadmaps)
+        knowledge = GeometricKnowledge(task, roadmaps, fixed_roadmaps=not expansion)
         heuristic = PlanLengthHeuristic(task, planner, geometry, knowledge)
         search = HybridSearch(task, geometry, heuristic,
                               SearchOptions(max_steps=opt.max_steps, time_limit_s=opt.time_limit_s,
                                             deadline=roadmaps.deadline, expansion=expansion, reinstantiation=opt.reinstantiation,
-                                            verbose=opt.verbose), rng, stats, knowledge)
+                                            verbose=opt.verbose, improve_s=opt.improve_s,
+                                            on_improve=opt.on_improve), rng, stats, knowledge)
         result = search.run()
     finally:
         backend.close()
@@ -135,7 +140,14 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
         doc["stats"]["total_time_s"] = time.perf_counter() - t_start
     if result.solved:
         annotate_numeric(doc, task)
+        schedule_plan(doc, task, scene)
     run = PlanRun(result.solved, doc, scene, task, result.reason, result.failures)
     if result.solved and opt.validate:
         run.validation = validate_plan(doc, check)
+        if not run.validation.valid and doc["schedule"]["parallel"]:
+            # the plan one action at a time is valid whenever the sequential replay is
+            why = run.validation.violations[0].message
+            schedule_plan(doc, task, scene, parallel=False)
+            doc["schedule"]["note"] = f"the parallel schedule failed validation: {why}"
+            run.validation = validate_plan(doc, check)
     return run

@@ -21,3 +21,15 @@ def instance1_json(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def instance1_doc(instance1_json) -> dict:
     return json.loads(instance1_json.read_text())
+
+
+@pytest.fixture(scope="session")
+def ghtp3_two_json(tmp_path_factory) -> Path:
+    """The JSON plan of `asymov plan` on GHTP-3 (1) with two fork-lifts (domains/ghtp3-two), seed 1."""
+    two = DOMAIN.parent.parent / "ghtp3-two"
+    cache = tmp_path_factory.getbasetemp() / "asymov-roadmaps-two"
+    out = tmp_path_factory.mktemp("ghtp3-two") / "plan.json"
+    r = asymov("plan", DOMAIN, two / "problem.pddl", two / "scene.yaml", "--seed", 1, "--json", out,
+               "--roadmap-cache", cache, "--quiet", timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return out

@@ -244,6 +244,18 @@ def test_summary_statistics_on_known_numbers(fake):
     assert "(b) 1 x crash: killed by signal SIGSEGV  (seeds 0)" in text
 
 
+def test_the_table_adds_the_schedules_makespan_when_robots_act_at_once(fake):
+    suite = load_suite(fake({"a": "mode: ok", "b": "mode: ok"}))
+    one = [dict(_record("a", s, 0.1, 10, 28), makespan_s=100.0, makespan_ratio=1.0) for s in range(3)]
+    assert "makespan/seq" not in table(summarize(suite, one, {"runs": 3, "jobs": 1}))  # one robot: nothing to say
+    two = [dict(_record("b", s, 0.1, 10, 20), makespan_s=80.0, makespan_ratio=r) for s, r in enumerate((0.7, 0.8, 0.9))]
+    summary = summarize(suite, one + two, {"runs": 3, "jobs": 1})
+    assert summary["instances"]["b"]["metrics"]["makespan_ratio"]["median"] == pytest.approx(0.8)
+    rows = [line.split() for line in table(summary).splitlines()]
+    assert ["makespan/seq", "0.800", "0.750-0.850", "0.700", "0.900", "0.800", "-", "-"] in rows
+    assert ["makespan/seq", "1.00", "1.00-1.00", "1.00", "1.00", "1.00", "-", "-"] in rows  # (a), for comparison
+
+
 # --- the guard -----------------------------------------------------------------------------------
 
 def _summary(rate, time_s, length, steps=None, host="vm"):

@@ -5,6 +5,7 @@ Every run is a fresh process (OMPL's seed only takes effect before its first sam
 import json
 import math
 import platform
+import re
 
 import pytest
 
@@ -26,11 +27,17 @@ def instance1(cache, tmp_path_factory):
 def test_instance1_finds_the_optimal_28_action_plan(instance1):
     r, out = instance1
     assert r.returncode == 0, r.stderr
-    lines = [l for l in r.stdout.splitlines() if l.startswith("(")]
-    assert len(lines) == 28
+    # PDDL 2.1 temporal plan lines: `start: (ACTION ARGS) [duration] ; robot until end`
+    steps = [re.match(r"^(\d+\.\d{3}): \((\S+)[^()]*\) \[(\d+\.\d{3})\] ; (\S+) until (\d+\.\d{3})$", l)
+             for l in r.stdout.splitlines() if not l.startswith(";")]
+    assert len(steps) == 28 and all(steps), r.stdout
     # for each of the 7 Hanoi moves: transit to a grasp, take, transfer, put
-    names = [l[1:].split()[0] for l in lines]
-    assert names == ["TRANSIT", "TAKE_FROM", "TRANSFER", "STACK_ON"] * 7
+    assert [m.group(2) for m in steps] == ["TRANSIT", "TAKE_FROM", "TRANSFER", "STACK_ON"] * 7
+    # one robot: each action starts when the one before it ends
+    start, dur, end = ([float(m.group(k)) for m in steps] for k in (1, 3, 5))
+    assert start[0] == 0.0 and all(abs(s - e) < 2e-3 for s, e in zip(start[1:], end))
+    assert all(abs(s + d - e) < 2e-3 for s, d, e in zip(start, dur, end)) and {m.group(4) for m in steps} == {"R"}
+    assert f"; schedule: makespan {end[-1]:.2f} s with 1 robot, {end[-1]:.2f} s one action at a time (x1.00)" in r.stdout
     doc = json.loads(out.read_text())
     assert doc["solved"] is True and len(doc["plan"]) == 28
     for key in ("cpu_time_s", "steps", "connectivities_explored", "plan_length", "heuristic_calls",

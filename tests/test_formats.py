@@ -44,7 +44,11 @@ def _broken(doc, change):
 
 
 BROKEN = {  # what is wrong: (how to break the document, the key the error names)
-    "other format": (lambda d: d.update(format="asymov-plan/2"), "format"),
+    "other format": (lambda d: d.update(format="asymov-plan/3"), "format"),
+    "a step without its times": (lambda d: d["plan"][2].pop("t_end"), "plan[2]"),
+    "a motion without times": (lambda d: d["plan"][0]["motion"].pop("times"), "plan[0].motion"),
+    "no schedule": (lambda d: d.pop("schedule"), None),
+    "a negative start": (lambda d: d["plan"][3].update(t_start=-1.0), "plan[3].t_start"),
     "no inputs": (lambda d: d.pop("inputs"), None),
     "roadmap PL": (lambda d: d["plan"][0]["motion"].update(roadmap="PL"), "plan[0].motion.roadmap"),
     "a pair": (lambda d: d["plan"][0]["motion"]["path"].__setitem__(2, [1.0, 2.0]), "plan[0].motion.path[2]"),
@@ -64,7 +68,7 @@ def test_a_broken_document_is_rejected_naming_the_key(instance1_doc, change, key
     with pytest.raises(InputError) as e:
         formats.validate_document(_broken(instance1_doc, change), "plan.json")
     assert e.value.key == key and e.value.file == "plan.json"
-    assert "asymov-plan/1" in str(e.value)
+    assert "not an asymov-plan document" in str(e.value)
 
 
 def test_the_ipc_plan_file_round_trips(instance1_doc, tmp_path):
@@ -103,5 +107,16 @@ def test_the_trajectories_csv_has_a_row_per_state_on_a_monotone_clock(instance1_
             k += 1
     length = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for _, s in motions
                  for a, b in zip(s["motion"]["path"], s["motion"]["path"][1:]))
+    # the schedule's clock: each state's time as the document gives it
+    assert t == [pytest.approx(v, abs=1e-6) for _, s in motions for v in s["motion"]["times"]]
+    assert t[-1] == pytest.approx(instance1_doc["schedule"]["makespan"] - 1.0, abs=1e-6)  # then the last put
+    # a format-1 document (no times): the nominal clock, one action after the other
+    v1 = copy.deepcopy(instance1_doc)
+    for s in v1["plan"]:
+        if s["motion"]:
+            s["motion"].pop("times")
+    formats.write_trajectories_csv(v1, path)
+    with open(path, newline="") as f:
+        t1 = [float(r["t"]) for r in csv.DictReader(f)]
     pauses = sum(1 for s in instance1_doc["plan"][:motions[-1][0]] if not s["motion"])  # takes and puts before the last motion
-    assert t[-1] == pytest.approx(length / formats.NOMINAL_SPEED + pauses * formats.ACTION_DURATION, abs=1e-4)
+    assert t1[-1] == pytest.approx(length / formats.NOMINAL_SPEED + pauses * formats.ACTION_DURATION, abs=1e-4)

@@ -121,19 +121,22 @@ def test_held_apart_is_one_column_two_levels(world):
     assert not held_apart(site["stack-1-2"], site["stack-1-2"]) and not held_apart(site["stack-1-3"], site["stack-2-2"])
 
 
-def test_two_fork_lifts_solve_ghtp3_and_the_validator_agrees(tmp_path):
-    out = tmp_path / "plan.json"
-    r = asymov("plan", DOMAIN, PROBLEM, SCENE, "--seed", 1, "--json", out, "--roadmap-cache", tmp_path / "cache",
-               "--quiet", timeout=300)
-    assert r.returncode == 0, r.stdout + r.stderr
+def test_two_fork_lifts_solve_ghtp3_and_the_validator_agrees(ghtp3_two_json):
+    out = ghtp3_two_json
     doc = json.loads(out.read_text())
     assert doc["solved"]
     movers = {s["motion"]["robot"].split("-")[0] for s in doc["plan"] if s.get("motion")}
     assert movers == {"R", "R2"}, movers  # both fork-lifts drive
-    # R takes S and keeps it while R2 takes M from beneath: the plan relies on the per-holder rule
-    steps = [(s["action"], s["args"][0]) for s in doc["plan"]]
-    take_s, take_m = steps.index(("TAKE_FROM", "R-S")), steps.index(("TAKE_FROM", "R2-M"))
-    first_s = next(i for i, st in enumerate(steps) if st == ("TRANSFER", "R-S"))
-    assert take_s < take_m < first_s
+    # one robot keeps a disk it took from a column while the other takes a disk from beneath it:
+    # the plan relies on the per-holder rule (TAKE_FROM / STACK_ON args: composition, ..., column at 6)
+    holding, beneath = {}, []
+    for s in doc["plan"]:
+        robot, column = s["args"][2], s["args"][6] if len(s["args"]) > 6 else None
+        if s["action"] == "TAKE_FROM":
+            beneath += [(robot, other) for other, col in holding.items() if other != robot and col == column]
+            holding[robot] = column
+        elif s["action"] == "STACK_ON":
+            holding.pop(robot, None)
+    assert beneath, [(s["action"], s["args"][:3]) for s in doc["plan"]]
     v = asymov("validate", DOMAIN, PROBLEM, SCENE, out, timeout=300)
     assert v.returncode == 0, v.stdout + v.stderr

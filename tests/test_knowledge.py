@@ -97,3 +97,57 @@ def test_a_passage_narrower_than_the_resolution_is_told_only_after_the_roadmap_g
         k.rset.expand([key])
         k.refresh()
         assert not {f for f in k.facts if f[1] == "r-m" and f[4] == "b"}
+
+
+@pytest.fixture(scope="module")
+def two_robots():
+    two = GHTP3.parent / "ghtp3-two"
+    scene = load_scene(two / "scene.yaml")
+    task = load_task(GHTP3 / "domain.pddl", two / "problem.pddl", scene)
+    rset = RoadmapSet(scene, task.vocabulary, 0, None)
+    rset.build(precompute=False)
+    return GeometricKnowledge(task, rset)
+
+
+def test_another_robots_load_held_over_a_stack_is_learned_its_body_is_not(two_robots):
+    """R holds S over stack-3-2: wherever R stands at that grasp, S is there, so R2 cannot bring B
+    to stack-3-1 beneath it (S is not just taken from that column by R2's load). R's body alone
+    differs from node to node: nothing is learned from it."""
+    k = two_robots
+    held = SymbolicState({("on", "r-s", "p-r-s-ta-ti-stack-3-2"), ("on", "r", "p-r-ti-start")})
+    goal = "p-r2-b-ta-ti-stack-3-1"
+    move = Motion("r2-b", "p-r2-b-ta-ti-stack-1-1", goal, "ta")
+    k.observe(move, ("r-s",), {}, held)
+    k.refresh()
+    fact = (BLOCKED, "r2-b", "p-r2-b-ta-ti-stack-1-1", goal, "r-s", "p-r-s-ta-ti-stack-3-2")
+    assert fact in k.facts
+    assert not k.allows(move, held) and k.allows(move, SymbolicState({("on", "r-s", "p-r-s-ta-ti-stack-1-1")}))
+    # from stack-3 itself B may have been just taken there: the two loads pass one above the other
+    assert not any(f[1] == "r2-b" and f[2].endswith(("stack-3-1", "stack-3-2", "stack-3-3")) and f[4] == "r-s"
+                   for f in k.facts)
+    before = set(k.candidates)
+    k.observe(Motion("r2", "p-r2-ti-start", "p-r2-ti-ta-b-stack-1-1", "ti"), ("r",), {}, held)
+    assert set(k.candidates) == before  # a robot's body: no candidate
+
+
+def test_a_position_split_by_a_wall_is_reachable_only_on_the_robots_side():
+    """domains/relay: the counter's grasps lie on both sides of the wall, so position by position
+    R1's carry from the counter to an east stack looks possible; R1 can only ever be in the west
+    components, so it is apart (and told so when the roadmaps are fixed), while R2's is not."""
+    relay = GHTP3.parent / "relay"
+    scene = load_scene(relay / "scene.yaml")
+    task = load_task(relay / "domain.pddl", relay / "problem.pddl", scene)
+    rset = RoadmapSet(scene, task.vocabulary, 1, None)
+    rset.build(precompute=True)
+    counter_east = [("r1-d1", "p-r1-d1-ta-ti-counter-1", "p-r1-d1-ta-ti-stack-e1-1"),
+                    ("r2-d1", "p-r2-d1-ta-ti-counter-1", "p-r2-d1-ta-ti-stack-e1-1")]
+    (e1, c1, s1), (e2, c2, s2) = counter_east
+    assert rset.position_components(c1) & rset.position_components(s1)  # per position: "connected"
+    assert not rset.connected(c1, s1) and rset.connected(c2, s2)
+    assert rset.connected("p-r1-d1-ta-ti-stack-w1-1", c1)  # R1 does bring D1 to the counter
+    fixed = GeometricKnowledge(task, rset, fixed_roadmaps=True)
+    assert (e1, c1, s1) in fixed.apart and (e2, c2, s2) not in fixed.apart
+    m = Motion(e1, c1, s1, "ta")
+    assert fixed.proven_impossible(m, SymbolicState()) and not fixed.allows(m, SymbolicState())
+    assert ("asymov-apart", e1, c1, s1) in fixed.facts and "asymov-apart" in fixed.predicates()[1]
+    assert GeometricKnowledge(task, rset).apart == frozenset()  # roadmaps that may grow: not told

@@ -17,6 +17,7 @@ import pytest
 
 from asymov_ompl.plan import postprocess as pp
 from asymov_ompl.checker.validate import load_inputs, validate_plan
+from asymov_ompl.plan.plan_io import unscheduled
 from asymov_ompl.roadmaps.spaces import make_space
 from asymov_ompl.scene.loader import load_scene
 from asymov_ompl.symbolic.task import load_task
@@ -31,7 +32,8 @@ def asymov(*args) -> list[str]:
 
 @pytest.fixture(scope="module")
 def plans(tmp_path_factory):
-    """{seed: plan document} from `asymov plan ... --json`, as the search found it."""
+    """{seed: plan document} from `asymov plan ... --json`, as the search found it, as a sequential
+    plan (format 1: post-processing works on those; the schedule is made after it)."""
     cache = tmp_path_factory.getbasetemp() / "asymov-roadmaps"
     out = tmp_path_factory.mktemp("plans")
     usage = subprocess.run(asymov("plan", "--help"), cwd=ROOT, capture_output=True, text=True).stdout
@@ -44,7 +46,7 @@ def plans(tmp_path_factory):
     for s, p in procs.items():
         _, err = p.communicate(timeout=600)
         assert p.returncode == 0, err
-        docs[s] = json.loads((out / f"{s}.json").read_text())
+        docs[s] = unscheduled(json.loads((out / f"{s}.json").read_text()))
     return docs
 
 

@@ -98,6 +98,7 @@ def test_ghtp3_scene_loads():
     assert r.footprint[0].kind == "box" and r.footprint[0].size == (1.0, 0.6, 0.5)
     assert r.footprint[0].at.xyyaw() == (0.3, 0.0, 0.0)
     assert r.start.xyyaw() == (6.0, 1.2, 0.0) and r.start_purposes == ("initial",)
+    assert (r.timing.speed, r.timing.turn_rate, r.timing.action) == (0.5, 1.0, 1.0)  # the defaults
     g = scene.grasp("R", "M")
     assert (g.kind, g.reach, g.samples, g.objects) == ("radial", 1.8, 16, ("S", "M", "B"))
     assert scene.planner.precompute is True and scene.planner.expansion is False
@@ -211,7 +212,7 @@ def test_unknown_key_lists_allowed_keys(tmp_path):
     text = edit("    space: reeds-shepp\n", "    space: reeds-shepp\n    wheelbase: 2\n")
     e = fails(tmp_path, text)
     assert e.message == ("unknown key 'wheelbase'; allowed keys: name, pddl, space, "
-                         "turning_radius, footprint, start")
+                         "turning_radius, footprint, timing, start")
     assert str(e).endswith(":10: robots[0].wheelbase: " + e.message)
 
 
@@ -242,6 +243,12 @@ def test_unknown_key_lists_allowed_keys(tmp_path):
      "level_purposes", "is not a valid name"),
     ("radial: {reach: 1.6}", "radial: {reach: 1e-1}", "grasps[0].radial.reach", "reach",
      "write 1.0e-3"),
+    ("    space: reeds-shepp\n", "    space: reeds-shepp\n    timing: {speed: 0}\n", "robots[0].timing.speed",
+     "timing", "must be > 0, got 0"),
+    ("    space: reeds-shepp\n", "    space: reeds-shepp\n    timing: {action: -1}\n", "robots[0].timing.action",
+     "timing", "must be >= 0, got -1"),
+    ("    space: reeds-shepp\n", "    space: reeds-shepp\n    timing: {rate: 1}\n", "robots[0].timing.rate",
+     "timing", "unknown key 'rate'; allowed keys: speed, turn_rate, action"),
 ])
 def test_schema_error_is_located(tmp_path, old, new, key, needle, message):
     text = edit(old, new)

@@ -78,6 +78,9 @@ class FakeOracle:
     def goal_instances(self, motion, configs=None):
         return {1, 2} if configs is None else {int(c[0]) for c in configs} & {1, 2}
 
+    def refused(self, geo, effect):
+        return ""
+
     def connected(self, motion):
         return motion.goal not in self.unreached
 

@@ -21,10 +21,13 @@ from .runner import FAILURES
 from .suite import METRICS, Instance, Suite
 
 LABELS = {"cpu_time_s": "CPU time (s)", "steps": "steps", "connectivities_explored": "connectivities",
-          "plan_length": "plan length", "process_time_s": "process (s)"}
-EXTRA = ("process_time_s",)  # in the JSON and CSV summaries, not in the printed table
+          "plan_length": "plan length", "process_time_s": "process (s)", "makespan_ratio": "makespan/seq"}
+EXTRA = ("process_time_s", "makespan_s", "makespan_ratio")  # in the JSON and CSV summaries; the
+# printed table adds makespan/seq (the schedule's makespan over the plan run one action at a time)
+# when some instance's robots act at the same time
 RUN_COLUMNS = ("instance", "seed", "outcome", "solved", "exit_code", *METRICS, "heuristic_calls", "expansions",
-               "reinstantiations", "total_time_s", "process_time_s", "process_cpu_s", "memory_mb", "warmup_time_s", "reason")
+               "reinstantiations", "total_time_s", "process_time_s", "process_cpu_s", "memory_mb", "warmup_time_s",
+               "makespan_s", "makespan_ratio", "reason")
 SUMMARY_COLUMNS = ("instance", "name", "runs", "successes", "success_rate", "metric", "n", "median", "q1",
                    "q3", "min", "max", "mean", "paper", "ratio")
 
@@ -103,11 +106,14 @@ def table(summary: dict) -> str:
         lines.append(f"paper: {paper.get('source', '')}; {paper.get('machine', '')}".strip("; "))
     head = ("instance", "solved", "column", "median", "IQR", "min", "max", "mean", "paper", "ratio")
     rows = [head]
+    parallel = any((s["metrics"].get("makespan_ratio") or {}).get("min") not in (None, 1.0)
+                   for s in summary["instances"].values())
+    shown = (*METRICS, "makespan_ratio") if parallel else METRICS
     for id_, s in summary["instances"].items():
         solved = f"{s['successes']}/{s['runs']} {s['success_rate']:.0f}%" if s["runs"] else "0/0"
-        for n, m in enumerate(METRICS):
+        for n, m in enumerate(shown):
             x = s["metrics"][m]
-            c = not m.endswith("_s")  # a count
+            c = not m.endswith(("_s", "_ratio"))  # a count
             iqr = f"{_num(x['q1'], c)}-{_num(x['q3'], c)}" if x["n"] else "-"
             rows.append((f"({id_})" if n == 0 else "", solved if n == 0 else "", LABELS[m], _num(x["median"], c),
                          iqr, _num(x["min"], c), _num(x["max"], c), _num(x["mean"], c), _num(x["paper"], c),

@@ -90,6 +90,10 @@ def _attempt(spec: RunSpec, tmp: Path, cache: str) -> dict:
          "process_cpu_s": round(usage.ru_utime + usage.ru_stime, 4),
          "memory_mb": round(usage.ru_maxrss / 1024, 1),  # Linux: KiB
          "stats": doc.get("stats") if doc else None}
+    schedule = (doc or {}).get("schedule") if outcome == "solved" else None
+    if isinstance(schedule, dict) and schedule.get("sequential"):
+        r["makespan_s"] = schedule["makespan"]
+        r["makespan_ratio"] = round(schedule["makespan"] / schedule["sequential"], 4)
     if outcome != "solved":
         r["stderr"] = "\n".join(stderr.splitlines()[-20:])
     return r

@@ -6,6 +6,9 @@ shows up here: the symbolic replay uses the lifted schemas, the geometric replay
 planar tests in numpy (checker/planar.py), at a finer resolution than the planner's. What it
 shares are the file readers (scene, PDDL) and, for now, the derivation of the basic vocabulary
 from the scene (symbolic/vocabulary.py).
+
+A format 2 document (`asymov-plan/2`, docs/plan-format.md "The schedule") is replayed as a
+sequential plan first, then its schedule is checked in time (checker/schedule.py).
 """
 from __future__ import annotations
 
@@ -18,6 +21,7 @@ import numpy as np
 
 from .numeric import NumericState
 from .planar import Part, compose, fmt, outside, overlap, shape_parts, wrap, xyyaw
+from .schedule import SCHEDULE_FORMAT, Done, check_schedule
 from ..errors import InputError
 from ..scene.loader import load_scene
 from ..scene.model import Placement, Scene
@@ -40,9 +44,10 @@ MAX_TURN = 0.5  # rad between consecutive path states
 class Violation:
     index: int  # action index (0-based); -1 for the document, len(plan) for the goal
     action: str
-    kind: str  # 'symbolic' | 'numeric' | 'goal' | 'continuity' | 'endpoint' | 'collision' | 'kinematics' | 'format'
+    kind: str  # 'symbolic' | 'numeric' | 'goal' | 'continuity' | 'endpoint' | 'collision' | 'kinematics' | 'format' | 'schedule'
     message: str
-    time: float | None = None  # fraction of the path's states (state i of n at i / (n - 1))
+    time: float | None = None  # fraction of the path's states (state i of n at i / (n - 1)); a
+    # collision in the schedule's replay also has its time in seconds in details['t']
     details: dict = field(default_factory=dict)
 
 
@@ -85,12 +90,16 @@ def load_inputs(domain: str | Path, problem: str | Path, scene: str | Path | Sce
 
 def validate_plan(plan: dict, inputs: CheckInputs, resolution: float = 0.01,
                   turning_tolerance: float = 0.05, max_step: float = MAX_STEP,
-                  max_turn: float = MAX_TURN) -> ValidationReport:
+                  max_turn: float = MAX_TURN, schedule: bool = True) -> ValidationReport:
     """Replay `plan` (the `asymov plan --json` document) from the initial state; stop at the first
-    violation."""
+    violation. A format 2 document's schedule is checked after its sequential replay, unless
+    `schedule` is False (the plan list only, as a sequential plan: for a document whose schedule
+    is not made yet, or no longer matches its paths)."""
     replay = _Replay(inputs, resolution, turning_tolerance, max_step, max_turn)
     try:
         replay.run(plan)
+        if schedule and plan.get("format") == SCHEDULE_FORMAT:
+            check_schedule(replay, plan)
     except _Fail as f:
         return ValidationReport(False, [f.violation], replay.checked)
     return ValidationReport(True, [], replay.checked)
@@ -137,11 +146,17 @@ class _Replay:
         # motion), and raised above a stack only when its holder's next action puts it there
         self.taken: dict[str, str] = {}  # composition -> site its object was taken from, before it moved
         self.steps: list = []
+        self.done: list[Done] = []  # what each replayed step did (for the schedule's checks)
+        self._obstacles: list | None = None
 
     # violations
     def fail(self, kind: str, message: str, time: float | None = None, **details):
         prefix = "" if self.action is None else f"action {self.i}{self.action}: "
         raise _Fail(Violation(self.i, (self.action or "").strip(), kind, prefix + message, time, details))
+
+    def fail_at(self, index: int, action: str, kind: str, message: str, time: float | None = None, **details):
+        """A violation of action `index` (its text `action`), the message written whole."""
+        raise _Fail(Violation(index, action, kind, message, time, details))
 
     def run(self, plan) -> None:
         if not isinstance(plan, dict) or not isinstance(plan.get("plan"), list):
@@ -197,6 +212,8 @@ class _Replay:
         ground = lambda lits: {(l.pred,) + tuple(binding.get(a, a) for a in l.args) for l in lits}
         delete, add = ground(schema.delete), ground(schema.add)
         kind, *what = self.change(delete, add) or (None,)
+        pre = frozenset((l.pred,) + tuple(binding.get(a, a) for a in l.args) for l in schema.pre if l.pred != "=")
+        done = Done(self.i, self.action.strip(), schema, binding, pre, frozenset(add), frozenset(delete), kind)
         motion = step.get("motion")
         if kind == "motion":
             self.numeric.measure(what[1].name, what[2].name, motion)
@@ -210,11 +227,11 @@ class _Replay:
         if kind != "motion" and motion is not None:
             self.fail("format", "the action moves no robot along a roadmap, so it must have no motion")
         if kind == "motion":
-            self.motion(*what, motion)
+            self.motion(*what, motion, done)
         elif kind == "take":
-            self.take(*what)
+            self.take(*what, done)
         elif kind == "put":
-            self.put(*what)
+            self.put(*what, done)
         self.state = (self.state - delete) | add
         why = self.numeric.apply(schema, binding)
         if why:
@@ -223,6 +240,7 @@ class _Replay:
             why = self.numeric.wrong_report(step["values"])
             if why:
                 self.fail("numeric", why)
+        self.done.append(done)
 
     def change(self, delete: set[Atom], add: set[Atom]):
         """What an action does geometrically, read from its `on` effects."""
@@ -271,9 +289,13 @@ class _Replay:
     def ahead(self, q: np.ndarray, robot: str, obj: str) -> np.ndarray:
         return q[:2] + self.reach(robot, obj) * np.array([math.cos(q[2]), math.sin(q[2])])
 
-    def motion(self, x: str, p1: Position, p2: Position, motion) -> None:
+    def motion(self, x: str, p1: Position, p2: Position, motion, done: Done | None = None) -> None:
         self.check_motion_format(x, p2, motion)
         path = np.array(motion["path"], dtype=float)
+        if done is not None:
+            done.entity, done.path = x, path
+            done.taken, done.sites = self.exempt_sites(x, p1, p2)
+            done.held = self.taken.get(x)
         q0 = self.config[x]
         if np.hypot(*(path[0, :2] - q0[:2])) > POS_TOL or abs(wrap(path[0, 2] - q0[2])) > YAW_TOL:
             self.fail("continuity", f"the path starts at {fmt(path[0])} but {x.upper()} is at "
@@ -345,14 +367,15 @@ class _Replay:
         self.fail("kinematics", message, k / n, state=k, radius=radius, sideways=float(side[k]))
 
     def samples(self, path: np.ndarray, last: int, sweep: float) -> tuple[np.ndarray, np.ndarray]:
-        """Configurations every `resolution` (a point `sweep` from the origin moves at most that
-        far) along states 0..last, and their times."""
+        """Configurations along states 0..last such that no point within `sweep` of the origin
+        moves more than `resolution` between two (it moves at most the translation plus `sweep`
+        times the turn), and their times."""
         n = max(len(path) - 1, 1)
         qs, ts = [], []
         for k in range(last):
             a, b = path[k], path[k + 1]
             dyaw = float(wrap(b[2] - a[2]))
-            m = max(1, math.ceil(max(math.hypot(*(b[:2] - a[:2])), abs(dyaw) * sweep) / self.resolution))
+            m = max(1, math.ceil((math.hypot(*(b[:2] - a[:2])) + abs(dyaw) * sweep) / self.resolution))
             s = np.arange(m) / m
             qs.append(np.stack([a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1]), a[2] + s * dyaw], 1))
             ts.append((k + s) / n)
@@ -394,9 +417,11 @@ class _Replay:
         p = self.vocab.positions.get(came.get(o, ""))
         return p.site if p is not None and p.kind == "placement" else None
 
-    def others(self, x: str, p1: Position, p2: Position) -> list[tuple[str, str | None, Part, np.ndarray]]:
-        """What the mover can hit: (label, exempt object or None, part, world pose (1, 3))."""
-        below = set()
+    def exempt_sites(self, x: str, p1: Position, p2: Position) -> tuple[str | None, list[str]]:
+        """The mover's own history under the collision rule: the site its object was just taken
+        from (None unless this is its holder's first motion since, from there), and the sites whose
+        lower objects its carried object passes above (that one, and the site its holder's next
+        action puts it on, when the motion goes there)."""
         sites = []
         taken = self.taken.get(x) if p1.site and self.taken.get(x) == p1.site else None
         if taken is not None:
@@ -404,50 +429,97 @@ class _Replay:
         then = self.next_of(x) if p2.site else None
         if then is not None and self.put_site(then, x) == p2.site:
             sites.append(p2.site)  # put there by its holder's next action
+        return taken, sites
+
+    def below(self, sites: list[str], placed) -> set[str]:
+        """The objects of `placed` ({object: placement}) below any of `sites` in its column."""
+        out = set()
         for site in sites:
             s = self.scene.placement(site)
-            below |= {o for o, at in self.site.items() if at.column == s.column and at.level < s.level}
-        out = []
-        for ob in self.scene.obstacles:
-            out += [(f"obstacle {ob.name}", None, p, compose(xyyaw(ob.pose)[None], p.at))
-                    for p in shape_parts(ob.shapes)]
+            out |= {o for o, at in placed.items() if at.column == s.column and at.level < s.level}
+        return out
+
+    def obstacle_parts(self) -> list[tuple[str, None, Part, np.ndarray]]:
+        if self._obstacles is None:
+            self._obstacles = []
+            for ob in self.scene.obstacles:
+                self._obstacles += [(f"obstacle {ob.name}", None, p, compose(xyyaw(ob.pose)[None], p.at))
+                                    for p in shape_parts(ob.shapes)]
+        return self._obstacles
+
+    def object_parts(self, o: str, at: Placement, exempt: bool) -> list[tuple[str, str | None, Part, np.ndarray]]:
+        """An object standing on placement `at`: (label, exempt object or None, part, world pose)."""
+        obj = self.scene.object(self.name(o))
+        return [(f"object {obj.name}", o if exempt else None, p, compose(xyyaw(at.pose)[None], p.at))
+                for p in shape_parts(obj.shapes)]
+
+    def entity_parts(self, e: str, q: np.ndarray, load_exempt: bool) -> list[tuple[str, str | None, Part, np.ndarray]]:
+        """A robot or composition at configurations q ((1, 3) or (N, 3)); its load exempt or not."""
+        load = self.vocab.composed.get(e, (None, None))[1] if load_exempt else None
+        return [(label, None if label.endswith(" body") else load, p, compose(q, p.at))
+                for label, p in self.parts(e)]
+
+    def others(self, x: str, p1: Position, p2: Position) -> list[tuple[str, str | None, Part, np.ndarray]]:
+        """What the mover can hit: (label, exempt object or None, part, world pose (1, 3))."""
+        taken, sites = self.exempt_sites(x, p1, p2)
+        below = self.below(sites, self.site)
+        out = list(self.obstacle_parts())
         for o, at in self.site.items():
-            obj = self.scene.object(self.name(o))
-            out += [(f"object {obj.name}", o if o in below else None, p,
-                     compose(xyyaw(at.pose)[None], p.at)) for p in shape_parts(obj.shapes)]
+            out += self.object_parts(o, at, o in below)
         for e, q in self.config.items():
             if e != x:
-                load = self.vocab.composed.get(e, (None, None))[1] if self.apart(taken, e) else None
-                out += [(label, None if label.endswith(" body") else load, p, compose(q[None], p.at))
-                        for label, p in self.parts(e)]
+                out += self.entity_parts(e, q[None], self.apart(taken, e))
         return out
 
     def apart(self, taken: str | None, e: str) -> bool:
         """Whether the mover's object, just taken from site `taken`, and the one `e` carries pass one
         above the other: `e` took it from another level of that column and has not moved since."""
-        if taken is None or e not in self.taken:
+        return self.held_apart(taken, self.taken.get(e))
+
+    def held_apart(self, a: str | None, b: str | None) -> bool:
+        """Two objects just taken from sites a and b are held one above the other: one column, two
+        levels."""
+        if a is None or b is None:
             return False
-        a, b = self.scene.placement(taken), self.scene.placement(self.taken[e])
+        a, b = self.scene.placement(a), self.scene.placement(b)
         return a.column == b.column and a.level != b.level
+
+    def first_hit(self, parts, qs: np.ndarray, others, border: bool = True):
+        """The earliest sample at which a part of the mover (label, part) at configurations qs
+        (N, 3) leaves the workspace or overlaps one of `others`: (label, exempt, part, world pose,
+        rows), the pose (1, 3), or one per row of `rows` (sample indices, None for all). Returns
+        (sample, mover label, index in others or -1 for the border) or None. The mover's carried
+        object is not checked against an exempt other."""
+        first = None
+        for label, part in parts:
+            carried = not label.endswith(" body")
+            w = compose(qs, part.at)
+            if border:
+                mask = outside(part, w, self.scene.workspace)
+                if mask.any():
+                    k = int(np.argmax(mask))
+                    if first is None or k < first[0]:
+                        first = (k, label, -1)
+            for n, (_, exempt, op, oq, rows) in enumerate(others):
+                if carried and exempt:
+                    continue
+                mask = overlap(part, w if rows is None else w[rows], op, oq)
+                if mask.any():
+                    k = int(np.argmax(mask))
+                    k = k if rows is None else int(rows[k])
+                    if first is None or k < first[0]:
+                        first = (k, label, n)
+        return first
 
     def check_collisions(self, x: str, p1: Position, p2: Position, path: np.ndarray, last: int) -> None:
         parts = self.parts(x)
         qs, ts = self.samples(path, last, max(p.reach() for _, p in parts))
         self.checked += len(qs)
-        others = self.others(x, p1, p2)
-        first = None  # (sample, mover label, other label)
-        for label, part in parts:
-            carried = not label.endswith(" body")
-            w = compose(qs, part.at)
-            hits = [("the workspace border", outside(part, w, self.scene.workspace))]
-            hits += [(other, overlap(part, w, op, oq))
-                     for other, exempt, op, oq in others if not (carried and exempt)]
-            for other, mask in hits:
-                k = int(np.argmax(mask)) if mask.any() else None
-                if k is not None and (first is None or k < first[0]):
-                    first = (k, label, other)
+        others = [o + (None,) for o in self.others(x, p1, p2)]
+        first = self.first_hit(parts, qs, others)
         if first is not None:
-            k, label, other = first
+            k, label, n = first
+            other = "the workspace border" if n < 0 else others[n][0]
             what = "leaves the workspace" if other == "the workspace border" else f"hits {other}"
             self.fail("collision", f"{label} {what} at t={ts[k]:.3f} {fmt(qs[k])}", float(ts[k]),
                       part=label, other=other, config=qs[k].tolist())
@@ -471,7 +543,7 @@ class _Replay:
                                   f" the point {self.reach(p.robot, obj)} m ahead is {gap:.4f} m from site "
                                   f"{site.name}", 1.0, config=q.tolist(), gap=gap)
 
-    def take(self, rc: str) -> None:
+    def take(self, rc: str, done: Done | None = None) -> None:
         """The robot must stand at a grasp of the object where the object is now."""
         r, o = self.vocab.composed[rc]
         q, site = self.config[r], self.site[o]
@@ -480,11 +552,13 @@ class _Replay:
             self.fail("endpoint", f"robot {self.name(r)} at {fmt(q)} does not grasp object "
                                   f"{self.name(o)} at site {site.name}: the grasp point is {gap:.4f} m "
                                   f"away", gap=gap)
+        if done is not None:
+            done.entity, done.obj, done.site, done.config = rc, o, site, q
         self.config[rc] = self.config.pop(r)
         self.taken[rc] = site.name
         del self.site[o]
 
-    def put(self, rc: str, p2: Position | None) -> None:
+    def put(self, rc: str, p2: Position | None, done: Done | None = None) -> None:
         """The carried object must be over the site it is put on; it stays there."""
         r, o = self.vocab.composed[rc]
         if p2 is None or p2.kind != "placement":
@@ -495,6 +569,8 @@ class _Replay:
         if gap > POS_TOL:
             self.fail("endpoint", f"object {self.name(o)} is held at (x={held[0]:.4f}, y={held[1]:.4f}), "
                                   f"{gap:.4f} m from site {site.name} where it is put", gap=gap)
+        if done is not None:
+            done.entity, done.obj, done.site, done.config = rc, o, site, q
         self.config[r] = self.config.pop(rc)
         self.taken.pop(rc, None)
         self.site[o] = site

@@ -9,7 +9,7 @@ import click
 
 from ..errors import EXIT_BACKEND, EXIT_BAD_INPUT, AsymovError, InputError
 from ..symbolic.taskplanners import BACKEND_NAMES, DEFAULT_BACKEND
-from .common import EXIT_REJECTED, MAX_SEED, PositiveSeconds, fail as _fail
+from .common import EXIT_REJECTED, MAX_SEED, Seconds, fail as _fail
 
 
 @click.command()
@@ -18,12 +18,18 @@ from .common import EXIT_REJECTED, MAX_SEED, PositiveSeconds, fail as _fail
 @click.argument("scene", type=click.Path(dir_okay=False))
 @click.option("--seed", type=click.IntRange(0, MAX_SEED), default=0, show_default=True,
               help="Fixes every random choice (OMPL's too).")
-@click.option("--time-limit", type=PositiveSeconds(), default=60.0, show_default=True,
+@click.option("--time-limit", type=Seconds(), default=60.0, show_default=True,
               help="Time limit on planning (roadmap building and search; post-processing and validation come after), seconds.")
 @click.option("--max-steps", type=click.IntRange(min=1), default=5000, show_default=True,
               help="Limit on extend-state steps.")
 @click.option("--task-planner", type=click.Choice(BACKEND_NAMES), default=DEFAULT_BACKEND,
               show_default=True, help="Task planner giving the heuristic.")
+@click.option("--improve", type=Seconds(zero=True), default=0.0, show_default=True,
+              help="After the first plan, search this many seconds more for a shorter one and return the "
+                   "best (each better length on stderr); 0 = off. --time-limit and --max-steps still bound it. "
+                   "A seconds bound makes the result depend on the machine's speed: for the same plan from "
+                   "the same seed on any machine, give --improve and --time-limit values large enough that "
+                   "--max-steps stops the search (the JSON's stats.improve.stopped_by is then 'steps').")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False), help="Write the plan and statistics as JSON.")
 @click.option("--roadmap-cache", default="auto", show_default=True,
               help="Folder for cached roadmaps; 'auto' = .asymov-cache beside the scene; 'off' = none.")
@@ -41,17 +47,19 @@ from .common import EXIT_REJECTED, MAX_SEED, PositiveSeconds, fail as _fail
               help="Draw the plan: .png (one panel per motion), .gif or .mp4 (animation).")
 @click.option("--quiet", is_flag=True, help="Print only the plan.")
 @click.option("--verbose", is_flag=True, help="Show search progress on stderr.")
-def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json_path, roadmap_cache,
-         precompute, expansion, no_reinstantiation, no_postprocess, plan_file, trajectories_csv, render_path, quiet, verbose):
+def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, improve, json_path, roadmap_cache,
+         precompute, expansion, no_reinstantiation, no_postprocess, plan_file, trajectories_csv, render_path, quiet,
+         verbose):
     """Plan: print the plan (one action a line) and a summary; exit 0 if found, 1 if not."""
     from ..planning import PlanOptions, run_plan
     from ..plan.files import check_writable
-    from ..plan.plan_io import plan_text
+    from ..plan.plan_io import plan_text, schedule_text
 
     opt = PlanOptions(seed=seed, time_limit_s=time_limit, max_steps=max_steps, task_planner=task_planner,
                       roadmap_cache=None if roadmap_cache == "off" else roadmap_cache,
                       precompute=precompute, expansion=expansion, verbose=verbose,
-                      postprocess=not no_postprocess, reinstantiation=not no_reinstantiation)
+                      postprocess=not no_postprocess, reinstantiation=not no_reinstantiation,
+                      improve_s=improve, on_improve=None if quiet else _report_improvement)
     outputs = {"--json": json_path, "--plan-file": plan_file, "--trajectories-csv": trajectories_csv,
                "--render": render_path}
     try:
@@ -88,6 +96,13 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json
             click.echo(f"; search {st['cpu_time_s']:.3f} s CPU, roadmaps {st['roadmap_time_s']:.2f} s "
                        f"({'cache' if st['roadmaps_from_cache'] else 'built'}), total {st['total_time_s']:.2f} s; "
                        f"validated")
+            if st.get("improve"):
+                click.echo(_improvement_text(st["improve"]))
+            if "schedule" in doc:
+                click.echo(schedule_text(doc))
+        if doc.get("schedule", {}).get("note"):  # a scheduler bug, worked around: say so
+            click.echo(f"asymov: warning: {doc['schedule']['note']}; the plan runs one action at a time "
+                       f"(please report it)", err=True)
         if failed:
             sys.exit(EXIT_BAD_INPUT)
         return
@@ -95,6 +110,19 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, json
     for f in run.failures:
         click.echo(f"  {f['count']} x {f['action']}: {f['reason']}", err=True)
     sys.exit(1)
+
+
+def _report_improvement(old: int, new: int, t: float) -> None:
+    click.echo(f"; improved: {old} -> {new} actions at {t:.2f} s", err=True)
+
+
+def _improvement_text(imp: dict) -> str:
+    """The summary line of --improve: first and final length, and whether the machine's speed
+    decided where it stopped."""
+    clock = imp["stopped_by"] in ("seconds", "time-limit")
+    return (f"; improvement: the search's first plan {imp['first_length']} actions at {imp['first_time_s']:.2f} s, "
+            f"its best {imp['final_length']} at {imp['final_time_s']:.2f} s; stopped by {imp['stopped_by']}"
+            + (" (a clock bound: the result depends on the machine's speed)" if clock else ""))
 
 
 def _write_outputs(doc: dict, run, outputs: dict) -> list[str]:

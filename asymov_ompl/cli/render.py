@@ -1,4 +1,5 @@
-"""`asymov render`: a picture (PNG) or an animation (GIF, MP4) of a plan JSON (docs/pictures.md)."""
+"""`asymov render`: a picture (PNG) or an animation (GIF, MP4) of a plan JSON, and the Gantt chart
+of its schedule (PNG; format asymov-plan/2) (docs/pictures.md)."""
 from __future__ import annotations
 
 import json
@@ -12,24 +13,38 @@ from .common import fail
 
 @click.command()
 @click.argument("plan_json", type=click.Path(dir_okay=False))
-@click.option("--out", required=True, type=click.Path(dir_okay=False),
+@click.option("--out", type=click.Path(dir_okay=False),
               help="plan.png (one panel per motion), plan.gif or plan.mp4 (animation; mp4 needs ffmpeg).")
+@click.option("--gantt", "gantt_out", type=click.Path(dir_okay=False),
+              help="Also (or only) write the Gantt chart of the plan's schedule, a .png (format asymov-plan/2).")
 @click.option("--scene", type=click.Path(dir_okay=False), help="Scene file [default: the plan's inputs.scene].")
 @click.option("--domain", type=click.Path(dir_okay=False), help="PDDL domain [default: the plan's inputs.domain].")
 @click.option("--problem", type=click.Path(dir_okay=False), help="PDDL problem [default: the plan's inputs.problem].")
 @click.option("--dpi", type=click.IntRange(20, 600), default=100, show_default=True, help="Pixels per inch.")
-def render(plan_json, out, scene, domain, problem, dpi):
-    """Draw a plan: the figure (like the paper's Fig. 5) or an animation of the whole plan."""
+def render(plan_json, out, gantt_out, scene, domain, problem, dpi):
+    """Draw a plan: the figure (like the paper's Fig. 5) or an animation of the whole plan; and/or
+    the Gantt chart of its schedule. At least one of --out and --gantt."""
     from ..plan.formats import validate_document
-    from ..plan.render import output_kind, render_plan
+    from ..plan.gantt import render_gantt
+    from ..plan.render import has_schedule, no_schedule, output_kind, render_plan
     from ..scene.loader import load_scene
     from ..symbolic.task import load_task
 
+    if out is None and gantt_out is None:
+        raise click.UsageError("nothing to draw: give --out (figure or animation), --gantt (chart), or both")
     given = {"scene": scene, "domain": domain, "problem": problem}
     try:
-        output_kind(Path(out))
+        if out is not None:
+            output_kind(Path(out))
+        if gantt_out is not None and Path(gantt_out).suffix.lower() != ".png":
+            raise InputError(f"cannot write a Gantt chart to '{Path(gantt_out).suffix or Path(gantt_out).name}': "
+                             "use .png", file=gantt_out)
+        if out is not None and gantt_out is not None and Path(out).resolve() == Path(gantt_out).resolve():
+            raise InputError("--out and --gantt name the same file: give them two", file=out)
         doc = _read_plan(Path(plan_json))
         validate_document(doc, plan_json)
+        if gantt_out is not None and not has_schedule(doc):
+            raise no_schedule(doc, plan_json)
         files = {k: v or doc["inputs"][k] for k, v in given.items()}
         for k, f in files.items():
             if not Path(f).is_file():
@@ -38,12 +53,18 @@ def render(plan_json, out, scene, domain, problem, dpi):
                 raise InputError(f"{k} file not found{hint}", file=f)
         sc = load_scene(files["scene"])
         task = load_task(files["domain"], files["problem"], sc)
-        info = render_plan(doc, sc, task, Path(out), dpi=dpi)
+        written = []
+        if out is not None:
+            info = render_plan(doc, sc, task, Path(out), dpi=dpi)
+            what = f"{len(info['panels'])} panels" if "panels" in info else f"{info['frames']} frames"
+            written.append((out, info["size"], what))
+        if gantt_out is not None:
+            info = render_gantt(doc, sc, task, Path(gantt_out), dpi=dpi, source=plan_json)
+            written.append((gantt_out, info["size"], f"{info['bars']} bars in {len(info['rows'])} rows"))
     except AsymovError as exc:
         fail(exc)
-    w, h = info["size"]
-    what = f"{len(info['panels'])} panels" if "panels" in info else f"{info['frames']} frames"
-    click.echo(f"wrote {out} ({w}x{h} px, {what})")
+    for path, (w, h), what in written:
+        click.echo(f"wrote {path} ({w}x{h} px, {what})")
 
 
 def _read_plan(path: Path) -> dict:

@@ -30,6 +30,7 @@ from ..symbolic.task import SymbolicTask
 from ..symbolic.vocabulary import position_name
 
 BLOCKED = "asymov-blocked"
+APART = "asymov-apart"  # (asymov-apart ENTITY P1 P2): no roadmap path the entity can be on joins them
 GRID_CELL = 0.025  # m: side of the proof's grid cells (a gap must be ~2 cells narrower than the disc)
 CONFIRM_GROWTH = 2  # expansions of its roadmap after which a passage narrower than the resolution counts
 
@@ -38,17 +39,22 @@ CONFIRM_GROWTH = 2  # expansions of its roadmap after which a passage narrower t
 class Candidate:
     key: str  # roadmap
     entity: str  # the mover
-    obj: str  # blocking object (PDDL name)
-    site: str  # where it stands
+    obj: str  # blocking object (PDDL name), or the composed robot whose load blocks
+    site: str  # where it stands (a load: the site its holder holds it over)
     nodes_seen: int  # roadmap size when it was first seen blocking
+    position: str | None = None  # a load: its holder's position (the fact's `on` atom)
 
 
 class GeometricKnowledge:
-    def __init__(self, task: SymbolicTask, rset: RoadmapSet):
+    def __init__(self, task: SymbolicTask, rset: RoadmapSet, fixed_roadmaps: bool = False):
+        """`fixed_roadmaps`: the roadmaps will not grow during the search (no expansion), so a
+        motion between positions that no component its mover can reach joins is impossible for
+        good: the task planner is told so from the start (the facts `(asymov-apart E P1 P2)`)."""
         self.task, self.rset = task, rset
         self.vocab = task.vocabulary
         self.candidates: dict[tuple[str, str, str], Candidate] = {}
-        self.facts: frozenset[Atom] = frozenset()
+        self.apart: frozenset[tuple[str, str, str]] = self._apart() if fixed_roadmaps else frozenset()
+        self.facts: frozenset[Atom] = frozenset((APART,) + m for m in self.apart)
         self.blocked: dict[tuple[str, str, str], frozenset[Atom]] = {}  # (entity, p1, p2) -> on-atoms
         self.proven: dict[tuple[str, str, str], frozenset[Atom]] = {}  # the same, proven ones only
         self.version = 0  # bumped whenever `facts` change
@@ -60,15 +66,38 @@ class GeometricKnowledge:
         self._labels: dict[tuple, set[int]] = {}
 
     # --- learning ---------------------------------------------------------------------------
-    def observe(self, motion: Motion, blockers: tuple[str, ...], sites: dict[str, str]) -> None:
-        """A motion failed with these objects in the way (at these sites)."""
+    def observe(self, motion: Motion, blockers: tuple[str, ...], sites: dict[str, str],
+                state: SymbolicState | None = None) -> None:
+        """A motion failed with these objects (at these sites) or robots in the way (where `state`
+        has them). Of another robot only a load it holds over a site can be learned: wherever the
+        robot stands at that position, its load is there (when its shapes do not depend on the
+        approach: discs about its axis); a robot's own body differs from node to node."""
         key = self.rset.key_of(motion.entity)
+        at = {a[1]: a[2] for a in state.atoms if a[0] == "on"} if state is not None else {}
         for obj in blockers:
-            if obj not in sites:  # a robot in the way: not learned (yet)
-                continue
-            ck = (key, obj, sites[obj])
+            position = None
+            if obj in sites:
+                site = sites[obj]
+            else:
+                pos = self.vocab.positions.get(at.get(obj, ""))
+                if obj not in self.vocab.composed or pos is None or pos.site is None or not self._round_load(obj):
+                    continue  # a robot's body in the way: not learned
+                site, position = pos.site, at[obj]
+            ck = (key, obj, site)
             if ck not in self.candidates:
-                self.candidates[ck] = Candidate(key, motion.entity, obj, sites[obj], self.rset.roadmaps[key].num_nodes)
+                self.candidates[ck] = Candidate(key, motion.entity, obj, site, self.rset.roadmaps[key].num_nodes,
+                                                position)
+
+    def _round_load(self, composed: str) -> bool:
+        """Whether the object a composed robot holds is discs about its own axis (the same shape
+        whatever the grasp's approach angle)."""
+        obj = self.rset.scene.object(self.vocab.entity_of[self.vocab.composed[composed][1]])
+        return all(s.kind in ("cylinder", "sphere") and (s.at.x, s.at.y) == (0.0, 0.0) for s in obj.shapes)
+
+    def _shapes(self, obj: str):
+        """The shapes that block: an object's, or the load of a composed robot."""
+        held = self.vocab.composed.get(obj, (None, obj))[1]
+        return self.rset.scene.object(self.vocab.entity_of[held]).shapes
 
     def refresh(self) -> bool:
         """Prove what the new candidates separate, admit the narrow passages whose roadmap has
@@ -88,13 +117,26 @@ class GeometricKnowledge:
         if not changed:
             return False
         proven = frozenset().union(*self._proven.values())
-        facts = proven.union(*(self._narrow[ck] for ck in self._admitted))
+        facts = proven.union(*(self._narrow[ck] for ck in self._admitted), ((APART,) + m for m in self.apart))
         if facts == self.facts:
             return False
         self.facts = facts
-        self.blocked, self.proven = _by_motion(facts), _by_motion(proven)
+        self.blocked, self.proven = _by_motion(facts - self._apart_facts()), _by_motion(proven)
         self.version += 1
         return True
+
+    def _apart(self) -> frozenset[tuple[str, str, str]]:
+        """(entity, p1, p2) of every motion of the task whose positions no component reachable by
+        its mover joins (RoadmapSet.connected, this version of the roadmaps)."""
+        out = set()
+        for a in self.task.actions:
+            m = classify(a, self.vocab)
+            if isinstance(m, Motion) and not self.rset.connected(m.start, m.goal):
+                out.add((m.entity, m.start, m.goal))
+        return frozenset(out)
+
+    def _apart_facts(self) -> frozenset[Atom]:
+        return frozenset((APART,) + m for m in self.apart)
 
     @property
     def confirmed(self) -> set[tuple[str, str, str]]:
@@ -108,8 +150,7 @@ class GeometricKnowledge:
             scene = self.rset.scene
             obstacles = list(scene.obstacles)
             if obj is not None:
-                o = scene.object(self.vocab.entity_of[obj])
-                obstacles.append(as_obstacle(obj, o.shapes, scene.placement(site).pose))
+                obstacles.append(as_obstacle(obj, self._shapes(obj), scene.placement(site).pose))
             self._grids[gk] = SeparationGrid(scene.workspace, obstacles, radius, min(GRID_CELL, radius / 4))
         return self._grids[gk]
 
@@ -136,12 +177,12 @@ class GeometricKnowledge:
             (True, inscribed_disc(parts.get("body", ()) + parts.get("held", ()))),
             (False, inscribed_disc(parts.get("body", ()))))}  # held part exempt (held above the object)
         out = set()
-        opos = position_name(c.obj, "pl", c.site)
+        opos = c.position or position_name(c.obj, "pl", c.site)
         for p1 in positions:
             for p2 in positions:
                 if p1 == p2:
                     continue
-                disc = discs[not self._exempt(site, p1, p2)]
+                disc = discs[not self._exempt(site, p1, p2, load=c.position is not None)]
                 if disc[0] <= 0:
                     continue
                 free_static = self._position_labels(c.key, p1, disc, None, None) & \
@@ -153,24 +194,34 @@ class GeometricKnowledge:
                     out.add((BLOCKED, c.entity, p1, p2, c.obj, opos))
         return out
 
-    def _exempt(self, site, p1: str, p2: str) -> bool:
+    def _exempt(self, site, p1: str, p2: str, load: bool = False) -> bool:
         """Whether a carried object moving between p1 and p2 may be held above an object at
-        `site` (taken at one end or put at the other: the proof assumes either)."""
-        ends = (self.vocab.positions[p].site for p in (p1, p2))
-        return any(stacked_below(site, self.rset.scene.placement(s)) for s in ends if s is not None)
+        `site` (taken at one end or put at the other: the proof assumes either), or pass above or
+        below another robot's `load` held over `site` (two loads just taken from one column: the
+        proof assumes it whenever p1 is in that column, the load may have been just taken there)."""
+        ends = [self.rset.scene.placement(s) for s in (self.vocab.positions[p].site for p in (p1, p2))
+                if s is not None]
+        if load:
+            start = self.vocab.positions[p1].site
+            return start is not None and self.rset.scene.placement(start).column == site.column
+        return any(stacked_below(site, e) for e in ends)
 
     # --- use ---------------------------------------------------------------------------------
     def allows(self, motion: Motion, state: SymbolicState) -> bool:
-        """Whether no confirmed blocker of this motion is where it blocks it in `state`."""
-        b = self.blocked.get((motion.entity, motion.start, motion.goal))
-        return not (b and b & state.atoms)
+        """Whether the motion's ends can be joined and no confirmed blocker of this motion is
+        where it blocks it in `state`."""
+        key = (motion.entity, motion.start, motion.goal)
+        b = self.blocked.get(key)
+        return key not in self.apart and not (b and b & state.atoms)
 
     def proven_impossible(self, motion: Motion, state: SymbolicState) -> bool:
-        """Whether an object where it stands in `state` provably separates the motion's ends:
-        no roadmap growth can make it valid, so the search need not try it (a narrow passage
-        admitted without proof is not such a case)."""
-        b = self.proven.get((motion.entity, motion.start, motion.goal))
-        return bool(b and b & state.atoms)
+        """Whether the motion cannot be valid: its ends are apart in roadmaps that will not grow,
+        or an object where it stands in `state` provably separates them (no roadmap growth can
+        make it valid), so the search need not try it (a narrow passage admitted without proof is
+        not such a case)."""
+        key = (motion.entity, motion.start, motion.goal)
+        b = self.proven.get(key)
+        return key in self.apart or bool(b and b & state.atoms)
 
     def _find_motion_params(self) -> dict[str, tuple[str, str, str]]:
         """For each action schema whose ground actions are motions: the parameters that hold the
@@ -190,17 +241,25 @@ class GeometricKnowledge:
                 continue
         return out
 
+    def proven_only(self) -> "ProvenView":
+        """This knowledge without the narrow passages admitted unproven (a view that follows it)."""
+        return ProvenView(self)
+
     def constraints(self) -> dict[str, list[str]]:
         """Preconditions to add to the motion schemas of the task planner's domain."""
         if not self.facts:
             return {}
         return {name: [f"(not (exists (?asymov-o - {self._locatable()} ?asymov-q - {self._position()}) "
                        f"(and ({BLOCKED} {e} {p1} {p2} ?asymov-o ?asymov-q) (on ?asymov-o ?asymov-q))))"]
+                + ([f"(not ({APART} {e} {p1} {p2}))"] if self.apart else [])
                 for name, (e, p1, p2) in self._motion_params.items()}
 
-    def predicate(self) -> str:
-        return (f"({BLOCKED} ?x - {self._locatable()} ?p1 ?p2 - {self._position()} "
-                f"?o - {self._locatable()} ?q - {self._position()})")
+    def predicates(self) -> tuple[str, ...]:
+        """The declarations of the facts' predicates."""
+        blocked = (f"({BLOCKED} ?x - {self._locatable()} ?p1 ?p2 - {self._position()} "
+                   f"?o - {self._locatable()} ?q - {self._position()})")
+        apart = f"({APART} ?x - {self._locatable()} ?p1 ?p2 - {self._position()})"
+        return (blocked, apart) if self.apart else (blocked,)
 
     def _locatable(self) -> str:
         return self.task.lifted.predicates["on"][0][1]
@@ -215,3 +274,38 @@ def _by_motion(facts: frozenset[Atom]) -> dict[tuple[str, str, str], frozenset[A
     for _, ent, p1, p2, o, q in facts:
         out[(ent, p1, p2)].add(("on", o, q))
     return {k: frozenset(v) for k, v in out.items()}
+
+
+class ProvenView:
+    """A view of the search's knowledge (oracle/knowledge.py) without the narrow passages it
+    admitted unproven: facts and `allows` as if only proven separations (and, with fixed
+    roadmaps, the ends no roadmap joins) had been learned. Learning goes on in the knowledge
+    itself; this view follows it."""
+
+    def __init__(self, knowledge):
+        self.k = knowledge
+
+    @property
+    def facts(self) -> frozenset:
+        proven = self.k.proven
+        return frozenset(f for f in self.k.facts if f[0] != BLOCKED or ("on",) + tuple(f[4:6]) in
+                         proven.get(tuple(f[1:4]), ()))
+
+    @property
+    def blocked(self) -> dict:
+        return self.k.proven
+
+    @property
+    def version(self) -> int:
+        return self.k.version
+
+    def allows(self, motion: Motion, state: SymbolicState) -> bool:
+        key = (motion.entity, motion.start, motion.goal)
+        b = self.k.proven.get(key)
+        return key not in self.k.apart and not (b and b & state.atoms)
+
+    def constraints(self) -> dict[str, list[str]]:
+        return self.k.constraints()
+
+    def predicates(self) -> tuple[str, ...]:
+        return self.k.predicates()

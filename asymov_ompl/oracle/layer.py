@@ -92,12 +92,9 @@ class GeometricLayer:
         """Validate the action's geometric effect in the context `geo`; a motion may be told to
         end at one of `goal_instances` only (re-instantiation of its target position)."""
         g = dict(geo)
-        holder = holder_of(effect)
-        raised = g.get(mark(RAISED, holder)) if holder is not None else None
-        if raised is not None and not (isinstance(effect, Decompose)
-                                       and self.vocab.positions[effect.obj_pos].site == raised[1]):
-            return Outcome(False, reason=f"{holder.upper()} holds its object raised above {raised[1]} (over the "
-                                         f"objects stacked there): only putting it there can follow")
+        why = self.refused(geo, effect)
+        if why:
+            return Outcome(False, reason=why)
         if effect is None:
             return Outcome(True, geo)
         if isinstance(effect, Motion):
@@ -107,6 +104,18 @@ class GeometricLayer:
         if isinstance(effect, Decompose):
             return self._decompose(g, effect)
         raise TypeError(effect)
+
+    def refused(self, geo: Geo, effect: GeometricEffect) -> str:
+        """Why the collision rule refuses the effect in `geo` whatever the geometry ('' if it does
+        not): a holder that raised its object above a stack to put it there must put it there
+        next (its motion there was checked with that exemption)."""
+        holder = holder_of(effect)
+        raised = dict(geo).get(mark(RAISED, holder)) if holder is not None else None
+        if raised is not None and not (isinstance(effect, Decompose)
+                                       and self.vocab.positions[effect.obj_pos].site == raised[1]):
+            return (f"{holder.upper()} holds its object raised above {raised[1]} (over the objects stacked "
+                    f"there): only putting it there can follow")
+        return ""
 
     # --- what else the search asks (search/oracle.py) ---------------------------------------------
     @property

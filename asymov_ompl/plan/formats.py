@@ -28,12 +28,12 @@ def _validator() -> jsonschema.Draft202012Validator:
 
 def validate_document(doc, source: str | Path | None = None) -> None:
     """Raise an InputError naming the first offending key (e.g. `plan[3].motion.roadmap`) unless
-    `doc` is a plan document of format asymov-plan/1."""
+    `doc` is a plan document (format asymov-plan/1 or /2)."""
     err = jsonschema.exceptions.best_match(_validator().iter_errors(doc))
     if err is None:
         return
     key = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in err.absolute_path).lstrip(".")
-    raise InputError(f"not an asymov-plan/1 document: {err.message}", file=source, key=key or None)
+    raise InputError(f"not an asymov-plan document: {err.message}", file=source, key=key or None)
 
 
 def write_plan_file(doc: dict, path: str | Path) -> None:
@@ -61,9 +61,10 @@ def read_plan_file(path: str | Path) -> list[tuple[str, list[str]]]:
 
 
 def write_trajectories_csv(doc: dict, path: str | Path) -> int:
-    """One row per path state of every motion; t in seconds on a nominal clock: NOMINAL_SPEED
-    along the paths, ACTION_DURATION per action without motion, accumulated over the plan.
-    Returns the number of rows."""
+    """One row per path state of every motion, t in seconds: the schedule's (a format-2
+    document's motion `times`), else a nominal clock for a format-1 one (NOMINAL_SPEED along the
+    paths, ACTION_DURATION per action without motion, one action after the other). Returns the
+    number of rows."""
     rows, t = 0, 0.0
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
         w = csv.writer(f)
@@ -74,9 +75,10 @@ def write_trajectories_csv(doc: dict, path: str | Path) -> int:
                 t += ACTION_DURATION
                 continue
             prev = m["path"][0]
-            for q in m["path"]:
+            for k, q in enumerate(m["path"]):
                 t += math.hypot(q[0] - prev[0], q[1] - prev[1]) / NOMINAL_SPEED
                 prev = q
-                w.writerow([i, step["action"], m["robot"], m["roadmap"], f"{t:.6f}", *(repr(float(v)) for v in q)])
+                stamp = m["times"][k] if "times" in m else t
+                w.writerow([i, step["action"], m["robot"], m["roadmap"], f"{stamp:.6f}", *(repr(float(v)) for v in q)])
                 rows += 1
     return rows

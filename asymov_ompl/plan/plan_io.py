@@ -32,7 +32,26 @@ def show_arg(task: SymbolicTask, name: str) -> str:
 
 
 def plan_text(steps: list[dict]) -> str:
-    return "".join(f"({' '.join([s['action']] + s['args'])})\n" for s in steps)
+    """One action a line; a scheduled one as in PDDL 2.1 temporal plans, `start: (ACTION ...)
+    [duration]`, with its robot and end time after `;`."""
+    out = []
+    for s in steps:
+        act = f"({' '.join([s['action']] + s['args'])})"
+        if "t_start" in s:
+            act = (f"{s['t_start']:.3f}: {act} [{s['t_end'] - s['t_start']:.3f}] ; "
+                   f"{s['robot'] or '-'} until {s['t_end']:.3f}")
+        out.append(act + "\n")
+    return "".join(out)
+
+
+def schedule_text(doc: dict) -> str:
+    """The summary line of a schedule: its makespan against the plan run one action at a time."""
+    s = doc["schedule"]
+    robots = len({step["robot"] for step in doc["plan"] if step.get("robot")})
+    ratio = s["makespan"] / s["sequential"] if s["sequential"] > 0 else 1.0
+    how = "" if s["parallel"] else " (sequential: " + s.get("note", "not parallel") + ")"
+    return (f"; schedule: makespan {s['makespan']:.2f} s with {robots} robot{'s' * (robots != 1)}, "
+            f"{s['sequential']:.2f} s one action at a time (x{ratio:.2f}){how}")
 
 
 def path_length(path) -> float:
@@ -77,6 +96,23 @@ def plan_document(solved: bool, steps: list[dict], stats: dict, inputs: dict, ex
     if extra:
         doc.update(extra)
     return doc
+
+
+SCHEDULE_KEYS = ("robot", "t_start", "t_end", "after")
+
+
+def unscheduled(doc: dict) -> dict:
+    """A copy of a plan document as the sequential plan it also is (format 1): without the
+    schedule, which changed paths or actions would make wrong (plan/schedule.py makes it again)."""
+    out = {k: v for k, v in doc.items() if k != "schedule"}
+    out["format"] = "asymov-plan/1"
+    out["plan"] = []
+    for step in doc["plan"]:
+        step = {k: v for k, v in step.items() if k not in SCHEDULE_KEYS}
+        if step.get("motion"):
+            step["motion"] = {k: v for k, v in step["motion"].items() if k != "times"}
+        out["plan"].append(step)
+    return out
 
 
 def write_json(doc: dict, path: str | Path) -> None:

@@ -36,7 +36,7 @@ from ..scene.collision_rule import held_above, held_apart
 from ..scene.model import Pose, Robot, Scene
 from ..symbolic.effects import Compose, Decompose, Motion, classify
 from ..symbolic.task import SymbolicTask
-from .plan_io import path_length, show_arg
+from .plan_io import path_length, show_arg, unscheduled
 
 SAME_TOL = 1e-6  # m and rad: "the same configuration" (the validator's endpoint tolerance)
 GAIN_TOL = 1e-6  # m: a smoothed path must be shorter by more than this to be kept
@@ -49,7 +49,8 @@ def plan_path_length(doc: dict) -> float:
 
 def postprocess(doc: dict, task: SymbolicTask, scene: Scene, roadmaps: RoadmapSet | None = None,
                 check: CheckInputs | None = None) -> tuple[dict, dict]:
-    """A new, validated plan document (with a `postprocess` stats entry) and the stats. `roadmaps`
+    """A new, validated plan document (sequential, format 1: with a `postprocess` stats entry)
+    and the stats. `roadmaps`
     (the planner's, built or not) gives the footprints and check steps the planner used; without
     it, an unbuilt RoadmapSet of the scene does. `check` is what the independent validator reads
     (checker/validate.py); without it, it is read from the files the document names."""
@@ -57,6 +58,7 @@ def postprocess(doc: dict, task: SymbolicTask, scene: Scene, roadmaps: RoadmapSe
         check = load_inputs(doc["inputs"]["domain"], doc["inputs"]["problem"], scene)
 
     t0 = time.perf_counter()
+    doc = unscheduled(doc)  # a processed plan is a sequential one, to be scheduled again
     stats = {"plan_length_before": len(doc["plan"]), "path_length_before": plan_path_length(doc)}
     if not doc.get("solved"):
         return _unchanged(doc, stats, "the document holds no solved plan", t0)

@@ -1,5 +1,7 @@
 """Pictures of a plan (docs/pictures.md): small multiples like the paper's Fig. 5 (one panel per
-motion, in the world of its step) and an animation of the whole plan.
+motion, in the world of its step) and an animation of the whole plan; a plan with a schedule
+(format asymov-plan/2) is animated on the schedule's clock, several robots moving at once (its
+Gantt chart: plan/gantt.py).
 
 Matplotlib's object API on the Agg canvas (no pyplot, no display): nothing global is touched, so
 rendering is safe inside the planner's process and in tests.
@@ -9,6 +11,7 @@ from __future__ import annotations
 import math
 import shutil
 import subprocess
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +41,8 @@ ANIM_TITLE_H = 0.35  # inches
 FRAME_STEP = 0.2  # m of path between animation frames (longer for a long plan)
 MAX_FRAMES = 400  # frames along the motions at most (memory: a GIF is assembled in memory)
 HOLD_FRAMES = 4  # frames showing a take or a put
+FRAME_DT = 0.4  # s of the schedule between animation frames at most (0.2 m at 0.5 m/s; format 2)
+ANIM_LINE_H = 0.16  # inches per further title line (format 2: the clock, then each running action)
 FPS = 20
 OBJECT_COLOURS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf"]
 ROBOT = "#222222"
@@ -47,7 +52,8 @@ OBSTACLE = "#8c8c8c"
 def render_plan(doc: dict, scene: Scene, task: SymbolicTask, out: Path, dpi: int = 100) -> dict:
     """Write `out` (.png: the figure; .gif, .mp4: the animation). Returns what was drawn:
     {"path", "size": (w, h) pixels, "panels": [(x0, y0, x1, y1) pixel boxes, top-left origin]
-    for a figure, "frames": n for an animation}."""
+    and "titles" (one per panel) for a figure, "frames": n for an animation}; the animation of a
+    plan with a schedule (format asymov-plan/2) also has "times": each frame's instant, seconds."""
     out = Path(out)
     ext = output_kind(out)
     world = _World(doc, scene, task)
@@ -91,6 +97,7 @@ class _World:
                        for i, o in enumerate(scene.objects)}
         radius = max((o.radius() for o in scene.objects), default=0.0)
         self.label_gap = radius + 0.35  # stack labels below the largest disk
+        self.timeline = Timeline(doc, scene, task, self.steps) if has_schedule(doc) else None
 
     # --- drawing primitives ---------------------------------------------------------------
     def shape_patch(self, sh: Shape, parent, **style):
@@ -231,8 +238,9 @@ class _World:
             for j, q in enumerate(_along(path, POSES)):
                 self.body(ax, eff.entity, q, alpha=0.3 + 0.7 * j / (POSES - 1), solid=j == POSES - 1)
             bad = i == self.rejected
-            ax.set_title(self.title(i, step, eff) + (" (rejected)" if bad else ""), fontsize=7.5, loc="left",
-                         color="#c00000" if bad else "black")
+            when = f"  [{step['t_start']:.1f}\u2013{step['t_end']:.1f} s]" if self.timeline else ""
+            ax.set_title(self.title(i, step, eff) + when + (" (rejected)" if bad else ""), fontsize=7.5,
+                         loc="left", color="#c00000" if bad else "black")
             ax.text(0.975, 0.035, f"{path_length(path):.1f} m", transform=ax.transAxes, ha="right", va="bottom",
                     fontsize=6.5, color="#444444", zorder=8)
         ax = axes[-1]
@@ -240,7 +248,8 @@ class _World:
         config, site = self.final()
         self.objects(ax, site)
         self.others(ax, config, None)
-        ax.set_title("final state", fontsize=8, loc="left")
+        end = f" (t = {self.timeline.makespan:.1f} s)" if self.timeline else ""
+        ax.set_title("final state" + end, fontsize=8, loc="left")
         handles = [Circle((0, 0), 1, facecolor=self.colour[o.pddl_name.lower()], edgecolor="black", linewidth=0.5)
                    for o in self.scene.objects]
         labels = [f"object {o.name}" for o in self.scene.objects]
@@ -256,7 +265,8 @@ class _World:
             x0, y0, x1, y1 = ax.get_position().extents
             panels.append((round(x0 * size[0]), round((1 - y1) * size[1]), round(x1 * size[0]),
                            round((1 - y0) * size[1])))
-        return {"path": out, "size": size, "panels": panels}
+        titles = [ax.get_title(loc="left") for ax in axes]
+        return {"path": out, "size": size, "panels": panels, "titles": titles}
 
     def final(self) -> tuple[dict, dict]:
         """(config, site) after the last step."""
@@ -295,23 +305,32 @@ class _World:
     def animation(self, out: Path, dpi: int, ext: str) -> dict:
         """Blitted frames: the static world is drawn once, each frame redraws only what moves
         (a full redraw is ~10x slower)."""
-        w, h = animation_size(self.scene)
+        if self.timeline is not None:
+            instants = self.timeline.frames()
+            lines = 1 + max(1, max(len(f.running) for f in instants))
+            scenes = [(self.clock_title(f), f.config, f.site, f.trails) for f in instants]
+        else:
+            lines = 1
+            total = sum(path_length(s["motion"]["path"]) for _, s, eff, _, _ in self.steps
+                        if isinstance(eff, Motion))
+            spacing = max(FRAME_STEP, total / MAX_FRAMES)
+            scenes = ((text, config, site, {} if trail is None else {mover: trail})
+                      for text, config, site, mover, trail in self.frames(spacing))
+        w, h = animation_size(self.scene, lines)
         fig = Figure(figsize=(w, h), dpi=dpi)
         canvas = FigureCanvasAgg(fig)
-        ax = fig.add_axes([0.01, 0.01, 0.98, 1.0 - ANIM_TITLE_H / h])
+        ax = fig.add_axes([0.01, 0.01, 0.98, 1.0 - (ANIM_TITLE_H + ANIM_LINE_H * (lines - 1)) / h])
         self.background(ax)
-        title = ax.set_title(" ", fontsize=9, loc="left")
+        title = ax.set_title(" ", fontsize=9 if lines == 1 else 8.5, loc="left")
         canvas.draw()
         clean = canvas.copy_from_bbox(fig.bbox)
-        total = sum(path_length(s["motion"]["path"]) for _, s, eff, _, _ in self.steps if isinstance(eff, Motion))
-        spacing = max(FRAME_STEP, total / MAX_FRAMES)
 
         def frames():
-            for text, config, site, mover, trail in self.frames(spacing):
+            for text, config, site, trails in scenes:
                 canvas.restore_region(clean)
                 before = set(ax.get_children())
                 self.objects(ax, site)
-                if trail is not None:
+                for mover, trail in trails.items():
                     self.trajectory(ax, trail, self.path_colour(mover))
                 self.others(ax, config, None)
                 drawn = sorted((a for a in ax.get_children() if a not in before), key=lambda a: a.get_zorder())
@@ -323,13 +342,137 @@ class _World:
                     a.remove()
 
         count = _write_video(frames(), out, ext)
-        return {"path": out, "size": canvas.get_width_height(), "frames": count}
+        info = {"path": out, "size": canvas.get_width_height(), "frames": count}
+        if self.timeline is not None:
+            info["times"] = [f.t for f in instants][:count]
+        return info
+
+    def clock_title(self, f: "Instant") -> str:
+        """'t = 12.3 s', then one line per action running at that instant (by index)."""
+        lines = [f"t = {f.t:.1f} s"]
+        lines += [self.title(i, self.steps[i][1], self.steps[i][2]) for i in f.running]
+        if f.t >= self.timeline.makespan and not f.running:
+            lines.append("final state")
+        return "\n".join(lines)
 
 
-def animation_size(scene: Scene) -> tuple[float, float]:
-    """(width, height) of the animation in inches (multiples of 1/4 in: exact pixel sizes)."""
+def animation_size(scene: Scene, lines: int = 1) -> tuple[float, float]:
+    """(width, height) of the animation in inches (multiples of 1/4 in: exact pixel sizes) with
+    `lines` lines of title (1 for a plan without schedule; with one: the clock, then as many
+    lines as the most actions running at once, at least one)."""
     ws = scene.workspace
-    return ANIM_W, _quarter(ANIM_W * (ws.ymax - ws.ymin) / (ws.xmax - ws.xmin) + ANIM_TITLE_H)
+    return ANIM_W, _quarter(ANIM_W * (ws.ymax - ws.ymin) / (ws.xmax - ws.xmin) + ANIM_TITLE_H
+                            + ANIM_LINE_H * (lines - 1))
+
+
+def has_schedule(doc: dict) -> bool:
+    """Does the document carry a schedule (format asymov-plan/2, solved: every step timed)?"""
+    return (doc.get("format") == "asymov-plan/2" and isinstance(doc.get("schedule"), dict)
+            and all("t_start" in s and "t_end" in s for s in doc.get("plan") or []))
+
+
+def no_schedule(doc: dict, source=None) -> InputError:
+    """The error for a document without a schedule where one is needed."""
+    what = doc.get("format", "unknown")
+    if what == "asymov-plan/2" and not doc.get("solved", True):
+        what += ", not solved"
+    return InputError(f"has no schedule (format {what}): only a plan document of format asymov-plan/2, as "
+                      f"`asymov plan` writes it, has one", file=source)
+
+
+@dataclass
+class Instant:
+    """The world at time t of a plan's schedule (format 2)."""
+
+    t: float
+    config: dict  # PDDL robot or composed robot -> (x, y, yaw), as in world_replay
+    site: dict  # PDDL object -> placement name (objects carried or being taken/put are handled below)
+    running: list[int]  # indices of the actions with t_start <= t < t_end
+    trails: dict = field(default_factory=dict)  # moving entity -> the path it travelled in its motion so far
+    robots: dict = field(default_factory=dict)  # scene robot name -> (x, y, yaw)
+    carrying: dict = field(default_factory=dict)  # scene robot name -> scene object name it holds
+
+
+class Timeline:
+    """A plan document with a schedule (format asymov-plan/2) on the schedule's clock: where
+    everything is at any instant (docs/pictures.md, "The animation"). A motion moves its robot
+    linearly in x, y and yaw between the path states at the motion's `times`; before it, the robot
+    stands where its last motion ended. An object taken leaves its site at the take's t_end (until
+    then the robot, empty, stands at it); one put arrives on its site at the put's t_start (the
+    robot is empty from then). The steps are applied in the order of the plan list: actions of one
+    robot, and any two actions that touch one object, are ordered in time as in the list."""
+
+    def __init__(self, doc: dict, scene: Scene, task: SymbolicTask, steps: list | None = None):
+        if not has_schedule(doc):
+            raise no_schedule(doc)
+        self.scene, self.task, self.vocab = scene, task, task.vocabulary
+        self.steps = steps if steps is not None else list(world_replay(doc["plan"], task, scene))
+        self.span = [(float(s["t_start"]), float(s["t_end"])) for _, s, _, _, _ in self.steps]
+        self.makespan = max([float(doc["schedule"].get("makespan", 0.0))] + [t1 for _, t1 in self.span])
+        self.motions = {}  # step index -> (times, path with yaw unwrapped)
+        for i, step, eff, _, _ in self.steps:
+            if isinstance(eff, Motion):
+                path = np.asarray(step["motion"]["path"], dtype=float).reshape(-1, 3).copy()
+                times = step["motion"].get("times")
+                t0, t1 = self.span[i]
+                if times is None or len(times) != len(path):  # not as documented: even steps in time
+                    times = np.linspace(t0, t1, len(path))
+                path[:, 2] = path[0, 2] + np.concatenate(
+                    [[0.0], np.cumsum(np.remainder(np.diff(path[:, 2]) + math.pi, 2 * math.pi) - math.pi)])
+                self.motions[i] = (np.asarray(times, dtype=float), path)
+
+    def frame_times(self) -> np.ndarray:
+        """The animation's instants: 0 to the makespan evenly, at most FRAME_DT apart (and at most
+        MAX_FRAMES intervals: further apart for a plan longer than MAX_FRAMES x FRAME_DT s)."""
+        if self.makespan <= 0.0:
+            return np.zeros(1)
+        n = max(1, math.ceil(self.makespan / max(FRAME_DT, self.makespan / MAX_FRAMES) - 1e-9))
+        return np.linspace(0.0, self.makespan, n + 1)
+
+    def frames(self) -> list[Instant]:
+        """The world at each frame time, the final state held a little longer at the end."""
+        out = [self.at(float(t)) for t in self.frame_times()]
+        return out + [out[-1]] * (2 * HOLD_FRAMES)
+
+    def at(self, t: float) -> Instant:
+        config = {r.pddl_name.lower(): tuple(r.start.xyyaw()) for r in self.scene.robots}
+        site = {o.pddl_name.lower(): o.initial for o in self.scene.objects}
+        running, trails = [], {}
+        for i, step, eff, _, _ in self.steps:
+            t0, t1 = self.span[i]
+            if t0 <= t < t1:
+                running.append(i)
+            if isinstance(eff, Motion) and eff.entity in config:  # (not: a schedule out of order)
+                if t >= t1:
+                    config[eff.entity] = tuple(self.motions[i][1][-1])
+                elif t >= t0:
+                    q, trail = self._moving(i, t)
+                    config[eff.entity] = q
+                    trails[eff.entity] = trail
+            elif isinstance(eff, Compose) and t >= t1 and eff.robot in config:
+                config[eff.composite] = config.pop(eff.robot)
+                site.pop(eff.obj, None)
+            elif isinstance(eff, Decompose) and t >= t0 and eff.composite in config:
+                config[eff.robot] = config.pop(eff.composite)
+                site[eff.obj] = self.vocab.positions[eff.obj_pos].site
+        robots, carrying = {}, {}
+        for e, q in config.items():
+            rp, op = self.vocab.composed.get(e, (e, None))
+            robots[self.vocab.entity_of[rp]] = q
+            if op is not None:
+                carrying[self.vocab.entity_of[rp]] = self.vocab.entity_of[op]
+        return Instant(t, config, site, running, trails, robots, carrying)
+
+    def _moving(self, i: int, t: float) -> tuple[tuple, np.ndarray]:
+        """(pose at t, the path travelled so far) of motion i, t within its span."""
+        times, path = self.motions[i]
+        if len(path) == 1:
+            return tuple(path[0]), path[:1]
+        k = int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(path) - 2))
+        dt = times[k + 1] - times[k]
+        u = min(1.0, max(0.0, (t - times[k]) / dt)) if dt > 0 else 1.0
+        q = path[k] + u * (path[k + 1] - path[k])
+        return (float(q[0]), float(q[1]), float(q[2])), np.vstack([path[:k + 1], q])
 
 
 def _quarter(inches: float) -> float:

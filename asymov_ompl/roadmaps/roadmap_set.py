@@ -45,6 +45,8 @@ class RoadmapSet:
         self._key: dict[str, str] = {}
         self._robot_of: dict[str, str] = {}  # roadmap key -> scene robot name
         self._grasps: dict[tuple[str, str, str], list[tuple[float, float, float]]] = {}
+        self._reach: dict[str, frozenset[int]] = {}
+        self._reach_version = -1
         self._positions: dict[str, set[int]] = {}
         self.loaded_from_cache: list[str] = []
         self.build_time_s = 0.0
@@ -195,8 +197,53 @@ class RoadmapSet:
         return comps
 
     def connected(self, start: str, goal: str) -> bool:
-        """Whether some node of `start` and some node of `goal` share a component (static world)."""
-        return bool(self.position_components(start) & self.position_components(goal))
+        """Whether some node of `start` and some node of `goal` share a component that the
+        position's owner can reach (static world: `reachable`)."""
+        owner = self.vocab.positions[start].owner
+        return bool(self.position_components(start) & self.position_components(goal) & self.reachable(owner))
+
+    def reachable(self, entity: str) -> frozenset[int]:
+        """The components of the entity's roadmap it can ever be in (this version): from the
+        robots' starts, through takes and puts at grasp configurations, which join a node of the
+        robot's transit roadmap to the node of the composed robot's transfer roadmap at the same
+        configuration. A relaxation: objects may be at any site, nothing blocks. A position
+        whose nodes fall into several components is thereby split into the parts it can reach
+        (a grasp on the far side of a wall is not one)."""
+        if self._reach_version != self.version:
+            self._reach, self._reach_version = self._reachable_components(), self.version
+        return self._reach.get(entity, frozenset())
+
+    def _reachable_components(self) -> dict[str, frozenset[int]]:
+        vocab = self.vocab
+        comp = {key: rm.components for key, rm in self.roadmaps.items()}
+        links = []  # (robot, its transit component, composed robot, its transfer component)
+        for rc, (rp, op) in vocab.composed.items():
+            robot, obj = vocab.entity_of[rp], vocab.entity_of[op]
+            ti, ta = self.roadmaps[self._key[rp]], self.roadmaps[self._key[rc]]
+            for (r, o, _), qs in self._grasps.items():
+                if (r, o) != (robot, obj):
+                    continue
+                for q in qs:
+                    i, j = ti.node_id(q), ta.node_id(q)
+                    if i is not None and j is not None:
+                        links.append((rp, int(comp[self._key[rp]][i]), rc, int(comp[self._key[rc]][j])))
+        reach: dict[str, set[int]] = {e: set() for e in self._key}
+        for r in self.scene.robots:
+            rp = r.pddl_name.lower()
+            n = self.roadmaps[self._key[rp]].node_id(r.start.xyyaw())
+            if n is not None:
+                reach[rp].add(int(comp[self._key[rp]][n]))
+        changed = True
+        while changed:
+            changed = False
+            for rp, ci, rc, cj in links:
+                if ci in reach[rp] and cj not in reach[rc]:
+                    reach[rc].add(cj)
+                    changed = True
+                if cj in reach[rc] and ci not in reach[rp]:
+                    reach[rp].add(ci)
+                    changed = True
+        return {e: frozenset(c) for e, c in reach.items()}
 
     def _index_positions(self) -> None:
         self._positions = {}

@@ -21,7 +21,7 @@ import jsonschema
 import yaml
 
 from ..errors import InputError
-from .model import (GraspFamily, MovableObject, Obstacle, Placement,
+from .model import (GraspFamily, Timing, MovableObject, Obstacle, Placement,
                                      PlannerOptions, Pose, RoadmapSettings, Robot, RobotPose,
                                      Scene, Shape, Workspace, wrap_angle)
 
@@ -308,7 +308,8 @@ class _Builder:
                      turning_radius=float(e.get("turning_radius", 0.0)),
                      footprint=tuple(_shape(s_) for s_ in e["footprint"]),
                      start=_pose(s["x"], s["y"], s["yaw"]),
-                     start_purposes=tuple(s.get("purposes", ())))
+                     start_purposes=tuple(s.get("purposes", ())),
+                     timing=Timing(**{k: float(v) for k, v in e.get("timing", {}).items()}))
 
     def movable(self, key: str, e: dict) -> MovableObject:
         name = self.named("objects", key, e)

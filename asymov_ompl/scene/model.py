@@ -84,6 +84,15 @@ class RoadmapSettings:
 
 
 @dataclass(frozen=True)
+class Timing:
+    """How fast a robot executes a plan: the clock of the schedule (docs/scene-format.md)."""
+
+    speed: float = 0.5  # m/s of the reference point
+    turn_rate: float = 1.0  # rad/s
+    action: float = 1.0  # s for an action without a motion (take, put, symbolic)
+
+
+@dataclass(frozen=True)
 class Robot:
     """A mobile base planned on a 2D car-like or holonomic state space."""
 
@@ -94,6 +103,7 @@ class Robot:
     footprint: tuple[Shape, ...]  # in the robot frame (x forward), origin = reference point
     start: Pose
     start_purposes: tuple[str, ...] = ()
+    timing: Timing = field(default_factory=Timing)
 
 
 @dataclass(frozen=True)

@@ -75,7 +75,7 @@ class PlanLengthHeuristic:
         facts = k.facts if k else frozenset()
         measured = self._constants()
         if k and facts:
-            domain = self.task.domain_text(k.constraints(), (k.predicate(),), measured=measured)
+            domain = self.task.domain_text(k.constraints(), k.predicates(), measured=measured)
         else:
             domain = self.task.domain_text(measured=measured)
         self.planner.prepare(domain, self.task.problem_text(extra=facts))
@@ -210,7 +210,7 @@ class PlanLengthHeuristic:
 
     def _valid(self, state: State, plan) -> bool:
         """Symbolically valid, reaches the goal, and uses no motion known to be blocked."""
-        k = self.knowledge if self.knowledge and self.knowledge.blocked else None
+        k = self.knowledge if self.knowledge and self.knowledge.facts else None
         for a in plan:
             if not a.applicable(state):
                 return False

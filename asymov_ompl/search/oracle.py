@@ -48,6 +48,9 @@ class GeometryOracle(Protocol):
         """Validate the effect in the context `geo`; a motion may be told to end at one of
         `goal_instances` only (re-instantiation)."""
 
+    def refused(self, geo: Geo, effect: GeometricEffect) -> str:
+        """Why the collision rule refuses the effect in `geo` whatever the geometry ('' if not)."""
+
     def alternative_starts(self, geo: Geo, motion: Motion) -> list[Config]:
         """Configurations the mover's current instance could have had instead (same position),
         from which `motion` would be valid in this context."""
@@ -79,8 +82,10 @@ class Knowledge(Protocol):
     blocked: dict  # (entity, p1, p2) -> the `on` atoms that block that motion
     version: int
 
-    def observe(self, motion: Motion, blockers: tuple[str, ...], sites: dict[str, str]) -> None:
-        """A motion failed with these objects in the way (at these sites)."""
+    def observe(self, motion: Motion, blockers: tuple[str, ...], sites: dict[str, str],
+                state: SymbolicState | None = None) -> None:
+        """A motion failed with these objects (at these sites) or robots (where `state` has them)
+        in the way."""
 
     def refresh(self) -> bool:
         """Prove what the new observations separate; whether the facts changed."""
@@ -92,5 +97,8 @@ class Knowledge(Protocol):
     def constraints(self) -> dict[str, list[str]]:
         """Preconditions (PDDL text) to add to the motion schemas of the task planner's domain."""
 
-    def predicate(self) -> str:
-        """The declaration of the facts' predicate."""
+    def proven_only(self) -> "Knowledge":
+        """The same knowledge without what was admitted unproven (the improvement phase's view)."""
+
+    def predicates(self) -> tuple[str, ...]:
+        """The declarations of the facts' predicates."""

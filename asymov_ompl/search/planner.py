@@ -16,6 +16,7 @@ import sys
 import time
 from collections import Counter
 from dataclasses import dataclass, field
+from typing import Callable
 
 from ..symbolic.effects import Compose, Decompose, Motion
 from ..symbolic.grounding import GroundAction
@@ -31,6 +32,7 @@ EXPAND = "roadmap-expansion"  # the expansion action offered beside the applicab
 EXPANSION_BASE = 2.0  # an expansion scores this much worse than the best action of a fresh state...
 EXPANSION_PER_FAILURE = 3.0  # ...and this much better for each failed validation from the state
 REINSTANTIATION_TRIES = 3  # other instances of an earlier target tried per failed motion
+IMPROVE_PROVEN_ONLY = True  # the improvement phase's heuristic knows only proven separations (False: for comparisons)
 
 
 @dataclass
@@ -45,6 +47,10 @@ class SearchOptions:
     expansion: bool = True
     reinstantiation: bool = True  # re-instantiate an earlier target whose instance blocks a motion
     verbose: bool = False
+    # anytime improvement: after the first plan, search this many more seconds for a shorter one
+    # (0: stop at the first plan); max_steps and the deadline still bound it
+    improve_s: float = 0.0
+    on_improve: Callable[[int, int, float], None] | None = None  # (old length, new length, seconds)
 
 
 @dataclass(eq=False)
@@ -92,11 +98,15 @@ class HybridSearch:
         end = self.opt.deadline if self.opt.deadline is not None else t0 + self.opt.time_limit_s
         self.heuristic.deadline = end  # a task-planner call stops there too
         self._front: list[Node] = []
+        self._best: Node | None = None  # the shortest plan's goal state so far (anytime improvement)
         goal, reason = None, ""
         try:
             goal, reason = self._search(t0, end)
         except DeadlineReached:
             reason = f"time limit reached ({self.opt.time_limit_s:g} s)"
+            goal = self._best  # the improvement phase's end (or the time limit) stopped a call in flight
+            if goal is not None and self.stats.improve is not None:
+                self._improvement_stopped(end)
         self.stats.wall_time_s = time.perf_counter() - t0
         self.stats.cpu_time_s = process_cpu_s() - c0
         for name, value in self.geometry.counters().items():
@@ -110,17 +120,25 @@ class HybridSearch:
         steps.reverse()
         self.stats.plan_length = len(steps)
         fails = [{"action": a, "reason": r, "count": c} for (a, r), c in self.failure_reasons.most_common(5)]
-        return SearchResult(goal is not None, steps, self.stats, reason, fails)
+        return SearchResult(goal is not None, steps, self.stats, reason if goal is None else "", fails)
 
     def _search(self, t0: float, end: float) -> tuple[Node | None, str]:
-        """The main loop: the goal node (or None) and why it stopped."""
+        """The main loop: the goal node (or None) and why it stopped. With `improve_s`, the loop
+        goes on after the first plan until a bound stops it (_improved)."""
         root = Node(self.task.init, self.geometry.initial(), 0, self.heuristic.value(self.task.init),
                     epoch=self.heuristic.epoch)
         front = self._front = [root]
         seen: dict[tuple, list[Node]] = {(root.sym.atoms, root.geo): [root]}  # states met, by atoms and geometry
         goal = root if self.task.is_goal(root.sym) else None
+        improving = self.opt.improve_s > 0
+        if improving:
+            self.stats.improve = {"seconds": self.opt.improve_s, "first_length": None, "first_time_s": None,
+                                  "first_steps": None, "final_length": None, "final_time_s": None,
+                                  "lengths": [], "stopped_by": None}
+            if goal is not None:
+                self._improved(goal, t0, end)
         reason = ""
-        while goal is None:
+        while goal is None or improving:
             if not front:
                 reason = "the search space is exhausted: no applicable action can be validated"
                 break
@@ -130,16 +148,23 @@ class HybridSearch:
             if time.perf_counter() > end:
                 reason = f"time limit reached ({self.opt.time_limit_s:g} s)"
                 break
+            if goal is not None and time.perf_counter() > self._improve_end:
+                break
             node = self._pick(front)
             self.stats.steps += 1
             for child in self._extend(node, front):
+                if improving and goal is not None and child.g + 1 >= goal.g \
+                        and not (child.g < goal.g and self.task.is_goal(child.sym)):
+                    continue  # cannot lead to a shorter plan (anytime improvement)
                 met = seen.setdefault((child.sym.atoms, child.geo), [])
                 if not any(old.g <= child.g and self.task.dominates(old.sym, child.sym) for old in met):
                     met.append(child)
                     front.append(child)
                     self.stats.states_generated += 1
-                    if self.task.is_goal(child.sym) and goal is None:
+                    if self.task.is_goal(child.sym) and (goal is None or (improving and child.g < goal.g)):
                         goal = child
+                        if improving:
+                            self._improved(goal, t0, end)
             if self.opt.verbose and self.stats.steps % 10 == 0:
                 best = min((n.h for n in front), default=math.inf)
                 print(f"step {self.stats.steps}: front {len(front)}, best h {best:g}, "
@@ -147,7 +172,59 @@ class HybridSearch:
                       f"{self.stats.validations_failed}/"
                       f"{self.stats.validations} validations failed, {time.perf_counter() - t0:.2f} s",
                       file=sys.stderr, flush=True)
+        if goal is not None and improving:
+            self._improvement_stopped(end)
         return goal, reason
+
+    # --- anytime improvement -------------------------------------------------------------------
+    def _improved(self, goal: Node, t0: float, end: float) -> None:
+        """A plan shorter than any before (or the first): record it and bound the front by it.
+        Every action costs 1 and a state that is not a goal needs at least one more action, so a
+        state with g + 1 >= the best length cannot lead to a shorter plan and leaves the front
+        (h, the task planner's plan length, is not a lower bound: it is not used to prune)."""
+        t = time.perf_counter() - t0
+        imp = self.stats.improve
+        if self._best is None:
+            imp.update(first_length=goal.g, first_time_s=t, first_steps=self.stats.steps)
+            self._improve_end = time.perf_counter() + self.opt.improve_s
+            self.heuristic.deadline = min(end, self._improve_end)  # a call in flight stops there too
+            if IMPROVE_PROVEN_ONLY:
+                self._drop_guesses()
+        elif self.opt.on_improve is not None:
+            self.opt.on_improve(self._best.g, goal.g, t)
+        imp.update(final_length=goal.g, final_time_s=t)
+        imp["lengths"].append([goal.g, t])
+        self._best = goal
+        self._front[:] = [n for n in self._front if n.g + 1 < goal.g]
+
+    def _drop_guesses(self) -> None:
+        """From the first plan on, the heuristic knows only the separations that are proven: a
+        passage narrower than the roadmap resolution that the roadmap failed to find for a while
+        was admitted as blocked (oracle/knowledge.py), a bet that gets a first plan sooner and
+        hides every plan through that passage; the improvement phase takes the bet back, so
+        such plans score as short as they are and their motions get the roadmap expansions."""
+        k = self.knowledge
+        if k is None or self.heuristic.knowledge is not k or not hasattr(k, "proven_only"):
+            return
+        view = k.proven_only()
+        if view.facts == k.facts:
+            return  # nothing was admitted without proof
+        self.heuristic.knowledge = view
+        self.heuristic.plans.clear()  # kept plans avoid the passages: no longer the shortest known
+        self.heuristic.knowledge_changed()  # new epoch: each front state is scored again when picked
+        self.stats.improve["dropped_facts"] = len(k.facts) - len(view.facts)
+
+    def _improvement_stopped(self, end: float) -> None:
+        """Which bound ended the improvement phase: `steps` (--max-steps: the result is the same
+        on any machine), `exhausted` (no state left that could lead to a shorter plan), or the
+        clock: `seconds` (the improvement's own) or `time-limit` (the run's)."""
+        if not self._front:
+            why = "exhausted"
+        elif self.stats.steps >= self.opt.max_steps:
+            why = "steps"
+        else:  # the clock: whichever of the two ends came first
+            why = "time-limit" if self._improve_end >= end else "seconds"
+        self.stats.improve["stopped_by"] = why
 
     # --- one step ----------------------------------------------------------------------------
     def _pick(self, front: list[Node]) -> Node:
@@ -171,7 +248,7 @@ class HybridSearch:
         """One extend-state step; returns the new states (none, a successor, or the chain of
         states a re-instantiation re-validated)."""
         candidates = [a for a in self.task.applicable(node.sym)
-                      if a not in node.tried and not self._proven_impossible(node.sym, a)]
+                      if a not in node.tried and not self._proven_impossible(node, a)]
         scores = [1 + self.heuristic.value(a.apply(node.sym), parent=node.sym) for a in candidates]
         expand = self.opt.expansion and bool(candidates or node.pending)
         if expand:
@@ -212,7 +289,7 @@ class HybridSearch:
                 node.next_score = min(node.next_score, score - EXPANSION_PER_FAILURE + EXPANSION_BASE)
             self.failure_reasons[(a.text(self.task.show), outcome.reason)] += 1
             if outcome.blocking and self.knowledge is not None and isinstance(effect, Motion):
-                self.knowledge.observe(effect, outcome.blocking, self.geometry.sites(node.geo))
+                self.knowledge.observe(effect, outcome.blocking, self.geometry.sites(node.geo), node.sym)
                 if self.knowledge.refresh():  # a proven separation: the heuristic's plans change
                     self.heuristic.knowledge_changed()
             if self.opt.reinstantiation and isinstance(effect, Motion):
@@ -230,13 +307,17 @@ class HybridSearch:
             return None
         return a.apply(sym, measured)
 
-    def _proven_impossible(self, state, a: GroundAction) -> bool:
-        """A motion that an object where it stands provably blocks (oracle/knowledge.py): trying
-        it can only fail, however the task planner's plans happen to order their actions."""
+    def _proven_impossible(self, node: Node, a: GroundAction) -> bool:
+        """An action the collision rule refuses in this state whatever the geometry (a holder
+        that raised its object above a stack puts it there next), or a motion that an object
+        where it stands provably blocks (oracle/knowledge.py): trying it can only fail, however
+        the task planner's plans happen to order their actions."""
+        effect = self.task.effect(a)
+        if self.geometry.refused(node.geo, effect):
+            return True
         if self.knowledge is None:
             return False
-        effect = self.task.effect(a)
-        return isinstance(effect, Motion) and self.knowledge.proven_impossible(effect, state)
+        return isinstance(effect, Motion) and self.knowledge.proven_impossible(effect, node.sym)
 
     # --- re-instantiation (paper 4.2) ------------------------------------------------------------
     def _reinstantiate(self, node: Node, a: GroundAction, m: Motion, outcome: Outcome, score: float) -> list[Node]:

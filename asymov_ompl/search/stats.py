@@ -37,6 +37,12 @@ class SearchStats:
     roadmap_nodes: dict[str, int] = field(default_factory=dict)
     states_generated: int = 0
     front_size: int = 0
+    # anytime improvement (--improve): the first and the final plan's length and when they came
+    # (docs/plan-format.md, stats); None, and left out of the document, when it is off
+    improve: dict | None = None
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        d = asdict(self)
+        if d["improve"] is None:
+            del d["improve"]
+        return d
