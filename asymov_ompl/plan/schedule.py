@@ -157,6 +157,7 @@ def motion_times(path, timing: Timing) -> list[float]:
 
 
 def _describe(step: dict, eff, task: SymbolicTask, scene: Scene) -> _Step:
+    """What one plan step reads and changes (atoms, numeric fluents), who performs it, its motion."""
     action = task.action(step["action"], tuple(step["args"]))
     reads = set(action.pre | action.pre_neg)
     for _, left, right in action.num_pre:
