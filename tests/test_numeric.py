@@ -118,13 +118,18 @@ def run_cli(*args, cwd=ROOT):
                           capture_output=True, text=True, timeout=600)
 
 
-@pytest.fixture(scope="module")
-def battery_plan(tmp_path_factory):
-    out = tmp_path_factory.mktemp("battery") / "plan.json"
-    run = run_cli("plan", BATTERY / "domain.pddl", BATTERY / "problem.pddl", BATTERY / "scene.yaml",
-                  "--seed", "1", "--json", out)
+def planned(tmp_path_factory, folder: Path, seed: int) -> dict:
+    """The plan JSON of `asymov plan` on a numeric example (its domain and problem; the battery scene)."""
+    out = tmp_path_factory.mktemp(folder.name) / "plan.json"
+    run = run_cli("plan", folder / "domain.pddl", folder / "problem.pddl", BATTERY / "scene.yaml",
+                  "--seed", str(seed), "--json", out)
     assert run.returncode == 0, run.stderr
     return json.loads(out.read_text())
+
+
+@pytest.fixture(scope="module")
+def battery_plan(tmp_path_factory):
+    return planned(tmp_path_factory, BATTERY, 1)
 
 
 def test_battery_plan_reloads_once_and_never_runs_the_battery_below_zero(battery_plan):
@@ -180,11 +185,7 @@ LENGTH = ROOT / "domains" / "battery-length"
 
 @pytest.fixture(scope="module")
 def length_plan(tmp_path_factory):
-    out = tmp_path_factory.mktemp("length") / "plan.json"
-    run = run_cli("plan", LENGTH / "domain.pddl", LENGTH / "problem.pddl", BATTERY / "scene.yaml",
-                  "--seed", "2", "--json", out)
-    assert run.returncode == 0, run.stderr
-    return json.loads(out.read_text())
+    return planned(tmp_path_factory, LENGTH, 2)
 
 
 def xy_length(path) -> float:

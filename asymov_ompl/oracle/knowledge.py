@@ -199,12 +199,11 @@ class GeometricKnowledge:
         `site` (taken at one end or put at the other: the proof assumes either), or pass above or
         below another robot's `load` held over `site` (two loads just taken from one column: the
         proof assumes it whenever p1 is in that column, the load may have been just taken there)."""
-        ends = [self.rset.scene.placement(s) for s in (self.vocab.positions[p].site for p in (p1, p2))
-                if s is not None]
         if load:
             start = self.vocab.positions[p1].site
             return start is not None and self.rset.scene.placement(start).column == site.column
-        return any(stacked_below(site, e) for e in ends)
+        ends = (self.vocab.positions[p].site for p in (p1, p2))
+        return any(stacked_below(site, self.rset.scene.placement(s)) for s in ends if s is not None)
 
     # --- use ---------------------------------------------------------------------------------
     def allows(self, motion: Motion, state: SymbolicState) -> bool:
