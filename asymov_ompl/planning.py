@@ -139,7 +139,7 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
         doc["stats"].update({k: pp[k] for k in ("plan_length_before", "path_length_before", "path_length_after")})
         doc["stats"]["total_time_s"] = time.perf_counter() - t_start
     if result.solved:
-        annotate_numeric(doc, task)
+        annotate_numeric(doc, task, joints=any(r.arm is not None for r in scene.robots))
         schedule_plan(doc, task, scene)
     run = PlanRun(result.solved, doc, scene, task, result.reason, result.failures)
     if result.solved and opt.validate:

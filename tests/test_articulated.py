@@ -19,7 +19,8 @@ import pytest
 
 from asymov_ompl.errors import InputError
 from asymov_ompl.geometry import ik
-from asymov_ompl.geometry.articulated import ROBOTS, as_transform, load_articulated, robots_dir
+from asymov_ompl.geometry.articulated import as_transform, load_articulated
+from asymov_ompl.scene.robot_files import ROBOTS, robots_dir
 
 # The neutral posture leaned fully forward at the shoulder (joint 2 at its upper limit) folds
 # the wrist and the hand into the base.

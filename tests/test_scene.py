@@ -212,7 +212,7 @@ def test_unknown_key_lists_allowed_keys(tmp_path):
     text = edit("    space: reeds-shepp\n", "    space: reeds-shepp\n    wheelbase: 2\n")
     e = fails(tmp_path, text)
     assert e.message == ("unknown key 'wheelbase'; allowed keys: name, pddl, space, "
-                         "turning_radius, footprint, timing, start")
+                         "turning_radius, footprint, timing, start, arm")
     assert str(e).endswith(":10: robots[0].wheelbase: " + e.message)
 
 
@@ -229,7 +229,7 @@ def test_unknown_key_lists_allowed_keys(tmp_path):
     ("    levels: 2\n", "    levels: 0\n", "stacks[0].levels", "levels", "must be >= 1"),
     ("space: reeds-shepp", "space: car", "robots[0].space", "space: car",
      "must be one of: reeds-shepp, dubins, se2"),
-    ("version: 1", "version: 2", "version", "version", "unsupported scene format version"),
+    ("version: 1", "version: 3", "version", "version", "unsupported scene format version"),
     ("    turning_radius: 0.8\n", "", "robots[0].turning_radius", "name: R",
      "missing required key 'turning_radius'"),
     ("    initial: stack-1-1\n", "", "objects[0].initial", "name: S",

@@ -204,7 +204,9 @@ def test_planar_primitives():
 
 def test_shares_nothing_with_the_planners_checking_path():
     """The validator and the proofs of the examples' claims import none of the planner's
-    grounding, task, roadmaps, search or geometry modules, nor coal or OMPL."""
+    grounding, task, roadmaps, search or geometry modules, nor pinocchio or OMPL; coal only in
+    checker/arm.py, as the narrow-phase oracle of its 3D checks (its docstring says why)."""
+    import ast
     import subprocess
     import sys
 
@@ -212,9 +214,23 @@ def test_shares_nothing_with_the_planners_checking_path():
                  "asymov_ompl.roadmaps", "asymov_ompl.search", "asymov_ompl.geometry", "asymov_ompl.plan",
                  "asymov_ompl.planning")
     code = ("import sys, asymov_ompl.checker.validate, asymov_ompl.checker.clearance; "
-            f"print(sorted(m for m in sys.modules if m.split('.')[0] in ('coal', 'ompl') or m.startswith({forbidden!r})))")
+            f"print(sorted(m for m in sys.modules if m.split('.')[0] in ('pinocchio', 'ompl') "
+            f"or m.startswith({forbidden!r})))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
     assert out.stdout.strip() == "[]"
+    # who imports coal: checker/arm.py alone, and no other checker module names it
+    users = set()
+    for path in sorted((ROOT / "asymov_ompl" / "checker").glob("*.py")):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            if any(n.split(".")[0] in ("coal", "pinocchio", "ompl") for n in names):
+                assert names[0].split(".")[0] == "coal", (path.name, names)
+                users.add(path.name)
+            if isinstance(node, ast.Name) and node.id == "coal" or isinstance(node, ast.Attribute) and node.attr == "coal":
+                users.add(path.name)
+    assert users == {"arm.py"}
 
 
 def _out_and_back(plan, index, k0, count, dx=0.0, dyaw=0.0):

@@ -15,7 +15,7 @@ from ..symbolic.schema import ActionSchema, Comparison, LiftedTask, TOTAL_TIME
 
 REPORT_TOLERANCE = 1e-9  # relative: a reported value is a JSON float
 # docs/pddl-vocabulary.md: (trajectory-length from to), read by the motion from `from` to `to`, is
-# the xy length of that step's path (metres) rounded to the nearest micrometre
+# the xy length of that step's path (metres; an arm's: its joint-space length) rounded to 1e-6
 TRAJECTORY_LENGTH = "trajectory-length"
 MICROMETRE = Fraction(1, 10**6)
 
@@ -34,16 +34,17 @@ class NumericState:
         self.steps = 0
         self.measured: dict[tuple[str, ...], Fraction] = {}  # this step's trajectory length
 
-    def measure(self, start: str | None = None, goal: str | None = None, motion=None) -> None:
-        """The current step's measured values: its path's length, if it moves from start to goal."""
+    def measure(self, start: str | None = None, goal: str | None = None, motion=None, joints: bool = False) -> None:
+        """The current step's measured values: its path's length, if it moves from start to goal
+        (`joints`: an arm's, the joint-space length)."""
         self.measured = {}
         if start is None or not isinstance(motion, dict) or TRAJECTORY_LENGTH not in self.lifted.functions:
             return
         try:
-            xy = [(float(q[0]), float(q[1])) for q in motion["path"]]
+            pts = [tuple(float(v) for v in (q if joints else q[:2])) for q in motion["path"]]
         except (KeyError, TypeError, ValueError, IndexError):
             return  # the geometric replay reports the malformed path
-        length = sum(math.hypot(x1 - x0, y1 - y0) for (x0, y0), (x1, y1) in zip(xy, xy[1:]))
+        length = sum(math.dist(a, b) for a, b in zip(pts, pts[1:]))
         if not math.isfinite(length):
             return  # the geometric replay reports the path
         self.measured[(TRAJECTORY_LENGTH, start, goal)] = Fraction(round(length * 10**6)) * MICROMETRE

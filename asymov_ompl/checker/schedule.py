@@ -25,6 +25,12 @@ validator's own planar geometry and collision rule (the replay's helpers):
    obstacles, the workspace border, every object on its site and every other robot with its load
    where they are at that instant, under the sequential replay's collision rule per holder.
 
+Arms (robots with `arm`, checked in 3D by the sequential replay, checker/arm.py): a motion's path
+steps are timed in joint space (`speed`: rad/s of the joint-space path, the Euclidean length of
+each step's change of q); an arm's motions are not replayed in time:
+while one runs, no other robot may act (a 'schedule' violation otherwise), so the sequential
+replay's check is the check in time. Mobile bases are not checked against arms.
+
 Convention for takes and puts: during a take or a put the object stands on its site and the robot
 stands unladen at its grasp; the object is lifted at the take's `t_end` and set down at the put's
 `t_start` (it is at the same place either way; what changes is only whose load it is, which
@@ -188,6 +194,9 @@ def _read_times(replay, s: _Timed, motion: dict) -> None:
         _fail(replay, d, "schedule", f"the motion's last time is {t[-1]:.6f} s, its t_end {s.t1:.6f} s", 1.0)
     robot = replay.robot_of(d.entity)[0]
     clock = robot.timing
+    if robot.arm is not None:
+        _read_arm_times(replay, s, t, robot)
+        return
     step = np.diff(path, axis=0)
     dist, turn = np.hypot(step[:, 0], step[:, 1]), np.abs(wrap(step[:, 2]))
     need = np.maximum(dist / clock.speed, turn / clock.turn_rate)
@@ -207,6 +216,22 @@ def _read_times(replay, s: _Timed, motion: dict) -> None:
     seg = np.repeat(np.arange(len(m)), m)
     frac = (np.arange(int(m.sum())) - np.repeat(np.cumsum(m) - m, m)) / m[seg]
     s.instants = np.concatenate([t[seg] + frac * (t[seg + 1] - t[seg]), t[-1:]])
+
+
+def _read_arm_times(replay, s: _Timed, t: np.ndarray, robot) -> None:
+    """An arm's path steps against its clock: `speed` is rad/s of the joint-space path (the
+    Euclidean length of a step's change of q)."""
+    d, path, n = s.done, s.done.path, max(len(s.done.path) - 1, 1)
+    dq = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    need = dq / robot.timing.speed
+    fast = np.flatnonzero(np.diff(t) < need * (1 - CLOCK_SLACK) - CLOCK_SLACK)
+    if len(fast):
+        k = int(fast[0])
+        _fail(replay, d, "schedule", f"robot {robot.name} moves {dq[k]:.4f} rad in joint space in "
+                                     f"{t[k + 1] - t[k]:.6f} s between states {k} and {k + 1} (t={t[k]:.3f} s): its speed "
+                                     f"{robot.timing.speed} rad/s needs {need[k]:.6f} s", k / n, state=k,
+              needed=float(need[k]))
+    s.times, s.instants = t, t.copy()
 
 
 def _check_summary(replay, schedule: dict, timed: list[_Timed]) -> None:
@@ -321,7 +346,9 @@ def _at(s: _Timed, ts: np.ndarray) -> np.ndarray:
 def _timelines(replay, timed: list[_Timed]):
     """Each robot's states ({scene name: [_State]}), each object's ({PDDL name: [(t, placement or
     None when carried, action)]}), in time order (the per-robot check made it the plan's order)."""
-    robots = {r.name: [_State(-math.inf, r.pddl_name.lower(), xyyaw(r.start)[None], None, None, None)]
+    robots = {r.name: [_State(-math.inf, r.pddl_name.lower(),
+                              (xyyaw(r.start) if r.arm is None else np.array(r.start_q, dtype=float))[None],
+                              None, None, None)]
               for r in replay.scene.robots}
     objects = {o.pddl_name.lower(): [(-math.inf, replay.scene.placement(o.initial), None)]
                for o in replay.scene.objects}
@@ -352,12 +379,18 @@ def _replay_in_time(replay, timed: list[_Timed]) -> None:
     object_starts = {o: np.array([st[0] for st in states]) for o, states in objects.items()}
     events = np.array(sorted({s.t0 for s in timed} | {s.t1 for s in timed}))
     motions = [s for s in timed if s.done.kind == "motion"]
+    arms = {r.name for r in replay.scene.robots if r.arm is not None}
+    for a in motions:
+        if a.robot in arms:
+            _check_arm_alone(replay, a, timed)
     best = None  # (t, -index, violation arguments)
     for a in motions:
+        if a.robot in arms:
+            continue  # checked by the sequential replay: nothing else moved meanwhile
         lo, hi = a.times[0], a.times[-1]
         ts = [a.instants, events[(events >= lo) & (events <= hi)]]
         for b in motions:
-            if b.robot != a.robot and b.times[0] <= hi and b.times[-1] >= lo:
+            if b.robot != a.robot and b.robot not in arms and b.times[0] <= hi and b.times[-1] >= lo:
                 ts.append(b.instants[(b.instants >= lo) & (b.instants <= hi)])
         ts = np.unique(np.concatenate(ts))
         replay.checked += len(ts)
@@ -366,6 +399,17 @@ def _replay_in_time(replay, timed: list[_Timed]) -> None:
             best = (found[0], -a.done.i, found[1], found[2])
     if best is not None:
         replay.fail_at(*best[2], **best[3])
+
+
+def _check_arm_alone(replay, a: _Timed, timed: list[_Timed]) -> None:
+    """No other robot acts while an arm moves (the validator checks an arm's motion only in the
+    world the sequential replay saw)."""
+    for s in timed:
+        if s.robot is not None and s.robot != a.robot and s.t0 < a.t1 - ORDER_TOL and a.t0 < s.t1 - ORDER_TOL:
+            _fail(replay, a.done, "schedule",
+                  f"robot {a.robot}'s arm motion (t={a.t0:.3f}-{a.t1:.3f} s) and action {s.done.i} {s.done.text} of "
+                  f"robot {s.robot} (t={s.t0:.3f}-{s.t1:.3f} s) run at once: the validator checks an arm's motion "
+                  "only while no other robot acts", other=s.done.i)
 
 
 def _first_collision(replay, a: _Timed, ts: np.ndarray, robots, starts, objects, object_starts, nexts):
@@ -399,7 +443,7 @@ def _first_collision(replay, a: _Timed, ts: np.ndarray, robots, starts, objects,
                 others.append(item + (rows,))
                 tags.append((culprit(act, nexts[o][e]), f" on site {at.name}"))
     for name, states in robots.items():
-        if name == a.robot:
+        if name == a.robot or replay.scene.robot(name).arm is not None:
             continue
         idx = np.searchsorted(starts[name], ts, side="right") - 1
         for e in np.unique(idx):

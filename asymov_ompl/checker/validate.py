@@ -1,11 +1,13 @@
 """Independent plan validator: replays a plan JSON symbolically and geometrically.
 
-It shares nothing with the planner's checking path on purpose (no grounder, coal, OMPL, geometry,
-roadmaps or search package: tests/test_validate.py inspects its imports), so that a bug there
-shows up here: the symbolic replay uses the lifted schemas, the geometric replay its own exact
-planar tests in numpy (checker/planar.py), at a finer resolution than the planner's. What it
-shares are the file readers (scene, PDDL) and, for now, the derivation of the basic vocabulary
-from the scene (symbolic/vocabulary.py).
+It shares nothing with the planner's checking path on purpose (no grounder, pinocchio, OMPL,
+geometry, roadmaps or search package: tests/test_validate.py inspects its imports), so that a bug
+there shows up here: the symbolic replay uses the lifted schemas, the geometric replay its own exact
+planar tests in numpy (checker/planar.py), at a finer resolution than the planner's. An arm
+(`robot.arm`) is replayed in 3D by checker/arm.py: its own URDF kinematics and collision rule, with
+coal only as the narrow-phase test of two placed geometries (that module's docstring says why).
+What it shares are the file readers (scene, URDF/SRDF, PDDL) and, for now, the derivation of the
+basic vocabulary from the scene (symbolic/vocabulary.py).
 
 A format 2 document (`asymov-plan/2`, docs/plan-format.md "The schedule") is replayed as a
 sequential plan first, then its schedule is checked in time (checker/schedule.py).
@@ -19,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import arm as arm3d
 from .numeric import NumericState
 from .planar import Part, compose, fmt, outside, overlap, shape_parts, wrap, xyyaw
 from .schedule import SCHEDULE_FORMAT, Done, check_schedule
@@ -90,12 +93,15 @@ def load_inputs(domain: str | Path, problem: str | Path, scene: str | Path | Sce
 
 def validate_plan(plan: dict, inputs: CheckInputs, resolution: float = 0.01,
                   turning_tolerance: float = 0.05, max_step: float = MAX_STEP,
-                  max_turn: float = MAX_TURN, schedule: bool = True) -> ValidationReport:
+                  max_turn: float = MAX_TURN, schedule: bool = True,
+                  max_joint_step: float = arm3d.MAX_JOINT_STEP) -> ValidationReport:
     """Replay `plan` (the `asymov plan --json` document) from the initial state; stop at the first
     violation. A format 2 document's schedule is checked after its sequential replay, unless
     `schedule` is False (the plan list only, as a sequential plan: for a document whose schedule
-    is not made yet, or no longer matches its paths)."""
-    replay = _Replay(inputs, resolution, turning_tolerance, max_step, max_turn)
+    is not made yet, or no longer matches its paths). An arm's motions (robots with `arm`) are
+    checked in 3D (checker/arm.py), `max_joint_step` (rad) being their largest joint change
+    between two path states."""
+    replay = _Replay(inputs, resolution, turning_tolerance, max_step, max_turn, max_joint_step)
     try:
         replay.run(plan)
         if schedule and plan.get("format") == SCHEDULE_FORMAT:
@@ -124,7 +130,7 @@ class _Replay:
     compositions, poses (and sites) of the placed objects."""
 
     def __init__(self, inputs: CheckInputs, resolution: float, turning_tolerance: float,
-                 max_step: float, max_turn: float):
+                 max_step: float, max_turn: float, max_joint_step: float = arm3d.MAX_JOINT_STEP):
         self.scene, self.lifted, self.vocab = inputs.scene, inputs.lifted, inputs.vocabulary
         scene = self.scene
         self.resolution, self.tolerance = resolution, turning_tolerance
@@ -133,10 +139,16 @@ class _Replay:
         self.state: set[Atom] = set(inputs.init)
         self.numeric = NumericState(self.lifted, lambda n: n.upper() if n in self.vocab.new_objects
                                     else self.lifted.names.show(n))
-        self.config: dict[str, np.ndarray] = {}  # PDDL robot or composition -> (x, y, yaw)
+        self.config: dict[str, np.ndarray] = {}  # PDDL robot or composition -> (x, y, yaw), an arm's q
         self.site: dict[str, Placement] = {}  # PDDL object -> placement it stands on
         for r in scene.robots:
-            self.config[r.pddl_name.lower()] = xyyaw(r.start)
+            self.config[r.pddl_name.lower()] = xyyaw(r.start) if r.arm is None else np.array(r.start_q, dtype=float)
+        # arms (checker/arm.py): where an object an arm put down stands (4x4; else its placement's
+        # pose), and how an arm's composition holds its object (object frame in the EE frame)
+        self.max_joint_step = max_joint_step
+        self.pose3: dict[str, np.ndarray] = {}
+        self.hold: dict[str, np.ndarray] = {}
+        self._statics3: list | None = None
         for o in scene.objects:
             self.site[o.pddl_name.lower()] = scene.placement(o.initial)
         self.checked = 0
@@ -216,7 +228,8 @@ class _Replay:
         done = Done(self.i, self.action.strip(), schema, binding, pre, frozenset(add), frozenset(delete), kind)
         motion = step.get("motion")
         if kind == "motion":
-            self.numeric.measure(what[1].name, what[2].name, motion)
+            arm = self.scene.robot(what[1].robot).arm is not None if what[1].robot else False
+            self.numeric.measure(what[1].name, what[2].name, motion, joints=arm)
         else:
             self.numeric.measure()
         why = self.numeric.failed_precondition(schema, binding)
@@ -290,6 +303,9 @@ class _Replay:
         return q[:2] + self.reach(robot, obj) * np.array([math.cos(q[2]), math.sin(q[2])])
 
     def motion(self, x: str, p1: Position, p2: Position, motion, done: Done | None = None) -> None:
+        if self.robot_of(x)[0].arm is not None:
+            self.arm_motion(x, p1, p2, motion, done)
+            return
         self.check_motion_format(x, p2, motion)
         path = np.array(motion["path"], dtype=float)
         if done is not None:
@@ -324,11 +340,16 @@ class _Replay:
         if str(motion.get("roadmap", "")).lower() != p2.roadmap:
             self.fail("format", f"the motion's roadmap is {motion.get('roadmap')!r}, but the action "
                                 f"moves on {p2.roadmap.upper()}")
+        arm = self.robot_of(x)[0].arm
+        dim = 3 if arm is None else len(arm.joints)
         for k, q in enumerate(motion["path"]):
-            if not (isinstance(q, list) and len(q) == 3
+            if not (isinstance(q, list) and len(q) == dim
                     and all(isinstance(v, (int, float)) and not isinstance(v, bool)
                             and math.isfinite(v) for v in q)):
-                self.fail("format", f"path state {k} is not 3 finite numbers: {q!r}")
+                if arm is None:
+                    self.fail("format", f"path state {k} is not 3 finite numbers: {q!r}")
+                self.fail("format", f"path state {k} is not {dim} finite numbers (the joints "
+                                    f"{', '.join(arm.joints)}): {q!r}")
 
     def check_kinematics(self, x: str, path: np.ndarray) -> None:
         """A car turns no tighter than its turning radius and moves along its heading; a Dubins
@@ -467,7 +488,7 @@ class _Replay:
         for o, at in self.site.items():
             out += self.object_parts(o, at, o in below)
         for e, q in self.config.items():
-            if e != x:
+            if e != x and self.robot_of(e)[0].arm is None:  # an arm is not checked against a base
                 out += self.entity_parts(e, q[None], self.apart(taken, e))
         return out
 
@@ -546,6 +567,9 @@ class _Replay:
     def take(self, rc: str, done: Done | None = None) -> None:
         """The robot must stand at a grasp of the object where the object is now."""
         r, o = self.vocab.composed[rc]
+        if self.robot_of(r)[0].arm is not None:
+            self.arm_take(rc, done)
+            return
         q, site = self.config[r], self.site[o]
         gap = float(np.hypot(*(self.ahead(q, self.name(r), o) - [site.pose.x, site.pose.y])))
         if gap > POS_TOL:
@@ -563,6 +587,9 @@ class _Replay:
         r, o = self.vocab.composed[rc]
         if p2 is None or p2.kind != "placement":
             self.fail("endpoint", f"object {self.name(o)} is not put on a placement of the scene")
+        if self.robot_of(r)[0].arm is not None:
+            self.arm_put(rc, p2, done)
+            return
         q, site = self.config[rc], self.scene.placement(p2.site)
         held = self.ahead(q, self.name(r), o)
         gap = float(np.hypot(*(held - [site.pose.x, site.pose.y])))
@@ -574,6 +601,150 @@ class _Replay:
         self.config[r] = self.config.pop(rc)
         self.taken.pop(rc, None)
         self.site[o] = site
+
+    # arms (checker/arm.py: the 3D conventions, the collision rule, the sampling bound)
+    def arm_model(self, robot) -> arm3d.ArmModel:
+        return arm3d.arm_model(robot.arm, robot.name)
+
+    def object_pose3(self, o: str) -> np.ndarray:
+        """Where object `o` (PDDL) stands in 3D: where an arm put it, else its placement's pose."""
+        return self.pose3[o] if o in self.pose3 else arm3d.pose_matrix(self.site[o].pose)
+
+    def arm_statics(self, x: str, p1: Position, p2: Position) -> list[arm3d.Static]:
+        """What an arm's motion can hit: the obstacles, and the placed objects (those its load
+        passes above exempt for the load, under the held-above rule)."""
+        if self._statics3 is None:
+            self._statics3 = [s for ob in self.scene.obstacles
+                              for s in arm3d.statics(ob.shapes, arm3d.pose_matrix(ob.pose), f"obstacle {ob.name}")]
+        _, sites = self.exempt_sites(x, p1, p2)
+        below = self.below(sites, self.site)
+        out = list(self._statics3)
+        for o in self.site:
+            obj = self.scene.object(self.name(o))
+            out += arm3d.statics(obj.shapes, self.object_pose3(o), f"object {obj.name}", o in below)
+        return out
+
+    def arm_motion(self, x: str, p1: Position, p2: Position, motion, done: Done | None = None) -> None:
+        robot, o = self.robot_of(x)
+        model = self.arm_model(robot)
+        self.check_motion_format(x, p2, motion)
+        path = np.array(motion["path"], dtype=float)
+        if done is not None:
+            done.entity, done.path = x, path
+            done.taken, done.sites = self.exempt_sites(x, p1, p2)
+            done.held = self.taken.get(x)
+        q0, n = self.config[x], len(path) - 1
+        if np.max(np.abs(path[0] - q0)) > arm3d.JOINT_TOL:
+            self.fail("continuity", f"the path starts at {arm3d.fmt_q(path[0])} but {x.upper()} is at "
+                                    f"{arm3d.fmt_q(q0)}", 0.0, state=0)
+        out = (path < model.lower - arm3d.LIMIT_TOL) | (path > model.upper + arm3d.LIMIT_TOL)
+        if out.any():
+            k, j = (int(v[0]) for v in np.nonzero(out))
+            self.fail("kinematics", f"path state {k} puts joint {model.joints[j]} of robot {robot.name} at "
+                                    f"{path[k, j]:.6f}, outside its limits [{model.lower[j]:g}, {model.upper[j]:g}]",
+                      k / max(n, 1), state=k, joint=model.joints[j], value=float(path[k, j]))
+        step = np.abs(np.diff(path, axis=0))
+        jumps = np.flatnonzero(step.max(axis=1) > self.max_joint_step) if n else np.array([], dtype=int)
+        # collisions first (the gravest), but only up to a jump: its interpolation means nothing
+        self.check_arm_collisions(x, p1, p2, path, int(jumps[0]) if len(jumps) else n, model, robot, o)
+        if len(jumps):
+            k = int(jumps[0])
+            j = int(np.argmax(step[k]))
+            self.fail("continuity", f"path jumps {step[k, j]:.3f} rad (joint {model.joints[j]}) between states "
+                                    f"{k} and {k + 1}, more than {self.max_joint_step} a state", k / n, state=k,
+                      joint=model.joints[j], distance=float(step[k, j]))
+        self.check_arm_at(model, path[-1], p2)
+        self.config[x] = path[-1]
+        self.taken.pop(x, None)
+
+    def check_arm_collisions(self, x: str, p1: Position, p2: Position, path: np.ndarray, last: int,
+                             model: arm3d.ArmModel, robot, o: str | None) -> None:
+        held = []
+        if o is not None:
+            obj = self.scene.object(self.name(o))
+            held = model.carried(obj.shapes, self.hold[x], f"object {obj.name} carried by robot {robot.name}")
+        qs, ts = model.samples(path, last, self.resolution, held)
+        self.checked += len(qs)
+        first = model.first_hit(qs, self.arm_statics(x, p1, p2), held)
+        if first is not None:
+            k, label, other = first
+            self.fail("collision", f"{label} hits {other} at t={ts[k]:.3f} {arm3d.fmt_q(qs[k])}", float(ts[k]),
+                      part=label, other=other, config=qs[k].tolist())
+
+    def arm_grasp(self, model: arm3d.ArmModel, q: np.ndarray, robot: str, obj: str, site: Placement):
+        """(position gap, tilt, grasp point) of the end-effector at q from a top grasp of `obj`
+        (scene name) standing on `site`."""
+        T = model.ee_pose(q)
+        point = np.array([site.pose.x, site.pose.y, site.pose.z + self.scene.grasp(robot, obj).height])
+        return float(np.linalg.norm(T[:3, 3] - point)), arm3d.tilt(T), point
+
+    def grasp_failure(self, gap: float, angle: float, point: np.ndarray) -> str | None:
+        if gap <= arm3d.GRASP_POS_TOL and angle <= arm3d.GRASP_ANGLE_TOL:
+            return None
+        return (f"the end-effector is {gap:.4f} m from the grasp point (x={point[0]:.4f}, y={point[1]:.4f}, "
+                f"z={point[2]:.4f}) and its z axis {angle:.4f} rad from straight down (tolerances "
+                f"{arm3d.GRASP_POS_TOL} m, {arm3d.GRASP_ANGLE_TOL} rad)")
+
+    def check_arm_at(self, model: arm3d.ArmModel, q: np.ndarray, p: Position) -> None:
+        """The last configuration of an arm's motion must be one of its goal position's: the start
+        configuration, or a top grasp of the position's object on its site."""
+        if p.kind == "pose":
+            robot = self.scene.robot(p.robot)
+            if p.pose != "start":
+                self.fail("endpoint", f"the path ends at pose {p.name.upper()}, but an arm has no named poses "
+                                      "(only its start)", 1.0, config=q.tolist())
+            want = np.array(robot.start_q, dtype=float)
+            if np.max(np.abs(q - want)) > arm3d.JOINT_TOL:
+                self.fail("endpoint", f"the path ends at {arm3d.fmt_q(q)}, not at {p.name.upper()} "
+                                      f"{arm3d.fmt_q(want)}", 1.0, config=q.tolist())
+            return
+        site = self.scene.placement(p.site)
+        gap, angle, point = self.arm_grasp(model, q, p.robot, p.obj, site)
+        why = self.grasp_failure(gap, angle, point)
+        if why:
+            self.fail("endpoint", f"the path ends at {arm3d.fmt_q(q)}, which is not a grasp of {p.name.upper()}"
+                                  f" (object {p.obj} on site {site.name}): {why}", 1.0, config=q.tolist(),
+                      gap=gap, angle=angle)
+
+    def arm_take(self, rc: str, done: Done | None = None) -> None:
+        """The arm must be at a top grasp of the object where it stands; it then holds the object
+        where it is, in its end-effector frame."""
+        r, o = self.vocab.composed[rc]
+        robot = self.robot_of(r)[0]
+        model = self.arm_model(robot)
+        q, site = self.config[r], self.site[o]
+        gap, angle, point = self.arm_grasp(model, q, robot.name, self.name(o), site)
+        why = self.grasp_failure(gap, angle, point)
+        if why:
+            self.fail("endpoint", f"robot {robot.name} at {arm3d.fmt_q(q)} does not grasp object {self.name(o)} "
+                                  f"at site {site.name}: {why}", gap=gap, angle=angle)
+        if done is not None:
+            done.entity, done.obj, done.site, done.config = rc, o, site, q
+        self.hold[rc] = np.linalg.inv(model.ee_pose(q)) @ self.object_pose3(o)
+        self.config[rc] = self.config.pop(r)
+        self.taken[rc] = site.name
+        del self.site[o]
+        self.pose3.pop(o, None)
+
+    def arm_put(self, rc: str, p2: Position, done: Done | None = None) -> None:
+        """The arm must be at a top grasp of the site the object is put on; the object stays where
+        the arm holds it."""
+        r, o = self.vocab.composed[rc]
+        robot = self.robot_of(r)[0]
+        model = self.arm_model(robot)
+        q, site = self.config[rc], self.scene.placement(p2.site)
+        gap, angle, point = self.arm_grasp(model, q, robot.name, self.name(o), site)
+        why = self.grasp_failure(gap, angle, point)
+        if why:
+            self.fail("endpoint", f"object {self.name(o)} is not held over site {site.name} where it is put: "
+                                  f"{why}", gap=gap, angle=angle)
+        if done is not None:
+            done.entity, done.obj, done.site, done.config = rc, o, site, q
+        self.pose3[o] = model.ee_pose(q) @ self.hold.pop(rc)
+        self.config[r] = self.config.pop(rc)
+        self.taken.pop(rc, None)
+        self.site[o] = site
+
 
 
 def _show(lit: Literal, binding: dict[str, str]) -> str:

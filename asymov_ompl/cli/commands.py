@@ -68,10 +68,15 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, impr
                 check_writable(path, option)
         if roadmap_cache not in ("auto", "off") and Path(roadmap_cache).exists() and not Path(roadmap_cache).is_dir():
             raise InputError(f"{roadmap_cache} is a file, not a folder for the roadmap cache", key="--roadmap-cache")
-        if render_path:
-            from ..plan.render import output_kind  # matplotlib: imported only to draw
+        if render_path:  # a wrong extension fails before planning; matplotlib: imported only to draw
+            from ..plan.render3d import has_arm
+            from ..scene.loader import load_scene
 
-            output_kind(Path(render_path))  # a wrong extension fails before planning
+            if has_arm(load_scene(scene)):
+                from ..plan.render3d import output_kind
+            else:
+                from ..plan.render import output_kind
+            output_kind(Path(render_path))
         run = run_plan(domain, problem, scene, opt)
     except AsymovError as exc:
         _fail(exc)
@@ -133,8 +138,9 @@ def _write_outputs(doc: dict, run, outputs: dict) -> list[str]:
 
     def render(d, path):
         from ..plan.render import render_plan
+        from ..plan.render3d import has_arm, render_arm_plan
 
-        render_plan(d, run.scene, run.task, Path(path))
+        (render_arm_plan if has_arm(run.scene) else render_plan)(d, run.scene, run.task, Path(path))
 
     writers = {"--json": write_json, "--plan-file": write_plan_file,
                "--trajectories-csv": write_trajectories_csv, "--render": render}

@@ -1,5 +1,6 @@
 """`asymov render`: a picture (PNG) or an animation (GIF, MP4) of a plan JSON, and the Gantt chart
-of its schedule (PNG; format asymov-plan/2) (docs/pictures.md)."""
+of its schedule (PNG; format asymov-plan/2) (docs/pictures.md). A scene with an arm is drawn in 3D
+(plan/render3d.py): a PNG figure, or an HTML animation (MeshCat, the `viewer` extra)."""
 from __future__ import annotations
 
 import json
@@ -10,11 +11,14 @@ import click
 from ..errors import AsymovError, InputError
 from .common import fail
 
+PLANAR_OUTPUTS = (".png", ".gif", ".mp4")
+
 
 @click.command()
 @click.argument("plan_json", type=click.Path(dir_okay=False))
 @click.option("--out", type=click.Path(dir_okay=False),
-              help="plan.png (one panel per motion), plan.gif or plan.mp4 (animation; mp4 needs ffmpeg).")
+              help="plan.png (one panel per motion), plan.gif or plan.mp4 (animation; mp4 needs ffmpeg); "
+                   "for a scene with an arm: plan.png or plan.html (MeshCat animation).")
 @click.option("--gantt", "gantt_out", type=click.Path(dir_okay=False),
               help="Also (or only) write the Gantt chart of the plan's schedule, a .png (format asymov-plan/2).")
 @click.option("--scene", type=click.Path(dir_okay=False), help="Scene file [default: the plan's inputs.scene].")
@@ -27,6 +31,9 @@ def render(plan_json, out, gantt_out, scene, domain, problem, dpi):
     from ..plan.formats import validate_document
     from ..plan.gantt import render_gantt
     from ..plan.render import has_schedule, no_schedule, output_kind, render_plan
+    from ..plan.render3d import OUTPUTS as ARM_OUTPUTS
+    from ..plan.render3d import has_arm, render_arm_plan
+    from ..plan.render3d import output_kind as arm_output_kind
     from ..scene.loader import load_scene
     from ..symbolic.task import load_task
 
@@ -34,8 +41,10 @@ def render(plan_json, out, gantt_out, scene, domain, problem, dpi):
         raise click.UsageError("nothing to draw: give --out (figure or animation), --gantt (chart), or both")
     given = {"scene": scene, "domain": domain, "problem": problem}
     try:
-        if out is not None:
-            output_kind(Path(out))
+        if out is not None and Path(out).suffix.lower() not in PLANAR_OUTPUTS + tuple(ARM_OUTPUTS):
+            raise InputError(f"cannot render to '{Path(out).suffix or Path(out).name}': use .png (figure), .gif or "
+                             ".mp4 (animation); for a scene with an arm, .png (figure) or .html (MeshCat "
+                             "animation)", file=out)
         if gantt_out is not None and Path(gantt_out).suffix.lower() != ".png":
             raise InputError(f"cannot write a Gantt chart to '{Path(gantt_out).suffix or Path(gantt_out).name}': "
                              "use .png", file=gantt_out)
@@ -52,19 +61,33 @@ def render(plan_json, out, gantt_out, scene, domain, problem, dpi):
                                             f"give --{k}")
                 raise InputError(f"{k} file not found{hint}", file=f)
         sc = load_scene(files["scene"])
+        arm = has_arm(sc)
+        if out is not None:  # which kinds this scene can have (an .mp4 needs ffmpeg, an .html meshcat)
+            arm_output_kind(Path(out)) if arm else output_kind(Path(out))
         task = load_task(files["domain"], files["problem"], sc)
         written = []
-        if out is not None:
+        if out is not None and arm:
+            info = render_arm_plan(doc, sc, task, Path(out), dpi=dpi)
+            if "panels" in info:
+                written.append((out, _pixels(info["size"]), f"{len(info['panels'])} panels"))
+            else:
+                written.append((out, f"{info['bytes'] / 1e6:.1f} MB",
+                                f"{info['frames']} keyframes, {info['duration']:.1f} s; opens offline"))
+        elif out is not None:
             info = render_plan(doc, sc, task, Path(out), dpi=dpi)
             what = f"{len(info['panels'])} panels" if "panels" in info else f"{info['frames']} frames"
-            written.append((out, info["size"], what))
+            written.append((out, _pixels(info["size"]), what))
         if gantt_out is not None:
             info = render_gantt(doc, sc, task, Path(gantt_out), dpi=dpi, source=plan_json)
-            written.append((gantt_out, info["size"], f"{info['bars']} bars in {len(info['rows'])} rows"))
+            written.append((gantt_out, _pixels(info["size"]), f"{info['bars']} bars in {len(info['rows'])} rows"))
     except AsymovError as exc:
         fail(exc)
-    for path, (w, h), what in written:
-        click.echo(f"wrote {path} ({w}x{h} px, {what})")
+    for path, size, what in written:
+        click.echo(f"wrote {path} ({size}, {what})")
+
+
+def _pixels(size) -> str:
+    return f"{size[0]}x{size[1]} px"
 
 
 def _read_plan(path: Path) -> dict:

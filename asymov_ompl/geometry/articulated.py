@@ -39,8 +39,6 @@ One `ArticulatedBody` owns one pinocchio `Data`: use one body per thread.
 from __future__ import annotations
 
 import os
-import sys
-import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -50,35 +48,9 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError
+from ..scene.robot_files import read_srdf_disabled, read_urdf_joints, resolve
 
-ROBOTS_SUBDIR = Path("cmeel.prefix") / "share" / "example-robot-data" / "robots"
 ALWAYS_FRACTION = 0.95  # a sampled pair colliding at least this often counts as "always"
-
-
-@dataclass(frozen=True)
-class RobotEntry:
-    """An example-robot-data robot: files relative to the robots folder, and the defaults."""
-
-    urdf: str
-    srdf: str | None
-    ee: str
-    joints: tuple[str, ...] | None = None  # moving joints by default (None: every 1-dof joint)
-    fixed: tuple[tuple[str, float], ...] = ()  # default values of locked joints
-
-
-_PANDA_ARM = tuple(f"panda_joint{i}" for i in range(1, 8))
-# Fingers open (0.04 m each): the larger gripper volume, so approach motions stay conservative.
-_PANDA_FIXED = (("panda_finger_joint1", 0.04),)
-ROBOTS: dict[str, RobotEntry] = {
-    "panda": RobotEntry("panda_description/urdf/panda.urdf", "panda_description/srdf/panda.srdf",
-                        "panda_hand_tcp", _PANDA_ARM, _PANDA_FIXED),
-    # same arm, links approximated by spheres and cylinders
-    "panda_collision": RobotEntry("panda_description/urdf/panda_collision.urdf",
-                                  "panda_description/srdf/panda.srdf", "panda_hand_tcp", _PANDA_ARM, _PANDA_FIXED),
-    "ur3": RobotEntry("ur_description/urdf/ur3_robot.urdf", "ur_description/srdf/ur5.srdf", "tool0"),
-    "ur5": RobotEntry("ur_description/urdf/ur5_robot.urdf", "ur_description/srdf/ur5.srdf", "tool0"),
-    "ur10": RobotEntry("ur_description/urdf/ur10_robot.urdf", "ur_description/srdf/ur5.srdf", "tool0"),
-}
 
 
 @dataclass(frozen=True)
@@ -88,18 +60,6 @@ class Placed:
     name: str
     link: str
     obj: coal.CollisionObject
-
-
-def robots_dir() -> Path:
-    """example-robot-data's robots folder (the 6.0.0 wheel has data and no Python module)."""
-    roots = [sys.prefix, *sys.path]
-    for root in roots:
-        for sub in (Path("lib") / f"python{sys.version_info.major}.{sys.version_info.minor}" / "site-packages", Path()):
-            d = Path(root) / sub / ROBOTS_SUBDIR
-            if d.is_dir():
-                return d
-    raise InputError(f"example-robot-data's robot files were expected in {ROBOTS_SUBDIR} under sys.prefix "
-                     f"or a sys.path entry, and are not there (is example-robot-data installed?)")
 
 
 def as_transform(pose) -> np.ndarray:
@@ -127,80 +87,6 @@ def as_transform(pose) -> np.ndarray:
 def se3(T: np.ndarray) -> pin.SE3:
     """A pinocchio SE3 from a 4x4 transform."""
     return pin.SE3(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
-
-
-@dataclass(frozen=True)
-class _UrdfJoint:
-    kind: str
-    parent: str
-    child: str
-    mimic: tuple[str, float, float] | None  # leader, multiplier, offset
-
-
-def _read_urdf_joints(urdf: Path) -> dict[str, _UrdfJoint]:
-    """The joints of a URDF as written (pinocchio drops fixed joints and ignores mimic tags)."""
-    try:
-        root = ET.parse(urdf).getroot()
-    except (ET.ParseError, OSError) as e:
-        raise InputError(f"a URDF (XML) file was expected: {e}", file=urdf) from None
-    joints = {}
-    for j in root.iter("joint"):
-        parent, child, mimic = j.find("parent"), j.find("child"), j.find("mimic")
-        if parent is None or child is None or j.get("name") is None:
-            continue  # transmissions also hold <joint> tags
-        m = None
-        if mimic is not None:
-            m = (mimic.get("joint"), float(mimic.get("multiplier", 1.0)), float(mimic.get("offset", 0.0)))
-        joints[j.get("name")] = _UrdfJoint(j.get("type", ""), parent.get("link"), child.get("link"), m)
-    return joints
-
-
-def _read_srdf_disabled(srdf: Path) -> set[frozenset[str]]:
-    """The SRDF's disable_collisions link pairs."""
-    try:
-        root = ET.parse(srdf).getroot()
-    except (ET.ParseError, OSError) as e:
-        raise InputError(f"an SRDF (XML) file was expected: {e}", file=srdf) from None
-    return {frozenset((d.get("link1"), d.get("link2"))) for d in root.iter("disable_collisions")}
-
-
-def _resolve(robot: str | os.PathLike, srdf, package_dirs: Sequence
-             ) -> tuple[str, Path, Path | None, RobotEntry | None, list[str]]:
-    """name, URDF, SRDF (or None), registry entry (or None) and the package folders for meshes."""
-    share = None
-    try:
-        rdir = robots_dir()
-        share = rdir.parent.parent  # resolves package://example-robot-data/robots/...
-    except InputError:
-        rdir = None
-    entry = None
-    text = os.fspath(robot)
-    if text in ROBOTS:
-        if rdir is None:
-            robots_dir()  # raises the message naming the missing folder
-        entry = ROBOTS[text]
-        urdf, name = rdir / entry.urdf, text
-        default_srdf = rdir / entry.srdf if entry.srdf else None
-    elif text.endswith(".urdf") or os.sep in text or Path(text).exists():
-        urdf, name, default_srdf = Path(text), Path(text).stem, None
-    else:
-        raise InputError(f"a robot name ({', '.join(sorted(ROBOTS))}) or a path to a .urdf file was expected, "
-                         f"got {text!r}")
-    if not urdf.is_file():
-        raise InputError("the URDF file was expected here and does not exist", file=urdf)
-    if srdf == "auto":
-        srdf_path = default_srdf
-    elif srdf is None:
-        srdf_path = None
-    else:
-        srdf_path = Path(srdf)
-    if srdf_path is not None and not srdf_path.is_file():
-        raise InputError("the SRDF file was expected here and does not exist", file=srdf_path)
-    dirs = [os.fspath(d) for d in package_dirs]
-    dirs += [os.fspath(p) for p in list(urdf.resolve().parents)[:3]]
-    if share is not None:
-        dirs.append(os.fspath(share))
-    return name, urdf, srdf_path, entry, dirs
 
 
 class ArticulatedBody:
@@ -424,8 +310,8 @@ def load_articulated(robot: str | os.PathLike, *, joints: Sequence[str] | None =
     fixed: values of locked joints; base: the base pose in the world (4x4 or xyz+rpy);
     srdf: "auto" (the robot's SRDF, none for a URDF path), a path, or None (sample the disabled
     pairs: `samples` configurations drawn with `seed`)."""
-    name, urdf, srdf_path, entry, dirs = _resolve(robot, srdf, package_dirs)
-    urdf_joints = _read_urdf_joints(urdf)
+    name, urdf, srdf_path, entry, dirs = resolve(robot, srdf, package_dirs)
+    urdf_joints = read_urdf_joints(urdf)
     try:
         full = pin.buildModelFromUrdf(os.fspath(urdf))
         geom = pin.buildGeomFromUrdf(full, os.fspath(urdf), pin.COLLISION, package_dirs=dirs)
@@ -507,7 +393,7 @@ def load_articulated(robot: str | os.PathLike, *, joints: Sequence[str] | None =
     pairs = candidate_pairs(model, geometry, adjacent)
     q_model = np.array([q_ref[full.idx_qs[full.getJointId(n)]] for n in model.names[1:]])
     if srdf_path is not None:
-        disabled = _read_srdf_disabled(srdf_path)
+        disabled = read_srdf_disabled(srdf_path)
         gos = geometry.geometryObjects
         pairs = [(i, j) for i, j in pairs
                  if frozenset((_link(model, gos[i]), _link(model, gos[j]))) not in disabled]

@@ -73,6 +73,8 @@ class GeometricKnowledge:
         robot stands at that position, its load is there (when its shapes do not depend on the
         approach: discs about its axis); a robot's own body differs from node to node."""
         key = self.rset.key_of(motion.entity)
+        if self.rset.is_arm(key):
+            return  # the separation proofs are planar (geometry/separation.py): nothing learned for an arm
         at = {a[1]: a[2] for a in state.atoms if a[0] == "on"} if state is not None else {}
         for obj in blockers:
             position = None

@@ -138,8 +138,10 @@ class GeometricLayer:
         a, b = (sorted(self.rm.position_nodes(p)) for p in (motion.start, motion.goal))
         if not a or not b:
             return 0.0
-        states = self.rm.roadmaps[self.rm.key_of(motion.entity)].states
-        pa, pb = states[a][:, :2], states[b][:, :2]
+        key = self.rm.key_of(motion.entity)
+        states = self.rm.roadmaps[key].states
+        cols = slice(None) if self.rm.is_arm(key) else slice(0, 2)  # an arm: joint-space distance
+        pa, pb = states[a][:, cols], states[b][:, cols]
         return float(np.sqrt(((pa[:, None, :] - pb[None, :, :]) ** 2).sum(axis=-1)).min())
 
     def expand(self, motions) -> None:
@@ -334,7 +336,7 @@ class GeometricLayer:
             over = [o for o in mc.others if o[0] in mc.exempt_goal]
             if self.rm.context_checker(key).part_hits(path, [o[:3] for o in over]).get("held"):
                 g[mark(RAISED, m.entity)] = ("raised", mc.goal_site)
-        length = float(np.hypot(*np.diff(np.asarray(path)[:, :2], axis=0).T).sum()) if len(path) > 1 else 0.0
+        length = roadmap.space.path_length(path)
         return Outcome(True, tuple(sorted(g.items())),
                        motion=MotionRecord(m.entity, m.roadmap, key, tuple(nodes), path, length))
 

@@ -31,6 +31,14 @@ def validate_document(doc, source: str | Path | None = None) -> None:
     `doc` is a plan document (format asymov-plan/1 or /2)."""
     err = jsonschema.exceptions.best_match(_validator().iter_errors(doc))
     if err is None:
+        dims = set()  # one robot kind a document: every state as long as the first one
+        for i, step in enumerate(doc["plan"]):
+            path = (step.get("motion") or {}).get("path") or []
+            for k, q in enumerate(path):
+                if dims and len(q) not in dims:
+                    raise InputError(f"not an asymov-plan document: a state of {len(q)} values where the plan's "
+                                     f"states have {dims.pop()}", file=source, key=f"plan[{i}].motion.path[{k}]")
+                dims.add(len(q))
         return
     key = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in err.absolute_path).lstrip(".")
     raise InputError(f"not an asymov-plan document: {err.message}", file=source, key=key or None)
@@ -66,9 +74,14 @@ def write_trajectories_csv(doc: dict, path: str | Path) -> int:
     paths, ACTION_DURATION per action without motion, one action after the other). Returns the
     number of rows."""
     rows, t = 0, 0.0
+    first = next((s["motion"]["path"][0] for s in doc["plan"] if s.get("motion")), None)
+    columns = CSV_COLUMNS
+    if first is not None and len(first) != 3:  # an arm: one column per joint, in the scene's order
+        columns = CSV_COLUMNS[:-3] + [f"q{k + 1}" for k in range(len(first))]
+    joints = columns is not CSV_COLUMNS
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(CSV_COLUMNS)
+        w.writerow(columns)
         for i, step in enumerate(doc["plan"]):
             m = step.get("motion")
             if not m:
@@ -76,7 +89,7 @@ def write_trajectories_csv(doc: dict, path: str | Path) -> int:
                 continue
             prev = m["path"][0]
             for k, q in enumerate(m["path"]):
-                t += math.hypot(q[0] - prev[0], q[1] - prev[1]) / NOMINAL_SPEED
+                t += (math.dist(q, prev) if joints else math.hypot(q[0] - prev[0], q[1] - prev[1])) / NOMINAL_SPEED
                 prev = q
                 stamp = m["times"][k] if "times" in m else t
                 w.writerow([i, step["action"], m["robot"], m["roadmap"], f"{stamp:.6f}", *(repr(float(v)) for v in q)])

@@ -54,17 +54,22 @@ def schedule_text(doc: dict) -> str:
             f"{s['sequential']:.2f} s one action at a time (x{ratio:.2f}){how}")
 
 
-def path_length(path) -> float:
-    """xy length of a trajectory, metres (what (trajectory-length from to) reads)."""
+def path_length(path, joints: bool = False) -> float:
+    """Length of a trajectory (what (trajectory-length from to) reads): the xy length of a base's
+    reference point in metres, or with `joints` (an arm) its joint-space length (Euclidean)."""
+    if joints:
+        p = np.asarray(path, dtype=float)
+        return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) if len(p) > 1 else 0.0
     p = np.asarray(path, dtype=float).reshape(-1, 3)
     return float(np.hypot(*np.diff(p[:, :2], axis=0).T).sum()) if len(p) > 1 else 0.0
 
 
-def annotate_numeric(doc: dict, task: SymbolicTask) -> None:
+def annotate_numeric(doc: dict, task: SymbolicTask, joints: bool = False) -> None:
     """Write the numeric fluents' values after each step, the initial ones and the metric's value
     into a solved plan document (docs/plan-format.md); nothing for a task without numbers. The
     values are the task's semantics replayed on the document's own trajectories (post-processing
-    may have shortened them); the validator checks them independently."""
+    may have shortened them); the validator checks them independently. `joints`: the motions are
+    an arm's (joint-space lengths)."""
     if not (task.numeric or task.lifted.metric):
         return
     show = lambda n: show_arg(task, n)
@@ -76,7 +81,7 @@ def annotate_numeric(doc: dict, task: SymbolicTask) -> None:
         if action is None:
             raise ValueError(f"plan step {step['action']} {step['args']} is not a ground action")  # a bug
         motion = step.get("motion")
-        state = action.apply(state, task.measured(action, path_length(motion["path"]) if motion else None))
+        state = action.apply(state, task.measured(action, path_length(motion["path"], joints) if motion else None))
         step["values"] = values(state)
     if task.lifted.metric is not None:
         value = task.metric_value(state, len(doc["plan"]))

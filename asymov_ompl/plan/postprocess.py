@@ -43,8 +43,8 @@ GAIN_TOL = 1e-6  # m: a smoothed path must be shorter by more than this to be ke
 SIMPLIFY_ROUNDS = 8  # rope shortcut + collapse rounds at most (each is deterministic)
 
 
-def plan_path_length(doc: dict) -> float:
-    return sum(path_length(s["motion"]["path"]) for s in doc["plan"] if s.get("motion"))
+def plan_path_length(doc: dict, joints: bool = False) -> float:
+    return sum(path_length(s["motion"]["path"], joints) for s in doc["plan"] if s.get("motion"))
 
 
 def postprocess(doc: dict, task: SymbolicTask, scene: Scene, roadmaps: RoadmapSet | None = None,
@@ -59,7 +59,8 @@ def postprocess(doc: dict, task: SymbolicTask, scene: Scene, roadmaps: RoadmapSe
 
     t0 = time.perf_counter()
     doc = unscheduled(doc)  # a processed plan is a sequential one, to be scheduled again
-    stats = {"plan_length_before": len(doc["plan"]), "path_length_before": plan_path_length(doc)}
+    joints = any(r.arm is not None for r in scene.robots)
+    stats = {"plan_length_before": len(doc["plan"]), "path_length_before": plan_path_length(doc, joints)}
     if not doc.get("solved"):
         return _unchanged(doc, stats, "the document holds no solved plan", t0)
     if not _replays(doc["plan"], task):  # not a plan of this task: nothing to improve safely
@@ -83,7 +84,7 @@ def postprocess(doc: dict, task: SymbolicTask, scene: Scene, roadmaps: RoadmapSe
             reverted += 1
             continue
         return _unchanged(doc, stats, report.violations[0].message, t0)
-    stats.update({"plan_length_after": len(steps), "path_length_after": plan_path_length(new),
+    stats.update({"plan_length_after": len(steps), "path_length_after": plan_path_length(new, joints),
                   "removed_actions": removed, "merged_motions": merged, "smoothed_motions": smoothed - reverted,
                   "reverted_motions": reverted, "fallback": False, "time_s": time.perf_counter() - t0})
     new["stats"] = dict(new.get("stats", {}), plan_length=len(steps))
@@ -125,6 +126,8 @@ def _motion_of(step: dict, task: SymbolicTask) -> Motion | None:
 
 
 def _same(a, b) -> bool:
+    if len(a) != 3:  # an arm's joint values
+        return max(abs(x - y) for x, y in zip(a, b)) <= SAME_TOL
     return (math.hypot(a[0] - b[0], a[1] - b[1]) <= SAME_TOL
             and abs(math.remainder(a[2] - b[2], 2 * math.pi)) <= SAME_TOL)
 
@@ -193,7 +196,7 @@ def world_replay(steps: list[dict], task: SymbolicTask, scene: Scene):
     """Yield (index, step, effect, config, site) with the world before each step: config = PDDL
     robot or composed robot -> (x, y, yaw), site = PDDL object -> placement name (carried objects
     are absent). Shared with the pictures, so both read the plan the same way."""
-    config = {r.pddl_name.lower(): tuple(r.start.xyyaw()) for r in scene.robots}
+    config = {r.pddl_name.lower(): tuple(r.start_config()) for r in scene.robots}
     site = {o.pddl_name.lower(): o.initial for o in scene.objects}
     for i, step in enumerate(steps):
         a = _ground(step, task)
@@ -228,7 +231,8 @@ def _smooth(steps: list[dict], task: SymbolicTask, scene: Scene, roadmaps: Roadm
             after = _holders_step(replay[i + 1:], eff.entity)
             key = roadmaps.key_of(eff.entity)
             if key not in statics:
-                statics[key] = StaticChecker(scene.workspace, scene.obstacles, roadmaps.checked[key])
+                statics[key] = roadmaps.static_checker(key) if roadmaps.is_arm(key) else \
+                    StaticChecker(scene.workspace, scene.obstacles, roadmaps.checked[key])
             valid = context_validity(eff, config, site, _held_over(eff, before, after, task), task, scene,
                                      roadmaps, statics[key], _loads_apart(eff, before, earlier, config, task, scene))
             path = _shorten(step["motion"]["path"], eff, valid, task, scene, roadmaps)
@@ -301,8 +305,19 @@ def context_validity(m: Motion, config: dict, site: dict, held_over: list[str], 
     and from the objects the composed robots in `apart` carry (their bodies still count)."""
     vocab = task.vocabulary
     key = roadmaps.key_of(m.entity)
-    fp = roadmaps.checked[key]  # the footprint as the planner checks it (grown by its margin)
     others = [(o, scene.object(vocab.entity_of[o]).shapes, scene.placement(s).pose) for o, s in site.items()]
+    if roadmaps.is_arm(key):  # the only robot of its scene: the objects are all the others
+        exempt = held_above({o: scene.placement(s) for o, s in site.items()}, map(scene.placement, held_over))
+        context = roadmaps.context_checker(key)
+
+        def valid_arm(*q):
+            if not static.is_valid(*q):
+                return False
+            hits = context.part_hits([q], others)
+            return not hits["body"] and not (hits.get("held", set()) - exempt)
+
+        return valid_arm
+    fp = roadmaps.checked[key]  # the footprint as the planner checks it (grown by its margin)
     loads = {e: f"{e} load" for e in apart}  # names of their objects' entries, apart from their bodies
     for e, q in config.items():
         if e == m.entity:
@@ -339,7 +354,8 @@ def _shorten(path, m: Motion, valid, task, scene, roadmaps) -> list | None:
     PathSimplifier's rope shortcutting and vertex collapsing draw no random numbers, so the result
     does not depend on what else used OMPL's RNG in the process (roadmaps built or loaded from the
     cache); they are repeated while they gain (its randomised simplify() gave longer paths)."""
-    robot, _ = footprint_of(m.entity, task, scene)
+    vocab = task.vocabulary
+    robot = scene.robot(vocab.entity_of[vocab.composed[m.entity][0] if m.entity in vocab.composed else m.entity])
     resolution = roadmaps.settings[roadmaps.key_of(m.entity)].resolution  # the roadmap's check step (path length)
     space = make_space(robot, scene.workspace)
     si = space.space_information(valid, resolution)
@@ -364,6 +380,7 @@ def _shorten(path, m: Motion, valid, task, scene, roadmaps) -> list | None:
     for a, b in zip(waypoints[:-1], waypoints[1:]):
         dense += space.interpolate_batch(a, b, resolution)[1:].tolist()
     dense[-1] = list(path[-1])  # the ends stay exactly where the plan had them
-    if path_length(dense) >= path_length(path) - GAIN_TOL:
+    joints = robot.arm is not None
+    if path_length(dense, joints) >= path_length(path, joints) - GAIN_TOL:
         return None
     return [[round(float(v), 9) for v in q] for q in dense]

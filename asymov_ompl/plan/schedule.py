@@ -156,6 +156,15 @@ def motion_times(path, timing: Timing) -> list[float]:
     return [0.0] + np.cumsum(dt).tolist()
 
 
+def arm_motion_times(path, timing: Timing) -> list[float]:
+    """When an arm is at each state of `path`, from the motion's start: the joint-space distance
+    between two states over `speed` (rad/s of the Euclidean norm of the joint motion)."""
+    p = np.asarray(path, dtype=float)
+    if len(p) < 2:
+        return [0.0] * len(p)
+    return [0.0] + np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1) / timing.speed).tolist()
+
+
 def _describe(step: dict, eff, task: SymbolicTask, scene: Scene) -> _Step:
     """What one plan step reads and changes (atoms, numeric fluents), who performs it, its motion."""
     action = task.action(step["action"], tuple(step["args"]))
@@ -168,6 +177,11 @@ def _describe(step: dict, eff, task: SymbolicTask, scene: Scene) -> _Step:
         reads |= fluents_of(value)
     robot = _robot_of(action, eff, task, scene)
     timing = scene.robot(robot).timing if robot else Timing()
+    if isinstance(eff, Motion) and scene.robot(robot).arm is not None:
+        # an arm is the only robot of its scene (roadmap_set): its motions follow each other, so
+        # no swept volume is needed; its clock runs on the joint-space distance
+        times = arm_motion_times(step["motion"]["path"], timing)
+        return _Step(robot, frozenset(reads), frozenset(writes), None, None, times[-1], times)
     if isinstance(eff, Motion):
         return motion_step(robot, reads, writes, footprint_of(eff.entity, task, scene)[1], step["motion"]["path"],
                            timing)

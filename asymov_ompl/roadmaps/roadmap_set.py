@@ -14,11 +14,15 @@ import math
 import time
 from pathlib import Path
 
+import coal
 import numpy as np
 
 from ..errors import InputError
+from ..geometry.arm_body import (ArmChecks, approach, holding, is_top_grasp, joint_reach, load_arm, pose_matrix,
+                                 solid, top_grasps)
+from ..geometry.articulated import ArticulatedBody
 from ..geometry.collision import ContextChecker, Footprint, StaticChecker
-from ..scene.model import Pose, RoadmapSettings, Scene, wrap_angle
+from ..scene.model import MovableObject, Pose, Robot, RoadmapSettings, Scene, wrap_angle
 from ..symbolic.vocabulary import Vocabulary
 from . import cache
 from .roadmap import Roadmap, restart_seeds
@@ -27,6 +31,12 @@ from .spaces import make_space
 log = logging.getLogger(__name__)
 
 GRASP_TOL = 1e-6
+APPROACH_LIFT = 0.1  # m: an arm's approach node holds the end-effector this far above its grasp
+
+
+def scene_is_3d(scene: Scene) -> bool:
+    """Whether heights matter: a scene with an arm."""
+    return any(r.arm is not None for r in scene.robots)
 
 
 class TimeLimitReached(Exception):
@@ -43,6 +53,7 @@ class RoadmapSet:
         self._checkers: dict[str, ContextChecker] = {}
         self._static: dict[str, StaticChecker] = {}
         self._key: dict[str, str] = {}
+        self._arm_bodies: dict[str, ArticulatedBody] = {}  # scene robot name -> its arm, holding nothing
         self._robot_of: dict[str, str] = {}  # roadmap key -> scene robot name
         self._grasps: dict[tuple[str, str, str], list[tuple[float, float, float]]] = {}
         self._reach: dict[str, frozenset[int]] = {}
@@ -55,18 +66,33 @@ class RoadmapSet:
         self.expansions = 0
         self.grow_time_s = 0.0
         self._pos_comps: dict[str, frozenset[int]] = {}
+        self._arms: dict[str, ArticulatedBody] = {}  # roadmap key -> the arm (holding its object)
+        self._exact: dict[str, ArmChecks] = {}  # an arm's checks without the margin (start checks)
+        self._extra: dict[str, list[tuple[float, ...]]] = {}  # nodes that are no position (approaches)
+        self._arm_sig: dict[str, dict] = {}
         rng = np.random.default_rng(seed)
+        if any(r.arm is not None for r in scene.robots) and len(scene.robots) > 1:
+            r = next(r for r in scene.robots if r.arm is not None)
+            raise InputError("an arm in a scene with other robots is not supported yet (one arm, or mobile bases "
+                             "only)", file=scene.path, key=f"robots.{r.name}.arm", line=scene.lines.get(f"robots.{r.name}"))
         for r in scene.robots:
             rp = r.pddl_name.lower()
-            self._define(f"{rp}/ti", r.name, Footprint({"body": r.footprint}), scene.transit)
+            if r.arm is not None:
+                self._define_arm(f"{rp}/ti", r, None, scene.transit)
+            else:
+                self._define(f"{rp}/ti", r.name, Footprint({"body": r.footprint}), scene.transit)
             self._key[rp] = f"{rp}/ti"
         for rc, (rp, op) in sorted(vocab.composed.items()):
             robot = scene.robot(vocab.entity_of[rp])
             obj = scene.object(vocab.entity_of[op])
             grasp = scene.grasp(robot.name, obj.name)
+            self._key[rc] = f"{rc}/ta"
+            if robot.arm is not None:
+                self._define_arm(f"{rc}/ta", robot, obj, scene.transfer)
+                self._arm_grasps(rp, rc, robot, obj, grasp, rng)
+                continue
             fp = Footprint.holding(robot.footprint, obj.shapes, Pose(grasp.reach, 0.0))
             self._define(f"{rc}/ta", robot.name, fp, scene.transfer)
-            self._key[rc] = f"{rc}/ta"
             for site in scene.placements_for(obj.name):
                 phase = rng.uniform(0, 2 * math.pi)
                 angles = phase + 2 * math.pi * np.arange(grasp.samples) / grasp.samples
@@ -92,6 +118,48 @@ class RoadmapSet:
         self._robot_of[key] = robot_name
         self._static[key] = StaticChecker(self.scene.workspace, self.scene.obstacles, checked)
 
+    def _define_arm(self, key: str, robot: Robot, obj: MovableObject | None, settings: RoadmapSettings) -> None:
+        """An arm's roadmap: its body (holding `obj`), checks with a margin of half the resolution,
+        and the joint-space check step that moves no point more than the resolution
+        (geometry/arm_body.py says why that covers the motion)."""
+        if robot.name not in self._arm_bodies:
+            self._arm_bodies[robot.name] = load_arm(self.scene, robot)
+        body = self._arm_bodies[robot.name]
+        if obj is not None:
+            try:
+                body = holding(body, obj, self.scene.grasp(robot.name, obj.name))
+            except InputError as e:
+                raise InputError(e.message, file=self.scene.path, key=f"objects.{obj.name}",
+                                 line=self.scene.lines.get(f"objects.{obj.name}")) from None
+        world = [solid(sh, pose_matrix(o.pose)) for o in self.scene.obstacles for sh in o.shapes]
+        margin = 0.5 * settings.resolution
+        self._arms[key] = body
+        self._static[key] = self._checkers[key] = ArmChecks(body, world, margin)
+        self._exact[key] = ArmChecks(body, world, 0.0)
+        self.settings[key] = dataclasses.replace(settings, resolution=settings.resolution / joint_reach(body))
+        self._robot_of[key] = robot.name
+        self._extra[key] = []
+        a = robot.arm
+        self._arm_sig[key] = {"arm": a.source, "joints": list(a.joints), "fixed": [list(f) for f in a.fixed],
+                              "base": list(a.base.xyyaw()) + [a.base.z], "ee": a.ee, "margin": margin,
+                              "held": None if obj is None else [[sh.kind, sh.radius, sh.height, list(sh.at.xyyaw()),
+                                                                 sh.at.z] for sh in obj.shapes]}
+
+    def _arm_grasps(self, rp: str, rc: str, robot: Robot, obj: MovableObject, grasp, rng) -> None:
+        """An arm's grasp configurations of the object at each of its sites (valid for the arm
+        alone and holding it), and for each an approach from above, a node of both roadmaps."""
+        ti, ta = self._key[rp], self._key[rc]
+        body = self._arm_bodies[robot.name]
+        both = lambda q: self._static[ti].is_valid(*q) and self._static[ta].is_valid(*q)  # noqa: E731
+        for site in self.scene.placements_for(obj.name):
+            qs = top_grasps(body, site, grasp, rng, both, seed=robot.start_q)
+            self._grasps[(robot.name, obj.name, site.name)] = qs
+            for q in qs:
+                pre = approach(body, q, APPROACH_LIFT, rng, both)
+                if pre is not None:
+                    self._extra[ti].append(pre)
+                    self._extra[ta].append(pre)
+
     # --- building ---------------------------------------------------------------------------
     def _budget(self) -> float | None:
         """Seconds a growth may take: what is left before the run's deadline (at most 300 s, the
@@ -107,11 +175,12 @@ class RoadmapSet:
         t0 = time.perf_counter()
         self._check_start()
         graphs, made, digests, configs, writable = {}, {}, {}, {}, True
-        for key in sorted(self.footprints):
+        for key in sorted(self._robot_of):
             robot = self.scene.robot(self._robot_of[key])
             space = make_space(robot, self.scene.workspace)
             made[key], configs[key] = (space, self._static[key].is_valid), self._configs_of(key)
-            digests[key] = cache.digest(space.signature(), _footprint_sig(self.checked[key]), _world_sig(self.scene),
+            body_sig = self._arm_sig[key] if key in self._arms else _footprint_sig(self.checked[key])
+            digests[key] = cache.digest(space.signature(), body_sig, _world_sig(self.scene),
                                         _settings_sig(self.settings[key]), configs[key],
                                         {"seed": self.seed, "precompute": precompute})
             if self.cache_dir is not None:
@@ -165,12 +234,12 @@ class RoadmapSet:
                     out += self._grasps[(robot, obj, site.name)]
             else:
                 robot = self.scene.robot(self.vocab.entity_of[ent])
-                out.append(robot.start.xyyaw())
+                out.append(robot.start_config())
                 out += [p.pose.xyyaw() for p in self.scene.poses if p.robot == robot.name]
                 for (rname, _o, _s), qs in sorted(self._grasps.items()):
                     if rname == robot.name:
                         out += qs
-        return out
+        return out + self._extra.get(key, [])
 
     def expand(self, keys: list[str]) -> dict[str, int]:
         """A roadmap-expansion action: grow each roadmap by its `expand_milestones`, half by
@@ -230,7 +299,7 @@ class RoadmapSet:
         reach: dict[str, set[int]] = {e: set() for e in self._key}
         for r in self.scene.robots:
             rp = r.pddl_name.lower()
-            n = self.roadmaps[self._key[rp]].node_id(r.start.xyyaw())
+            n = self.roadmaps[self._key[rp]].node_id(r.start_config())
             if n is not None:
                 reach[rp].add(int(comp[self._key[rp]][n]))
         changed = True
@@ -254,7 +323,7 @@ class RoadmapSet:
             rm = self.roadmaps[key]
             if pos.kind == "pose":
                 robot = self.scene.robot(pos.robot)
-                q = robot.start.xyyaw() if pos.pose == "start" else next(
+                q = robot.start_config() if pos.pose == "start" else next(
                     p.pose.xyyaw() for p in self.scene.poses if p.name == pos.pose)
                 qs = [q]
             else:
@@ -287,6 +356,8 @@ class RoadmapSet:
 
     def _check_start(self) -> None:
         """A start configuration in collision makes every plan impossible: say so up front."""
+        if self._arms:
+            return self._check_arm_start()
         self._check_objects()
         for r in self.scene.robots:
             key = self._key[r.pddl_name.lower()]
@@ -309,6 +380,42 @@ class RoadmapSet:
                                  f"{', '.join(sorted(hits))} at their initial placements", file=self.scene.path,
                                  key=f"robots.{r.name}.start", line=self.scene.lines.get(f"robots.{r.name}"))
 
+    def _check_arm_start(self) -> None:
+        """The arm's start, and the objects at their initial placements, clear of the static world
+        (by the margin) and of each other (objects of one stack excepted)."""
+        scene = self.scene
+        for r in scene.robots:
+            key = self._key[r.pddl_name.lower()]
+            where = dict(file=scene.path, key=f"robots.{r.name}.start", line=scene.lines.get(f"robots.{r.name}"))
+            if not self._exact[key].is_valid(*r.start_q):
+                raise InputError(f"the start configuration of arm {r.name} is in collision (with itself or a "
+                                 f"static obstacle)", **where)
+            if not self._static[key].is_valid(*r.start_q):
+                raise InputError(f"the start configuration of arm {r.name} is closer than "
+                                 f"{0.5 * scene.transit.resolution:g} m (half the roadmap resolution, the "
+                                 f"planner's safety margin) to itself or a static obstacle", **where)
+            others = [(o.name, o.shapes, scene.placement(o.initial).pose) for o in scene.objects]
+            hits = self._exact[key].part_hits([r.start_q], others)["body"]
+            if hits:
+                raise InputError(f"the start configuration of arm {r.name} is in collision with object(s) "
+                                 f"{', '.join(sorted(hits))} at their initial placements", **where)
+        margin = 0.5 * scene.transfer.resolution
+        req, placed = coal.CollisionRequest(), [(o, scene.placement(o.initial)) for o in scene.objects]
+        req.security_margin = margin
+        for k, (o, p) in enumerate(placed):
+            where = dict(file=scene.path, key=f"objects.{o.name}.initial", line=scene.lines.get(f"objects.{o.name}"))
+            mine = [solid(sh, pose_matrix(p.pose)) for sh in o.shapes]
+            for name, world_part in [(ob.name, solid(sh, pose_matrix(ob.pose))) for ob in scene.obstacles
+                                     for sh in ob.shapes]:
+                if any(_touch(a, world_part, req) for a in mine):
+                    raise InputError(f"object {o.name} at {p.name} is closer than {margin:g} m (half the transfer "
+                                     f"resolution, the planner's margin) to the obstacle {name}: a carried object "
+                                     f"could not be put there", **where)
+            for o2, p2 in placed[k + 1:]:
+                if p2.column != p.column and any(_touch(a, solid(sh, pose_matrix(p2.pose)), coal.CollisionRequest())
+                                                 for a in mine for sh in o2.shapes):
+                    raise InputError(f"object {o.name} at {p.name} overlaps object {o2.name} at {p2.name}", **where)
+
     # --- queries used by the search ---------------------------------------------------------
     def key_of(self, entity: str) -> str:
         return self._key[entity]
@@ -319,7 +426,15 @@ class RoadmapSet:
     def node_of(self, key: str, q) -> int | None:
         return self.roadmaps[key].node_id(tuple(float(v) for v in q))
 
-    def context_checker(self, key: str) -> ContextChecker:
+    def static_checker(self, key: str):
+        """The roadmap's static validity (`is_valid(*q)`), as the roadmap checks it (with its margin)."""
+        return self._static[key]
+
+    def is_arm(self, key: str) -> bool:
+        """Whether the roadmap is an arm's (joint space, 3D checks)."""
+        return key in self._arms
+
+    def context_checker(self, key: str) -> ContextChecker | ArmChecks:
         if key not in self._checkers:
             self._checkers[key] = ContextChecker(self.checked[key])
         return self._checkers[key]
@@ -335,12 +450,22 @@ class RoadmapSet:
         grasp = self.scene.grasp(robot.name, obj)
         if grasp is None:
             return False
+        if robot.arm is not None:
+            return is_top_grasp(self._arm_bodies[robot.name], q, self.scene.placement(site), grasp)
         p = self.scene.placement(site).pose
         hx, hy = q[0] + grasp.reach * math.cos(q[2]), q[1] + grasp.reach * math.sin(q[2])
         return math.hypot(hx - p.x, hy - p.y) < GRASP_TOL
 
     def sizes(self) -> dict[str, int]:
         return {k: rm.num_nodes for k, rm in sorted(self.roadmaps.items())}
+
+
+def _touch(a, b, req) -> bool:
+    """Whether two placed solids (coal geometry, 4x4) touch (closer than the request's margin)."""
+    res = coal.CollisionResult()
+    ta = coal.Transform3s(np.ascontiguousarray(a[1][:3, :3]), np.ascontiguousarray(a[1][:3, 3]))
+    tb = coal.Transform3s(np.ascontiguousarray(b[1][:3, :3]), np.ascontiguousarray(b[1][:3, 3]))
+    return coal.collide(a[0], ta, b[0], tb, req, res) > 0
 
 
 def _footprint_sig(fp: Footprint):
@@ -350,6 +475,7 @@ def _footprint_sig(fp: Footprint):
 def _world_sig(scene: Scene):
     w = scene.workspace
     obs = [[o.name, list(o.pose.xyyaw()), [[s.kind, list(s.size), s.radius, list(s.at.xyyaw())] for s in o.shapes]]
+           + ([[o.pose.z] + [[s.height, s.at.z] for s in o.shapes]] if scene_is_3d(scene) else [])
            for o in scene.obstacles]
     return {"workspace": [w.xmin, w.xmax, w.ymin, w.ymax], "obstacles": obs}
 

@@ -80,6 +80,11 @@ class ConfigSpace:
         """What shaped this space, for cache keys."""
         raise NotImplementedError
 
+    def path_length(self, path) -> float:
+        """The length (trajectory-length) of a path of states: the xy length of a base's reference
+        point (metres), an arm's joint-space length."""
+        raise NotImplementedError
+
     # --- generic ---
     def normalize(self, q: Sequence[float]) -> Config:
         """The configuration exactly as OMPL stores it (used as node identity)."""
@@ -196,12 +201,70 @@ class SE2Space(ConfigSpace):
         d = np.hypot(states[:, None, 0] - goals[None, :, 0], states[:, None, 1] - goals[None, :, 1])
         return d.min(axis=1)
 
+    def path_length(self, path) -> float:
+        p = np.asarray(path, dtype=float).reshape(-1, 3)
+        return float(np.hypot(*np.diff(p[:, :2], axis=0).T).sum()) if len(p) > 1 else 0.0
+
     def signature(self) -> dict:
         w = self.workspace
         return {"space": self.kind, "turning_radius": self.turning_radius if self.kind != "se2" else None,
                 "bounds": [w.xmin, w.xmax, w.ymin, w.ymax]}
 
 
+class JointSpace(ConfigSpace):
+    """An arm's joint values on OMPL's RealVectorStateSpace, bounded by the joint limits; local
+    paths are straight segments in joint space (the distance is their Euclidean length)."""
+
+    kind = "joints"
+
+    def __init__(self, lower, upper):
+        self.dim = len(lower)
+        self.space = ob.RealVectorStateSpace(self.dim)
+        b = ob.RealVectorBounds(self.dim)
+        for i, (lo, hi) in enumerate(zip(lower, upper)):
+            b.setLow(i, float(lo))
+            b.setHigh(i, float(hi))
+        self.space.setBounds(b)
+        self.lower, self.upper = tuple(map(float, lower)), tuple(map(float, upper))
+        super().__init__()
+
+    def to_state(self, q, state=None):
+        s = self.space.allocState() if state is None else state
+        for i in range(self.dim):
+            s[i] = float(q[i])
+        return s
+
+    def from_state(self, s) -> Config:
+        return tuple(s[i] for i in range(self.dim))
+
+    def state_checker(self, valid):
+        r = range(self.dim)
+        return lambda s: valid(*[s[i] for i in r])
+
+    def interpolate_batch(self, a, b, step):
+        """The straight segment a -> b every <= step of joint-space distance, both ends included."""
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        k = max(1, math.ceil(float(np.linalg.norm(b - a)) / step))
+        return a + (b - a) * (np.arange(k + 1) / k)[:, None]
+
+    def outside(self) -> Config:
+        return tuple(lo - 1.0 for lo in self.lower)
+
+    def lower_bound(self, states, goals):
+        d = np.linalg.norm(states[:, None, :] - goals[None, :, :], axis=2)
+        return d.min(axis=1)
+
+    def path_length(self, path) -> float:
+        p = np.asarray(path, dtype=float).reshape(-1, self.dim)
+        return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) if len(p) > 1 else 0.0
+
+    def signature(self) -> dict:
+        return {"space": self.kind, "lower": list(self.lower), "upper": list(self.upper)}
+
+
 def make_space(robot: Robot, workspace: Workspace) -> ConfigSpace:
-    """The configuration space of a mobile base, bounded by the workspace."""
+    """The configuration space of a mobile base, bounded by the workspace, or of an arm, bounded
+    by its joint limits."""
+    if robot.arm is not None:
+        return JointSpace(robot.arm.lower, robot.arm.upper)
     return SE2Space(robot.space, workspace, robot.turning_radius)

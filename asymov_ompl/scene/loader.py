@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import re
 from functools import lru_cache
 from pathlib import Path
@@ -21,9 +22,10 @@ import jsonschema
 import yaml
 
 from ..errors import InputError
-from .model import (GraspFamily, Timing, MovableObject, Obstacle, Placement,
+from .model import (Arm, GraspFamily, Timing, MovableObject, Obstacle, Placement,
                                      PlannerOptions, Pose, RoadmapSettings, Robot, RobotPose,
                                      Scene, Shape, Workspace, wrap_angle)
+from .robot_files import locked_values, read_urdf_joints, resolve
 
 SCHEMA_PATH = Path(__file__).with_name("schema.json")
 
@@ -254,6 +256,7 @@ class _Builder:
         workspace = self.workspace(d["workspace"])
         obstacles = tuple(self.obstacle(k, e) for k, e in self.entries("obstacles"))
         robots = tuple(self.robot(k, e) for k, e in self.entries("robots"))
+        self.robots_built = robots
         objects = tuple(self.movable(k, e) for k, e in self.entries("objects"))
         object_names = tuple(o.name for o in objects)
         placements: list[Placement] = []
@@ -297,19 +300,97 @@ class _Builder:
 
     def obstacle(self, key: str, e: dict) -> Obstacle:
         p = e["pose"]
+        if "z" in p:
+            self.version2("an obstacle's height (pose z)", f"{key}.pose.z")
         return Obstacle(name=self.named("obstacles", key, e), shapes=_shapes(e),
-                        pose=_pose(p["x"], p["y"], p.get("yaw", 0.0)))
+                        pose=_pose(p["x"], p["y"], p.get("yaw", 0.0), p.get("z", 0.0)))
+
+    def version2(self, what: str, key: str) -> None:
+        """Arms and 3D poses are scene format 2: a version-1 file that uses them says so."""
+        if self.data.get("version") != 2:
+            raise self.error(f"{what} needs 'version: 2' at the top of the scene file", key)
 
     def robot(self, key: str, e: dict) -> Robot:
         name = self.named("robots", key, e)
         s = e["start"]
         self.lines[f"robots.{name}.start"] = self.line(f"{key}.start")
+        if "arm" in e:
+            return self.arm_robot(key, e, name)
         return Robot(name=name, pddl_name=e.get("pddl", name), space=e["space"],
                      turning_radius=float(e.get("turning_radius", 0.0)),
                      footprint=tuple(_shape(s_) for s_ in e["footprint"]),
                      start=_pose(s["x"], s["y"], s["yaw"]),
                      start_purposes=tuple(s.get("purposes", ())),
                      timing=Timing(**{k: float(v) for k, v in e.get("timing", {}).items()}))
+
+    def arm_robot(self, key: str, e: dict, name: str) -> Robot:
+        """An arm: its URDF resolved, the moving joints and the end-effector frame found in it,
+        the start within the joint limits."""
+        self.version2("an arm", f"{key}.arm")
+        a, here = e["arm"], self.path.parent
+        where = f"{key}.arm.example-robot-data" if "example-robot-data" in a else f"{key}.arm.urdf"
+        robot = a["example-robot-data"] if "example-robot-data" in a else os.fspath((here / a["urdf"]).resolve())
+        srdf = os.fspath((here / a["srdf"]).resolve()) if "srdf" in a else ("auto" if "example-robot-data" in a else None)
+        dirs = [(here / d).resolve() for d in a.get("package_dirs", [])]
+        try:
+            _, urdf, srdf_path, entry, _ = resolve(robot, srdf, dirs)
+            joints_xml = read_urdf_joints(urdf)
+        except InputError as err:
+            raise self.error(f"{err.message} ({err.file})" if err.file else err.message,
+                             f"{key}.arm.srdf" if "SRDF" in err.message and "srdf" in a else where) from None
+        links = {j.parent for j in joints_xml.values()} | {j.child for j in joints_xml.values()}
+        if "joints" in a:
+            joints = tuple(a["joints"])
+        elif entry is not None and entry.joints:
+            joints = entry.joints
+        else:
+            joints = tuple(n for n, j in joints_xml.items() if j.kind in ("revolute", "prismatic") and not j.mimic)
+        limits = []
+        for i, n in enumerate(joints):
+            jk = f"{key}.arm.joints[{i}]" if "joints" in a else where
+            j = joints_xml.get(n)
+            if j is None:
+                raise self.error(f"unknown joint '{n}' (the URDF's joints: {', '.join(joints_xml)})", jk)
+            if j.kind not in ("revolute", "prismatic") or j.mimic:
+                raise self.error(f"joint '{n}' is {'a mimic' if j.mimic else j.kind or 'untyped'}: a moving joint "
+                                 f"must be revolute or prismatic and not a mimic", jk)
+            if j.limits is None:
+                raise self.error(f"joint '{n}' has no <limit lower upper> in the URDF: a moving joint needs them", jk)
+            limits.append(j.limits)
+        if len(set(joints)) != len(joints):
+            raise self.error("a joint is listed twice", f"{key}.arm.joints")
+        given = {n: float(v) for n, v in a.get("fixed", {}).items()}
+        for n in given:
+            if n not in joints_xml:
+                raise self.error(f"unknown joint '{n}' (the URDF's joints: {', '.join(joints_xml)})", f"{key}.arm.fixed.{n}")
+            if n in joints:
+                raise self.error(f"joint '{n}' both moves and is fixed", f"{key}.arm.fixed.{n}")
+        try:
+            fixed = tuple(sorted(locked_values(joints_xml, joints, given, srdf_path, entry).items()))
+        except InputError as err:
+            raise self.error(f"{err.message} ({err.file})", f"{key}.arm") from None
+        ee = a.get("ee") or (entry.ee if entry is not None else None)
+        if ee is None:
+            raise self.error("missing required key 'ee' (the end-effector frame: a URDF link or joint)", f"{key}.arm")
+        if ee not in links and ee not in joints_xml:
+            raise self.error(f"unknown end-effector frame '{ee}': a link or joint of the URDF was expected",
+                             f"{key}.arm.ee" if "ee" in a else where)
+        q = tuple(float(v) for v in e["start"]["q"])
+        if len(q) != len(joints):
+            raise self.error(f"expected {len(joints)} joint values ({', '.join(joints)}), got {len(q)}",
+                             f"{key}.start.q")
+        for i, (v, (lo, hi), n) in enumerate(zip(q, limits, joints)):
+            if not lo - 1e-9 <= v <= hi + 1e-9:
+                raise self.error(f"{v:g} is outside the limits of joint '{n}' [{lo:g}, {hi:g}]", f"{key}.start.q[{i}]")
+        b = a.get("base", {})
+        base = _pose(b.get("x", 0.0), b.get("y", 0.0), b.get("yaw", 0.0), b.get("z", 0.0))
+        source = f"example-robot-data: {robot}" if "example-robot-data" in a else a["urdf"]
+        arm = Arm(source=source, robot=robot, urdf=Path(urdf), srdf=srdf_path, package_dirs=tuple(dirs), base=base,
+                  joints=joints, lower=tuple(lo for lo, _ in limits), upper=tuple(hi for _, hi in limits),
+                  fixed=fixed, ee=ee)
+        return Robot(name=name, pddl_name=e.get("pddl", name), space="joints", turning_radius=0.0, footprint=(),
+                     start=base, start_purposes=tuple(e["start"].get("purposes", ())),
+                     timing=Timing(**{k: float(v) for k, v in e.get("timing", {}).items()}), arm=arm, start_q=q)
 
     def movable(self, key: str, e: dict) -> MovableObject:
         name = self.named("objects", key, e)
@@ -333,13 +414,17 @@ class _Builder:
             raise self.error(f"gives {len(per_level)} purposes but the stack has {levels} levels",
                              f"{key}.level_purposes")
         allowed = self.allowed(key, e, objects)
+        base = 0.0
+        if len(e["at"]) == 3:
+            self.version2("a stack's height (a third coordinate of 'at')", f"{key}.at")
+            base = float(e["at"][2])
         out = []
         for k in range(1, levels + 1):
             pname = f"{name}-{k}"
             self.claim(pname, f"{key}.name", key)
             self.lines[f"placements.{pname}"] = self.line(key)
             purposes = tuple(e.get("purposes", ())) + ((per_level[k - 1],) if per_level else ())
-            out.append(Placement(name=pname, pose=_pose(e["at"][0], e["at"][1], 0.0, (k - 1) * h),
+            out.append(Placement(name=pname, pose=_pose(e["at"][0], e["at"][1], 0.0, base + (k - 1) * h),
                                  column=name, level=k, purposes=purposes, objects=allowed))
         return out
 
@@ -374,7 +459,17 @@ class _Builder:
             if f"grasps.{robot}.{o}" in self.lines:
                 raise self.error(f"robot '{robot}' already has a grasp for object '{o}'", k)
             self.lines[f"grasps.{robot}.{o}"] = self.line(key)
-        radial = e["radial"]  # the only kind in version 1; later kinds are sibling keys
+        arm = any(r.name == robot and r.arm is not None for r in self.robots_built)
+        if "top" in e:
+            self.version2("a top grasp", f"{key}.top")
+            if not arm:
+                raise self.error(f"a top grasp is for an arm; robot '{robot}' is a mobile base (use radial)", f"{key}.top")
+            top = e["top"]
+            return GraspFamily(robot=robot, objects=held, kind="top", height=float(top["height"]),
+                               samples=int(top.get("samples", 8)), solutions=int(top.get("solutions", 1)))
+        if arm:
+            raise self.error(f"a radial grasp is for a mobile base; robot '{robot}' is an arm (use top)", f"{key}.radial")
+        radial = e["radial"]
         return GraspFamily(robot=robot, objects=held, kind="radial", reach=float(radial["reach"]),
                            samples=int(radial.get("samples", 16)))
 

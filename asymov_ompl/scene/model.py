@@ -1,9 +1,10 @@
 """The scene as plain data: what the YAML file says, checked and typed.
 
 Everything downstream (geometry, roadmaps, symbolic vocabulary, search, validator, pictures) reads
-this model and never the YAML. Poses are planar (x, y, yaw) with an optional z used only to order
-placements within a column (a stack); collision checking is planar (see docs/scene-format.md,
-"Collision rule").
+this model and never the YAML. Poses are planar (x, y, yaw) with a z: for mobile bases z only
+orders placements within a column (a stack) and collision checking is planar; an arm (version 2)
+is checked in 3D, where a shape's z is the height of its base in its parent frame
+(docs/scene-format.md, "Collision rule", "Arms").
 """
 from __future__ import annotations
 
@@ -93,17 +94,43 @@ class Timing:
 
 
 @dataclass(frozen=True)
+class Arm:
+    """An arm from a URDF, its files resolved: what moves, where its root stands, what grasps.
+
+    A configuration is one value per moving joint, in the order of `joints`."""
+
+    source: str  # as the scene names it: 'example-robot-data: panda' or the URDF path as written
+    robot: str  # a registry name of scene/robot_files.py, or the URDF's absolute path
+    urdf: Path
+    srdf: Path | None
+    package_dirs: tuple[Path, ...]
+    base: Pose  # the URDF root's pose in the world (x, y, z, yaw)
+    joints: tuple[str, ...]  # the moving joints
+    lower: tuple[float, ...]  # their limits, from the URDF
+    upper: tuple[float, ...]
+    fixed: tuple[tuple[str, float], ...]  # the value of every locked 1-dof joint (robot_files.locked_values)
+    ee: str  # end-effector frame (a URDF link or joint name)
+
+
+@dataclass(frozen=True)
 class Robot:
-    """A mobile base planned on a 2D car-like or holonomic state space."""
+    """A mobile base planned on a 2D car-like or holonomic state space, or (with `arm`) a
+    fixed-base arm planned in its joint space."""
 
     name: str
     pddl_name: str
-    space: str  # 'reeds-shepp' | 'dubins' | 'se2'
+    space: str  # 'reeds-shepp' | 'dubins' | 'se2' | 'joints' (an arm)
     turning_radius: float
-    footprint: tuple[Shape, ...]  # in the robot frame (x forward), origin = reference point
-    start: Pose
+    footprint: tuple[Shape, ...]  # in the robot frame (x forward), origin = reference point; () for an arm
+    start: Pose  # a base's start; an arm's base pose
     start_purposes: tuple[str, ...] = ()
     timing: Timing = field(default_factory=Timing)
+    arm: Arm | None = None
+    start_q: tuple[float, ...] = ()  # an arm's start configuration
+
+    def start_config(self) -> tuple[float, ...]:
+        """The start as a configuration of the robot's space: (x, y, yaw) or the joint values."""
+        return self.start_q if self.arm is not None else self.start.xyyaw()
 
 
 @dataclass(frozen=True)
@@ -137,13 +164,18 @@ class GraspFamily:
     approach angle; the object's centre is `reach` ahead of the robot's reference point.
     `samples` approach angles (evenly spaced, random phase) instantiate each placement's grasp set;
     a roadmap expansion adds more.
+    kind 'top' (arms): the end-effector frame on the object's vertical axis, `height` above the
+    object frame's origin, its z axis pointing down, at any rotation about the axis; `samples`
+    rotations per placement, up to `solutions` arm postures (inverse kinematics) per rotation.
     """
 
     robot: str
     objects: tuple[str, ...]
-    kind: str  # 'radial'
-    reach: float
+    kind: str  # 'radial' | 'top'
+    reach: float = 0.0
     samples: int = 16
+    height: float = 0.0
+    solutions: int = 1
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,862 @@
+"""3D pictures of an arm's plan (docs/pictures.md, "Arms (3D)"): a figure (PNG, matplotlib's
+mplot3d, one panel per motion like the planar figure) and an animation of the whole plan in one
+self-contained HTML file (MeshCat's static export: the viewer's JavaScript and every mesh are
+inline, so the file opens in a browser without network).
+
+Why apart from render.py: that module draws footprints in the plane at (x, y, yaw); an arm's
+configuration is a joint vector, and its body, the objects and the obstacles are 3D. What is
+shared is the replay of the plan (postprocess.world_replay: which action takes or puts what,
+where each object stands) and the schedule's conventions (render.Timeline's, here in joint space).
+
+Conventions (docs/scene-format.md, "Arms"): a shape's `z` is the height of its base in its parent
+frame (a box of height h is centred h / 2 above it, a vertical cylinder likewise, a sphere one
+radius above); an object's frame is its placement's pose (x, y, z, yaw), or, while carried, the
+end-effector's pose times the transform fixed at the take, inv(ee_pose(q_take)) @ T_placement;
+an obstacle's shapes hang on its pose. The arm is drawn with its collision geometry as the URDF
+gives it (geometry/articulated.py without `convex`: the planner checks the meshes' hulls).
+
+The clock: a document with a schedule (format asymov-plan/2) is animated on its times (a
+motion's `times`, every action's t_start and t_end). Without one (format 1), the actions run one
+after the other, on the planner's arm clock (plan/schedule.py): a step between two path states
+lasts |dq| / speed (the joint-space distance, Euclidean, over the robot's `timing.speed` in rad/s),
+an action without motion `timing.action`.
+The animation has a keyframe at every instant where a path state is reached or an action ends.
+
+Matplotlib's object API on the Agg canvas (no pyplot), as render.py; MeshCat is imported only to
+write an .html (the `viewer` extra).
+"""
+from __future__ import annotations
+
+import base64
+import contextlib
+import html as html_text
+import importlib.util
+import io
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import coal
+import numpy as np
+import pinocchio as pin
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import LightSource, to_rgba
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+
+from ..errors import AsymovError, InputError
+from ..geometry.articulated import ArticulatedBody, load_articulated
+from ..scene.model import Pose, Scene, Shape
+from ..symbolic.effects import Compose, Decompose, Motion
+from ..symbolic.task import SymbolicTask
+from .files import atomic_path
+from .postprocess import world_replay
+from .render import OBJECT_COLOURS, has_schedule
+
+OUTPUTS = {".png": "figure", ".html": "MeshCat animation"}
+VIEWER_INSTALL = "pip install 'asymov-ompl[viewer]'"
+PANEL_W = 3.5  # inches per panel of the figure
+PANEL_H = 3.0  # inches of 3D axes per panel
+TITLE_H = 0.32  # inches above each panel for its title
+LEGEND_H = 0.45  # inches for the legend row
+COLS = 4  # panels per row at most
+POSES = 5  # stick figures drawn along each motion
+EE_SAMPLES = 160  # end-effector positions per motion curve at most
+ELEV, AZIM = 28.0, -50.0  # the figure's view (degrees): from the front right, above the table
+MARGIN = 0.06  # m around what the figure shows
+ROBOT = "#222222"
+ARM_FACE = "#c9ccd1"
+OBSTACLE = "#e4e2dc"
+STACK = "#999999"
+CYLINDER_SIDES = 28
+SPHERE_RINGS = 8
+CAMERA = (0.95, -0.8, 0.6)  # the HTML's camera, world offset from the centre of the scene (m)
+
+
+def has_arm(scene: Scene) -> bool:
+    """Does the scene have an arm (drawn in 3D, by this module)?"""
+    return any(r.arm is not None for r in scene.robots)
+
+
+def output_kind(out: Path) -> str:
+    """The extension of a file render_arm_plan can write, or an InputError saying what it can
+    (and, for .html, how to install MeshCat when it is missing)."""
+    ext = Path(out).suffix.lower()
+    if ext not in OUTPUTS:
+        raise InputError(f"cannot render a scene with an arm to '{Path(out).suffix or Path(out).name}': use .png "
+                         "(figure) or .html (MeshCat animation, one self-contained file)", file=out)
+    if ext == ".html" and viewer_missing():
+        raise InputError(f"the .html animation of an arm's plan needs the meshcat package, which is not "
+                         f"installed: {VIEWER_INSTALL}", file=out)
+    return ext
+
+
+def viewer_missing() -> bool:
+    """Is MeshCat (the `viewer` extra) not installed?"""
+    return importlib.util.find_spec("meshcat") is None
+
+
+def render_arm_plan(doc: dict, scene: Scene, task: SymbolicTask, out: Path, dpi: int = 100) -> dict:
+    """Write `out` (.png: the figure; .html: the MeshCat animation). Returns what was drawn:
+    {"path", "size": (w, h) pixels, "panels", "titles"} for a figure; {"path", "bytes",
+    "frames": keyframes, "times": their instants (s), "duration"} for an animation."""
+    out = Path(out)
+    ext = output_kind(out)
+    world = ArmWorld(doc, scene, task)
+    with atomic_path(out) as tmp:
+        drawn = world.figure(tmp, dpi) if ext == ".png" else world.html(tmp)
+    drawn["path"] = out
+    if ext == ".html":
+        drawn["bytes"] = out.stat().st_size
+    return drawn
+
+
+# --- geometry as triangles -------------------------------------------------------------------
+def pose_matrix(p: Pose) -> np.ndarray:
+    """4x4 of a scene pose (x, y, z, yaw about the vertical)."""
+    c, s = math.cos(p.yaw), math.sin(p.yaw)
+    T = np.eye(4)
+    T[:2, :2] = [[c, -s], [s, c]]
+    T[:3, 3] = (p.x, p.y, p.z)
+    return T
+
+
+def shape_frame(sh: Shape) -> np.ndarray:
+    """The pose of a scene shape's centre in its parent frame (its `z` is the height of its base)."""
+    up = {"box": 0.5 * sh.size[2], "cylinder": 0.5 * sh.height, "sphere": sh.radius}[sh.kind]
+    return pose_matrix(Pose(sh.at.x, sh.at.y, sh.at.yaw, sh.at.z + up))
+
+
+def outward(polys: np.ndarray) -> np.ndarray:
+    """Polygons of a convex shape centred on the origin, each turned to face away from it (the
+    figure's shading reads the normal from the vertex order)."""
+    polys = np.array(polys, dtype=float)
+    n = np.cross(polys[:, 1] - polys[:, 0], polys[:, 2] - polys[:, 0])
+    inward = np.einsum("ij,ij->i", n, polys.mean(axis=1)) < 0
+    polys[inward] = polys[inward][:, ::-1]
+    return polys
+
+
+def box_triangles(half) -> np.ndarray:
+    quads = np.array(box_faces(half))
+    return np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+
+
+def cylinder_triangles(radius: float, half_length: float, n: int = CYLINDER_SIDES) -> np.ndarray:
+    a = np.linspace(0.0, 2 * math.pi, n + 1)
+    ring = np.stack([radius * np.cos(a), radius * np.sin(a)], axis=1)
+    tris = []
+    for k in range(n):
+        (x0, y0), (x1, y1) = ring[k], ring[k + 1]
+        lo0, lo1 = [x0, y0, -half_length], [x1, y1, -half_length]
+        hi0, hi1 = [x0, y0, half_length], [x1, y1, half_length]
+        tris += [[lo0, lo1, hi1], [lo0, hi1, hi0], [[0, 0, half_length], hi0, hi1], [[0, 0, -half_length], lo1, lo0]]
+    return outward(tris)
+
+
+def sphere_triangles(radius: float, rings: int = SPHERE_RINGS) -> np.ndarray:
+    th = np.linspace(0.0, math.pi, rings + 1)
+    ph = np.linspace(0.0, 2 * math.pi, 2 * rings + 1)
+    P = radius * np.stack([np.sin(th)[:, None] * np.cos(ph), np.sin(th)[:, None] * np.sin(ph),
+                           np.cos(th)[:, None] * np.ones_like(ph)], axis=-1)
+    tris = []
+    for i in range(rings):
+        for j in range(2 * rings):
+            a, b, c, d = P[i, j], P[i + 1, j], P[i + 1, j + 1], P[i, j + 1]
+            tris += [[a, b, c], [a, c, d]]
+    tris = np.array(tris, dtype=float)
+    keep = np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1) > 1e-12 * radius ** 2
+    return outward(tris[keep])  # (the poles' degenerate triangles dropped)
+
+
+def shape_triangles(sh: Shape) -> np.ndarray:
+    """(n, 3, 3) triangles of a scene shape in its parent frame."""
+    if sh.kind == "box":
+        local = box_triangles(0.5 * np.asarray(sh.size, dtype=float))
+    elif sh.kind == "cylinder":
+        local = cylinder_triangles(sh.radius, 0.5 * sh.height)
+    else:
+        local = sphere_triangles(sh.radius)
+    return transform(local, shape_frame(sh))
+
+
+def geometry_triangles(geom: coal.CollisionGeometry) -> np.ndarray:
+    """(n, 3, 3) triangles of a coal geometry in its own frame (its AABB when of another kind)."""
+    if isinstance(geom, coal.Box):
+        return box_triangles(geom.halfSide)
+    if isinstance(geom, coal.Cylinder):
+        return cylinder_triangles(geom.radius, geom.halfLength)
+    if isinstance(geom, coal.Capsule):
+        up, down = sphere_triangles(geom.radius), sphere_triangles(geom.radius)
+        up[..., 2] += geom.halfLength
+        down[..., 2] -= geom.halfLength
+        return np.concatenate([cylinder_triangles(geom.radius, geom.halfLength), up, down])
+    if isinstance(geom, coal.Sphere):
+        return sphere_triangles(geom.radius)
+    if isinstance(geom, coal.BVHModelBase) and geom.num_tris > 0:
+        v = np.asarray(geom.vertices(), dtype=float)
+        f = np.array([[t[0], t[1], t[2]] for t in (geom.tri_indices(k) for k in range(geom.num_tris))])
+        return v[f]
+    if isinstance(geom, coal.ConvexBase) and geom.num_polygons > 0:
+        v = np.asarray(geom.points(), dtype=float)
+        f = np.array([[t[0], t[1], t[2]] for t in (geom.polygons(k) for k in range(geom.num_polygons))])
+        return v[f]
+    geom.computeLocalAABB()
+    box = geom.aabb_local
+    lo, hi = np.asarray(box.min_), np.asarray(box.max_)
+    return box_triangles(0.5 * (hi - lo)) + 0.5 * (hi + lo)
+
+
+def transform(tris: np.ndarray, T: np.ndarray) -> np.ndarray:
+    return tris @ T[:3, :3].T + T[:3, 3]
+
+
+def clip_polygon(poly: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray | None:
+    """A convex polygon clipped to the box [lo, hi] (Sutherland-Hodgman), None when nothing is left."""
+    pts = [np.asarray(p, dtype=float) for p in poly]
+    for axis in range(3):
+        for bound, inside in ((lo[axis], lambda p, a=axis, b=lo[axis]: p[a] >= b - 1e-12),
+                              (hi[axis], lambda p, a=axis, b=hi[axis]: p[a] <= b + 1e-12)):
+            if not pts:
+                return None
+            out = []
+            for k, cur in enumerate(pts):
+                prev = pts[k - 1]
+                if inside(cur):
+                    if not inside(prev):
+                        out.append(_cut(prev, cur, axis, bound))
+                    out.append(cur)
+                elif inside(prev):
+                    out.append(_cut(prev, cur, axis, bound))
+            pts = out
+    return np.array(pts) if len(pts) >= 3 else None
+
+
+def _cut(a: np.ndarray, b: np.ndarray, axis: int, bound: float) -> np.ndarray:
+    u = (bound - a[axis]) / (b[axis] - a[axis])
+    return a + u * (b - a)
+
+
+def box_faces(half) -> list[np.ndarray]:
+    """The six quads of a box centred on the origin, facing out (for clipping: fewer, larger
+    polygons than triangles)."""
+    hx, hy, hz = (float(v) for v in half)
+    v = np.array([[sx * hx, sy * hy, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    return list(outward([v[list(q)] for q in ((0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2),
+                                               (1, 3, 7, 5))]))
+
+
+# --- the plan replayed in 3D -----------------------------------------------------------------
+@dataclass
+class State:
+    """The world at an instant: each arm's configuration, each object's frame (4x4, world)."""
+
+    q: dict  # scene robot name -> joint vector
+    objects: dict  # scene object name -> 4x4
+    held: dict  # scene robot name -> scene object name it carries
+    grips: dict  # scene object name carried -> its frame in the end-effector frame (fixed at the take)
+
+    def copy(self) -> State:
+        return State(dict(self.q), dict(self.objects), dict(self.held), dict(self.grips))
+
+
+class ArmWorld:
+    """A plan of a scene with arms, replayed: the clock, the grasps fixed at the takes, the world
+    at any instant, and the two pictures."""
+
+    def __init__(self, doc: dict, scene: Scene, task: SymbolicTask):
+        self.scene, self.task, self.vocab = scene, task, task.vocabulary
+        mobile = [r.name for r in scene.robots if r.arm is None]
+        if mobile:
+            raise InputError(f"3D pictures draw arms only; robot {mobile[0]} is a mobile base (a scene that mixes "
+                             "both has no picture yet)", file=scene.path)
+        self.bodies: dict[str, ArticulatedBody] = {}
+        for r in scene.robots:
+            a, b = r.arm, r.arm.base
+            self.bodies[r.name] = load_articulated(
+                a.robot, joints=a.joints, fixed=dict(a.fixed), base=[b.x, b.y, b.z, 0.0, 0.0, b.yaw], ee=a.ee,
+                srdf=str(a.srdf) if a.srdf is not None else None, package_dirs=[str(d) for d in a.package_dirs],
+                samples=16)  # without an SRDF: its self-collision pairs are sampled, and pictures check none
+        self._data = {n: (b.model.createData(), b.geometry.createData()) for n, b in self.bodies.items()}
+        self._local = {n: [geometry_triangles(g.geometry) for g in b.geometry.geometryObjects]
+                       for n, b in self.bodies.items()}  # each collision geometry's triangles, in its frame
+        self.steps = list(world_replay(doc["plan"], task, scene))
+        self.rejected = (doc.get("rejected") or {}).get("index")
+        self.colour = {o.name: OBJECT_COLOURS[i % len(OBJECT_COLOURS)] for i, o in enumerate(scene.objects)}
+        self.timed = has_schedule(doc)
+        self.paths: dict[int, np.ndarray] = {}
+        for i, step, eff, _, _ in self.steps:
+            if isinstance(eff, Motion):
+                robot = self.robot_of(eff.entity)
+                dim = len(scene.robot(robot).arm.joints)
+                try:
+                    path = np.asarray(step["motion"]["path"], dtype=float)
+                except ValueError:
+                    path = None
+                if path is None or path.ndim != 2 or path.shape[1] != dim or not np.all(np.isfinite(path)):
+                    raise InputError(f"a path of joint vectors of {dim} values (robot {robot}: "
+                                     f"{', '.join(scene.robot(robot).arm.joints)}) was expected",
+                                     key=f"plan[{i}].motion.path")
+                self.paths[i] = path
+        self._clock(doc)
+        self._grips()
+
+    # -- who is who -------------------------------------------------------------------------------
+    def robot_of(self, entity: str) -> str:
+        """The scene robot of a PDDL robot or composed robot."""
+        return self.vocab.entity_of[self.vocab.composed.get(entity, (entity, None))[0]]
+
+    def object_of(self, pddl: str) -> str:
+        return self.vocab.entity_of[pddl]
+
+    def _action_robot(self, eff) -> str | None:
+        if isinstance(eff, Motion):
+            return self.robot_of(eff.entity)
+        if isinstance(eff, (Compose, Decompose)):
+            return self.vocab.entity_of[eff.robot]
+        return None
+
+    # -- the clock ------------------------------------------------------------------------------
+    def _clock(self, doc: dict) -> None:
+        """self.span[i] = (t_start, t_end) of every step; self.times[i] = when each path state is
+        reached (format 2: the document's; format 1: one action after the other)."""
+        self.span: list[tuple[float, float]] = []
+        self.times: dict[int, np.ndarray] = {}
+        t = 0.0
+        for i, step, eff, _, _ in self.steps:
+            robot = self._action_robot(eff)
+            timing = self.scene.robot(robot).timing if robot is not None else None
+            if self.timed:
+                t0, t1 = float(step["t_start"]), float(step["t_end"])
+                if i in self.paths:
+                    times = (step.get("motion") or {}).get("times")
+                    n = len(self.paths[i])
+                    self.times[i] = (np.asarray(times, dtype=float) if times is not None and len(times) == n
+                                     else np.linspace(t0, t1, n))  # not as documented: even steps in time
+            elif i in self.paths:
+                dq = np.linalg.norm(np.diff(self.paths[i], axis=0), axis=1)  # as schedule.arm_motion_times
+                self.times[i] = t + np.concatenate([[0.0], np.cumsum(dq / timing.speed)])
+                t0, t1 = t, float(self.times[i][-1])
+            else:
+                t0, t1 = t, t + (timing.action if timing is not None else 1.0)
+            self.span.append((t0, t1))
+            t = t1
+        ends = [t1 for _, t1 in self.span]
+        self.makespan = max([float((doc.get("schedule") or {}).get("makespan", 0.0)) if self.timed else 0.0] + ends)
+
+    def instants(self) -> np.ndarray:
+        """The animation's keyframes: 0, every path state's time, every action's start and end."""
+        ts = [0.0, self.makespan] + [t for span in self.span for t in span]
+        for times in self.times.values():
+            ts.extend(times.tolist())
+        return np.unique(np.round(np.asarray(ts, dtype=float), 9))
+
+    # -- kinematics -------------------------------------------------------------------------------
+    def ee_pose(self, robot: str, q) -> np.ndarray:
+        return self.bodies[robot].ee_pose(np.asarray(q, dtype=float))
+
+    def placements(self, robot: str, q) -> list[np.ndarray]:
+        """World pose (4x4) of each of the arm's collision geometries at q."""
+        body = self.bodies[robot]
+        data, gdata = self._data[robot]
+        pin.updateGeometryPlacements(body.model, data, body.geometry, gdata, np.asarray(q, dtype=float))
+        return [M.homogeneous for M in gdata.oMg]
+
+    def joints(self, robot: str, q) -> np.ndarray:
+        """The stick figure: the base, every joint's origin, the end-effector (k, 3)."""
+        body = self.bodies[robot]
+        data, _ = self._data[robot]
+        pin.forwardKinematics(body.model, data, np.asarray(q, dtype=float))
+        pts = [body.base[:3, 3]] + [np.asarray(data.oMi[j].translation) for j in range(1, body.model.njoints)]
+        pts.append(self.ee_pose(robot, q)[:3, 3])
+        return np.array(pts)
+
+    def _grips(self) -> None:
+        """self.grip[i]: the object's frame in the end-effector frame, fixed at take i."""
+        self.grip: dict[int, np.ndarray] = {}
+        self.before: list[State] = []
+        state = self.initial()
+        for i, step, eff, _, site in self.steps:
+            self.before.append(state.copy())
+            if isinstance(eff, Motion):
+                state.q[self.robot_of(eff.entity)] = self.paths[i][-1]
+            elif isinstance(eff, Compose):
+                robot, obj = self.vocab.entity_of[eff.robot], self.object_of(eff.obj)
+                place = pose_matrix(self.scene.placement(site[eff.obj]).pose)
+                self.grip[i] = np.linalg.inv(self.ee_pose(robot, state.q[robot])) @ place
+                state.held[robot], state.grips[obj] = obj, self.grip[i]
+            elif isinstance(eff, Decompose):
+                robot = self.vocab.entity_of[eff.robot]
+                state.held.pop(robot, None)
+                state.grips.pop(self.object_of(eff.obj), None)
+                state.objects[self.object_of(eff.obj)] = pose_matrix(
+                    self.scene.placement(self.vocab.positions[eff.obj_pos].site).pose)
+            self._carry(state)
+        self.after = state
+
+    def initial(self) -> State:
+        q = {r.name: np.asarray(r.start_config(), dtype=float) for r in self.scene.robots}
+        objects = {o.name: pose_matrix(self.scene.placement(o.initial).pose) for o in self.scene.objects}
+        return State(q, objects, {}, {})
+
+    def _carry(self, state: State) -> None:
+        """Move each carried object with its robot's end-effector."""
+        for robot, obj in state.held.items():
+            state.objects[obj] = self.ee_pose(robot, state.q[robot]) @ state.grips[obj]
+
+    def at(self, t: float) -> State:
+        """The world at time t: a motion moves its arm linearly in joint space between the path
+        states at their times; an object taken leaves its site at the take's end, one put is on
+        its site from the put's start (as render.Timeline)."""
+        state = self.initial()
+        for i, step, eff, _, _ in self.steps:
+            t0, t1 = self.span[i]
+            if isinstance(eff, Motion):
+                robot = self.robot_of(eff.entity)
+                if t >= t1:
+                    state.q[robot] = self.paths[i][-1]
+                elif t >= t0:
+                    state.q[robot] = self._moving(i, t)
+            elif isinstance(eff, Compose) and t >= t1:
+                robot, obj = self.vocab.entity_of[eff.robot], self.object_of(eff.obj)
+                state.held[robot], state.grips[obj] = obj, self.grip[i]
+            elif isinstance(eff, Decompose) and t >= t0:
+                robot, obj = self.vocab.entity_of[eff.robot], self.object_of(eff.obj)
+                state.held.pop(robot, None)
+                state.grips.pop(obj, None)
+                state.objects[obj] = pose_matrix(self.scene.placement(self.vocab.positions[eff.obj_pos].site).pose)
+        self._carry(state)
+        return state
+
+    def _moving(self, i: int, t: float) -> np.ndarray:
+        times, path = self.times[i], self.paths[i]
+        if len(path) == 1:
+            return path[0]
+        k = int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(path) - 2))
+        dt = times[k + 1] - times[k]
+        u = min(1.0, max(0.0, (t - times[k]) / dt)) if dt > 0 else 1.0
+        return path[k] + u * (path[k + 1] - path[k])
+
+    def ee_curve(self, i: int) -> np.ndarray:
+        """End-effector positions along motion i (the joint-space segments subdivided)."""
+        path = self.paths[i]
+        robot = self.robot_of(self.steps[i][2].entity)
+        if len(path) == 1:
+            return self.ee_pose(robot, path[0])[:3, 3][None]
+        sub = max(1, EE_SAMPLES // (len(path) - 1))
+        qs = [path[k] + u * (path[k + 1] - path[k]) for k in range(len(path) - 1)
+              for u in np.linspace(0.0, 1.0, sub, endpoint=False)] + [path[-1]]
+        return np.array([self.ee_pose(robot, q)[:3, 3] for q in qs])
+
+    # -- titles (as render.py's) --------------------------------------------------------------
+    def title(self, i: int, step: dict, eff) -> str:
+        if isinstance(eff, Motion):
+            e = eff.entity
+            who = self.task.show(e).upper() if e in self.vocab.composed else self.task.show(e)
+            gist = f"{who} {self.short(eff.start)} \u2192 {self.short(eff.goal)}"
+        elif isinstance(eff, Compose):
+            gist = f"{self.task.show(eff.robot)} takes {self.task.show(eff.obj)} at {self.short(eff.obj_pos)}"
+        elif isinstance(eff, Decompose):
+            gist = f"{self.task.show(eff.robot)} puts {self.task.show(eff.obj)} on {self.short(eff.obj_pos)}"
+        else:
+            gist = " ".join(step["args"])
+        return f"{i}: {step['action']} {gist}"
+
+    def short(self, position: str) -> str:
+        p = self.vocab.positions[position]
+        if p.kind == "pose":
+            return p.pose
+        if p.kind == "grasp":
+            return f"{p.obj}@{p.site}"
+        return p.site
+
+    def when(self, i: int) -> str:
+        t0, t1 = self.span[i]
+        return f"[{t0:.1f}\u2013{t1:.1f} s]"
+
+    # -- what the figure shows ------------------------------------------------------------------
+    def view_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lo, hi) corners of what the figure shows: the arms along every path, the objects at
+        every placement they use, the columns; obstacles are clipped to it."""
+        pts = []
+        for r in self.scene.robots:
+            pts.append(self.joints(r.name, r.start_config()))
+        for i, path in self.paths.items():
+            robot = self.robot_of(self.steps[i][2].entity)
+            for q in path[:: max(1, len(path) // 12)].tolist() + [path[-1]]:
+                pts.append(self.joints(robot, q))
+            pts.append(self.ee_curve(i))
+        for p in self.scene.placements:
+            pts.append(np.array([[p.pose.x, p.pose.y, p.pose.z]]))
+        for s in self.before + [self.after]:
+            for name, T in s.objects.items():
+                pts.append(self._object_triangles(name, T).reshape(-1, 3))
+        pts = np.concatenate(pts)
+        lo, hi = pts.min(axis=0) - MARGIN, pts.max(axis=0) + MARGIN
+        lo[2] = min(lo[2], -0.02)  # the table top (z = 0) and a little below
+        return lo, hi
+
+    def _object_triangles(self, name: str, T: np.ndarray) -> np.ndarray:
+        return np.concatenate([transform(shape_triangles(sh), T) for sh in self.scene.object(name).shapes])
+
+    def _arm_triangles(self, robot: str, q) -> np.ndarray:
+        return np.concatenate([transform(tri, M) for tri, M in zip(self._local[robot], self.placements(robot, q))])
+
+    # --- the figure ------------------------------------------------------------------------------
+    def figure(self, out: Path, dpi: int) -> dict:
+        motions = [(i, step, eff) for i, step, eff, _, _ in self.steps if isinstance(eff, Motion)]
+        n = len(motions) + 2
+        cols = min(COLS, n)
+        rows = math.ceil(n / cols)
+        w, h = _quarter(cols * PANEL_W), _quarter(rows * (PANEL_H + TITLE_H) + LEGEND_H)
+        fig = Figure(figsize=(w, h), dpi=dpi)
+        FigureCanvasAgg(fig)
+        lo, hi = self.view_box()
+        static = self._static_polygons(lo, hi)
+        legend_h = LEGEND_H / h
+        panel_h = (1.0 - legend_h) / rows
+        title_frac = TITLE_H / h
+        axes = []
+        for k in range(n):
+            r, c = divmod(k, cols)
+            box = [c / cols, 1.0 - (r + 1) * panel_h, 1.0 / cols, panel_h - title_frac]
+            ax = fig.add_axes(box, projection="3d")
+            self._frame(ax, lo, hi)
+            for polys, style in static:
+                ax.add_collection3d(_polys(polys, **style))
+            axes.append(ax)
+        ls = LightSource(azdeg=AZIM + 180.0 - 40.0, altdeg=55.0)
+        self._still(axes[0], self.initial_with_carry(), ls)
+        axes[0].set_title("initial state", fontsize=8, loc="left")
+        for ax, (i, step, eff) in zip(axes[1:-1], motions):
+            self._motion(ax, i, eff, ls)
+            bad = i == self.rejected
+            when = f"  {self.when(i)}" if self.timed else ""
+            ax.set_title(self.title(i, step, eff) + when + (" (rejected)" if bad else ""), fontsize=7.5, loc="left",
+                         color="#c00000" if bad else "black")
+        self._still(axes[-1], self.after, ls)
+        end = f" (t = {self.makespan:.1f} s)" if self.timed else ""
+        axes[-1].set_title("final state" + end, fontsize=8, loc="left")
+        handles = [Line2D([], [], linestyle="none", marker="o", markersize=7, markerfacecolor=self.colour[o.name],
+                          markeredgecolor="black", markeredgewidth=0.5) for o in self.scene.objects]
+        labels = [f"object {o.name}" for o in self.scene.objects]
+        handles += [Line2D([], [], color=ROBOT, linewidth=1.6), Line2D([], [], color=ROBOT, linewidth=0.9, marker=".",
+                                                                      markersize=4, alpha=0.6),
+                    Patch(facecolor=ARM_FACE, edgecolor="#777777", linewidth=0.5)]
+        labels += ["end-effector path (transit; a transfer in its object's colour)",
+                   f"arm: joints at {POSES} poses", "arm at the end (collision geometry)"]
+        fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=6.5, frameon=False,
+                   bbox_to_anchor=(0.5, 0.0), handlelength=2.0, columnspacing=1.2)
+        fig.savefig(out, dpi=dpi, format="png")
+        size = fig.canvas.get_width_height()
+        panels = []
+        for ax in axes:
+            x0, y0, x1, y1 = ax.get_position().extents
+            panels.append((round(x0 * size[0]), round((1 - y1) * size[1]), round(x1 * size[0]),
+                           round((1 - y0) * size[1])))
+        return {"size": size, "panels": panels, "titles": [ax.get_title(loc="left") for ax in axes]}
+
+    def initial_with_carry(self) -> State:
+        return self.before[0] if self.before else self.initial()
+
+    def _frame(self, ax, lo, hi) -> None:
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_zlim(lo[2], hi[2])
+        ax.set_box_aspect(tuple(hi - lo), zoom=1.2)
+        ax.view_init(elev=ELEV, azim=AZIM)
+        ax.set_proj_type("persp", focal_length=0.4)
+        ax.set_axis_off()
+        ax.computed_zorder = False  # drawn in the order given: table, objects, arm, lines
+
+    def _static_polygons(self, lo, hi) -> list:
+        """The obstacles (clipped to the view) and the columns' marks, as (polygons, style)."""
+        polys = []
+        for o in self.scene.obstacles:
+            T = pose_matrix(o.pose)
+            for sh in o.shapes:
+                F = T @ shape_frame(sh)
+                if sh.kind == "box":
+                    faces = [transform(f, F) for f in box_faces(0.5 * np.asarray(sh.size, dtype=float))]
+                else:
+                    faces = list(transform(shape_triangles(Shape(sh.kind, sh.size, sh.radius, sh.height)), F))
+                polys += [p for p in (clip_polygon(f, lo, hi) for f in faces) if p is not None]
+        out = [(polys, dict(facecolor=OBSTACLE, edgecolor="#8f8f8f", linewidth=0.4, zorder=1, shade=True,
+                            lightsource=LightSource(azdeg=AZIM + 140.0, altdeg=55.0)))]
+        marks = []
+        columns: dict[str, Pose] = {}
+        for p in sorted(self.scene.placements, key=lambda p: p.level):
+            columns.setdefault(p.column, p.pose)
+        for pose in columns.values():
+            a = np.linspace(0, 2 * math.pi, 25)
+            ring = np.stack([pose.x + 0.035 * np.cos(a), pose.y + 0.035 * np.sin(a), np.full_like(a, pose.z - 1e-3)], 1)
+            marks.append(ring)
+        out.append((marks, dict(facecolor="none", edgecolor=STACK, linewidth=0.6, zorder=2)))
+        return out
+
+    def _labels(self, ax) -> None:
+        columns: dict[str, Pose] = {}
+        for p in sorted(self.scene.placements, key=lambda p: p.level):
+            columns.setdefault(p.column, p.pose)
+        for name, pose in columns.items():
+            ax.text(pose.x + 0.06, pose.y, pose.z - 0.01, name, fontsize=5.5, color="#555555", zorder=2)
+
+    def _objects(self, ax, state: State, skip=()) -> None:
+        for name, T in state.objects.items():
+            if name in skip:
+                continue
+            ax.add_collection3d(_polys(list(self._object_triangles(name, T)), facecolor=to_rgba(self.colour[name]),
+                                       edgecolor="none", zorder=3, shade=True))
+
+    def _arm(self, ax, robot: str, q, ls) -> None:
+        ax.add_collection3d(_polys(list(self._arm_triangles(robot, q)), facecolor=ARM_FACE, edgecolor="none", zorder=4,
+                                   shade=True, lightsource=ls))
+
+    def _stick(self, ax, robot: str, q, alpha: float) -> None:
+        p = self.joints(robot, q)
+        ax.plot(p[:, 0], p[:, 1], p[:, 2], color=to_rgba(ROBOT, alpha), linewidth=0.9, marker=".", markersize=3.0,
+                zorder=6)
+
+    def _still(self, ax, state: State, ls) -> None:
+        self._labels(ax)
+        self._objects(ax, state)
+        for robot, q in state.q.items():
+            self._arm(ax, robot, q, ls)
+            self._stick(ax, robot, q, 0.9)
+
+    def _motion(self, ax, i: int, eff: Motion, ls) -> None:
+        """The world before the motion, the arm at POSES poses along it (joints as a stick
+        figure, faint to solid), its body at the end, the carried object at each pose, the
+        end-effector's path."""
+        self._labels(ax)
+        state = self.before[i]
+        robot = self.robot_of(eff.entity)
+        carried = state.held.get(robot)
+        self._objects(ax, state, skip=(carried,) if carried else ())
+        for other, q in state.q.items():
+            if other != robot:
+                self._arm(ax, other, q, ls)
+        path = self.paths[i]
+        poses = _along(path, POSES)
+        grip = state.grips.get(carried)
+        for j, q in enumerate(poses):
+            last = j == len(poses) - 1
+            if carried:
+                T = self.ee_pose(robot, q) @ grip
+                ax.add_collection3d(_polys(list(self._object_triangles(carried, T)), zorder=3 if last else 5,
+                                           facecolor=to_rgba(self.colour[carried], 1.0 if last else 0.25),
+                                           edgecolor="none", shade=last))
+            if last:
+                self._arm(ax, robot, q, ls)
+        for j, q in enumerate(poses):
+            self._stick(ax, robot, q, 0.25 + 0.7 * j / max(1, len(poses) - 1))
+        curve = self.ee_curve(i)
+        colour = self.colour[carried] if carried else ROBOT
+        ax.plot(curve[:, 0], curve[:, 1], curve[:, 2], color=colour, linewidth=1.6, zorder=7)
+        ax.plot([curve[0, 0]], [curve[0, 1]], [curve[0, 2]], marker="o", color=colour, markersize=3, zorder=7)
+        moved = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())  # joint-space length
+        ee = float(np.linalg.norm(np.diff(curve, axis=0), axis=1).sum()) if len(curve) > 1 else 0.0
+        ax.text2D(0.98, 0.98, f"end-effector {ee:.2f} m\njoints {moved:.2f} rad", transform=ax.transAxes,
+                  ha="right", va="top",
+                  fontsize=6.5, color="#444444")
+
+    # --- the animation (MeshCat) -----------------------------------------------------------------
+    def html(self, out: Path) -> dict:
+        """One HTML file: MeshCat's viewer with the scene and an animation of the whole plan,
+        written by MeshCat's own static export (Visualizer.static_html, which asks the local
+        server MeshCat starts for the scene; the server is stopped when done)."""
+        try:
+            import meshcat
+            import meshcat.geometry as mg
+            import zmq
+            from meshcat.animation import Animation
+        except ImportError as e:
+            raise InputError(f"the .html animation of an arm's plan needs the meshcat package ({e}): {VIEWER_INSTALL}",
+                             file=out) from None
+        try:
+            with contextlib.redirect_stdout(io.StringIO()):  # it prints the server's URL
+                vis = meshcat.Visualizer()
+        except Exception as e:  # noqa: BLE001 - the server could not start: say so, not a traceback
+            raise AsymovError(f"MeshCat's local server could not start: {e}") from None
+        window = vis.window
+        try:
+            window.zmq_socket.setsockopt(zmq.RCVTIMEO, 120_000)
+            window.zmq_socket.setsockopt(zmq.SNDTIMEO, 120_000)
+            lo, hi = self.view_box()
+            centre = 0.5 * (lo + hi)
+            instants = self.instants()
+            self._scene_html(vis, mg, centre)
+            anim = Animation(default_framerate=1)  # keyframe times in seconds
+            keys = self._animate(vis, anim, instants)
+            vis.set_animation(anim, play=True, repetitions=1)
+            page = vis.static_html()
+        except zmq.Again:
+            raise AsymovError("MeshCat's local server did not answer within 120 s") from None
+        finally:
+            window.zmq_socket.close(linger=0)
+            if window.server_proc is not None:
+                window.server_proc.kill()
+                window.server_proc.wait()
+        page = page.replace("<title>MeshCat</title>",
+                            f"<title>{html_text.escape(self.scene_name())}: plan (MeshCat)</title>", 1)
+        page = page.replace("</body>", self._timeline_html() + "</body>", 1)
+        Path(out).write_text(page, encoding="utf-8")
+        return {"frames": len(instants), "times": instants.tolist(), "duration": float(instants[-1]), "keys": keys}
+
+    def _scene_html(self, vis, mg, centre: np.ndarray) -> None:
+        vis["/Grid"].set_property("visible", False)  # at z = 0 of the viewer: through the recentred scene
+        vis["/Axes"].set_property("visible", False)
+        x, y, z = CAMERA
+        vis["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])  # that node is y-up
+        root = vis["plan"]
+        root.set_transform(_translation(-centre))  # the camera orbits the scene's centre
+        for o in self.scene.obstacles:
+            for k, sh in enumerate(o.shapes):
+                node = root["obstacles"][o.name][str(k)]
+                node.set_transform(pose_matrix(o.pose) @ shape_frame(sh))
+                _shape_object(node, mg, sh, _hex(OBSTACLE), opacity=0.85)
+        for o in self.scene.objects:
+            for k, sh in enumerate(o.shapes):
+                node = root["objects"][o.name][str(k)]
+                node.set_transform(shape_frame(sh))
+                _shape_object(node, mg, sh, _hex(self.colour[o.name]))
+        for robot, body in self.bodies.items():
+            for g in body.geometry.geometryObjects:
+                _geometry_object(root["robots"][robot][g.name]["shape"], mg, g)
+        for i, _, eff, _, _ in self.steps:
+            if isinstance(eff, Motion):
+                carried = self.before[i].held.get(self.robot_of(eff.entity))
+                colour = _hex(self.colour[carried]) if carried else _hex(ROBOT)
+                pts = self.ee_curve(i).T.astype(np.float32)
+                root["paths"][str(i)].set_object(mg.Line(mg.PointsGeometry(pts), mg.LineBasicMaterial(color=colour)))
+
+    def _animate(self, vis, anim, instants: np.ndarray) -> int:
+        """Keyframes of every moving geometry and object: their world poses at the instants, a
+        key dropped where the pose equals both neighbours' (it stands still there). Returns the
+        number of keys."""
+        tracks: dict[str, list[np.ndarray]] = {}
+        for t in instants:
+            s = self.at(float(t))
+            for robot, q in s.q.items():
+                for g, M in zip(self.bodies[robot].geometry.geometryObjects, self.placements(robot, q)):
+                    tracks.setdefault(f"plan/robots/{robot}/{g.name}", []).append(M)
+            for name, T in s.objects.items():
+                tracks.setdefault(f"plan/objects/{name}", []).append(T)
+        count = 0
+        for path, poses in tracks.items():
+            vis[path].set_transform(poses[0])
+            same = [np.allclose(poses[k], poses[k + 1], atol=1e-9) for k in range(len(poses) - 1)]
+            if all(same):
+                continue  # never moves: its transform above is all
+            for k, T in enumerate(poses):
+                if 0 < k < len(poses) - 1 and same[k - 1] and same[k]:
+                    continue
+                anim.at_frame(vis, float(instants[k]))[path].set_transform(T)
+                count += 1
+        return count
+
+    def scene_name(self) -> str:
+        """'arm-hanoi/scene.yaml': the scene file and its folder."""
+        return f"{self.scene.path.parent.name}/{self.scene.path.name}" if self.scene.path.parent.name else \
+            self.scene.path.name
+
+    def _timeline_html(self) -> str:
+        """The actions and their times, in a corner: the viewer's time slider is in seconds."""
+        rows = []
+        for i, step, eff, _, _ in self.steps:
+            t0, t1 = self.span[i]
+            what = html_text.escape(self.title(i, step, eff))
+            rows.append(f"<tr><td>{t0:.1f}\u2013{t1:.1f} s</td><td>{what}</td></tr>")
+        clock = "the plan's schedule" if self.timed else "one action after the other"
+        return ('<details id="asymov-plan" style="position:fixed;left:8px;bottom:8px;max-height:40vh;overflow:auto;'
+                'background:rgba(255,255,255,0.85);font:11px sans-serif;padding:4px 6px;border-radius:3px">'
+                f"<summary><b>{html_text.escape(self.scene_name())}</b>: {len(self.steps)} actions, "
+                f"{self.makespan:.1f} s ({clock}); Open Controls &gt; Animations &gt; default &gt; time (s) "
+                f"scrubs</summary><table>{''.join(rows)}</table></details>")
+
+
+# --- helpers -------------------------------------------------------------------------------------
+def _polys(polys, **style):
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    if not style.get("shade"):
+        return Poly3DCollection(polys, **style)
+    edge = style.pop("edgecolor", "none")  # shading needs facecolors; it would shade a 'none' edge too
+    style["facecolors"] = style.pop("facecolor")
+    coll = Poly3DCollection(polys, **style)
+    coll.set_edgecolor(edge)
+    return coll
+
+
+def _along(path: np.ndarray, k: int) -> list[np.ndarray]:
+    """k configurations evenly spaced by joint-space arc length along the path, both ends included."""
+    if len(path) == 1:
+        return [path[0]]
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+    idx = np.searchsorted(s, np.linspace(0.0, s[-1], k)).clip(0, len(path) - 1)
+    return [path[i] for i in sorted(set(idx.tolist()))]
+
+
+def _quarter(inches: float) -> float:
+    return math.ceil(inches * 4.0 - 1e-9) / 4.0
+
+
+def _translation(v) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = v
+    return T
+
+
+def _hex(colour: str) -> int:
+    r, g, b, _ = to_rgba(colour)
+    return (round(r * 255) << 16) | (round(g * 255) << 8) | round(b * 255)
+
+
+_Y_TO_Z = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+
+
+def _shape_object(node, mg, sh: Shape, colour: int, opacity: float = 1.0) -> None:
+    """A scene shape at `node` (whose transform is the shape's centre); MeshCat's cylinder is
+    along y, turned to z by a child transform."""
+    material = mg.MeshLambertMaterial(color=colour, opacity=opacity, transparent=opacity < 1.0)
+    if sh.kind == "box":
+        node.set_object(mg.Box(list(sh.size)), material)
+    elif sh.kind == "cylinder":
+        node["axis"].set_transform(_Y_TO_Z)
+        node["axis"].set_object(mg.Cylinder(sh.height, sh.radius), material)
+    else:
+        node.set_object(mg.Sphere(sh.radius), material)
+
+
+def _geometry_object(node, mg, g: pin.GeometryObject) -> None:
+    """An arm's collision geometry at `node` (in its geometry frame): its mesh file as the URDF
+    names it, else the coal primitive, else its triangles."""
+    material = mg.MeshPhongMaterial(color=_hex(ARM_FACE))
+    geom, path = g.geometry, Path(g.meshPath) if g.meshPath else None
+    loaders = {".stl": mg.StlMeshGeometry, ".obj": mg.ObjMeshGeometry, ".dae": mg.DaeMeshGeometry}
+    if isinstance(geom, coal.BVHModelBase) and path is not None and path.suffix.lower() in loaders and path.is_file():
+        node.set_transform(np.diag(list(np.asarray(g.meshScale, dtype=float)) + [1.0]))
+        node.set_object(loaders[path.suffix.lower()].from_file(str(path)), material)
+    elif isinstance(geom, coal.Box):
+        node.set_object(mg.Box(list(2.0 * np.asarray(geom.halfSide))), material)
+    elif isinstance(geom, coal.Sphere):
+        node.set_object(mg.Sphere(geom.radius), material)
+    elif isinstance(geom, coal.Cylinder):
+        node.set_transform(_Y_TO_Z)
+        node.set_object(mg.Cylinder(2.0 * geom.halfLength, geom.radius), material)
+    else:
+        tris = geometry_triangles(geom)
+        verts = tris.reshape(-1, 3).astype(np.float32)
+        faces = np.arange(len(verts), dtype=np.uint32).reshape(-1, 3)
+        node.set_object(mg.TriangularMeshGeometry(verts, faces), material)
+
+
+def html_commands(page: str) -> list[dict]:
+    """The MeshCat commands a static HTML page replays (decoded msgpack), for tests and tools."""
+    import re
+
+    import umsgpack
+
+    return [umsgpack.unpackb(base64.b64decode(m))
+            for m in re.findall(r'fetch\("data:application/octet-binary;base64,([A-Za-z0-9+/=]*)"\)', page)]

@@ -1,0 +1,208 @@
+"""Arms in scenes (issue 11): scene format 2, the arm's roadmap checks, top grasps, arm-hanoi end
+to end. The arm body itself (URDF, FK, IK) is tests/test_articulated.py."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from asymov_ompl.errors import InputError
+from asymov_ompl.geometry.arm_body import (ArmChecks, ee_object_transform, holding, is_top_grasp, joint_reach,
+                                           load_arm, pose_matrix, solid, top_grasps)
+from asymov_ompl.roadmaps.spaces import JointSpace, make_space
+from asymov_ompl.scene.loader import load_scene
+
+ROOT = Path(__file__).resolve().parent.parent
+ARM = ROOT / "domains" / "arm-hanoi"
+SCENE = ARM / "scene.yaml"
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return load_scene(SCENE)
+
+
+@pytest.fixture(scope="module")
+def body(scene):
+    return load_arm(scene, scene.robots[0])
+
+
+def _variant(tmp_path: Path, old: str, new: str) -> Path:
+    text = SCENE.read_text()
+    assert old in text, old
+    p = tmp_path / "scene.yaml"
+    p.write_text(text.replace(old, new, 1))
+    return p
+
+
+# --- scene format 2 --------------------------------------------------------------------------
+
+def test_the_arm_scene_loads_with_its_files_joints_limits_and_locked_fingers(scene):
+    r = scene.robots[0]
+    assert r.arm is not None and r.space == "joints" and r.footprint == ()
+    assert r.arm.urdf.is_file() and r.arm.srdf is not None and r.arm.srdf.is_file()
+    assert r.arm.joints == tuple(f"panda_joint{i}" for i in range(1, 8))
+    assert r.arm.lower[3] == pytest.approx(-3.0718) and r.arm.upper[3] == pytest.approx(-0.0698)
+    assert dict(r.arm.fixed) == {"panda_finger_joint1": 0.04, "panda_finger_joint2": 0.04}
+    assert r.start_config() == r.start_q and len(r.start_q) == 7
+    assert scene.placement("stack-1-2").pose.z == pytest.approx(0.015 + 0.045)
+    assert scene.grasps[0].kind == "top" and scene.grasps[0].height == pytest.approx(0.015)
+
+
+@pytest.mark.parametrize("old, new, key, words", [
+    ("version: 2", "version: 1", "obstacles[0].pose.z", "needs 'version: 2'"),
+    ("example-robot-data: panda", "urdf: missing.urdf", "robots[0].arm.urdf", "does not exist"),
+    ("base: {x: 0.0, y: 0.0, z: 0.0}", "base: {x: 0.0, y: 0.0, z: 0.0}\n      joints: [panda_joint1, elbow]",
+     "robots[0].arm.joints[1]", "unknown joint 'elbow'"),
+    ("base: {x: 0.0, y: 0.0, z: 0.0}", "base: {x: 0.0, y: 0.0, z: 0.0}\n      ee: gripper_tip",
+     "robots[0].arm.ee", "unknown end-effector frame 'gripper_tip'"),
+    ("q: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]", "q: [0.0, -0.785, 0.0]", "robots[0].start.q",
+     "expected 7 joint values"),
+    ("q: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]", "q: [0.0, -0.785, 0.0, 0.5, 0.0, 1.571, 0.785]",
+     "robots[0].start.q[3]", "outside the limits of joint 'panda_joint4'"),
+    ("top: {height: 0.015, samples: 4}", "radial: {reach: 0.5}", "grasps[0].radial", "robot 'R' is an arm"),
+    ("example-robot-data: panda", "example-robot-data: panda\n      space: se2", "robots[0].arm.space",
+     "unknown key 'space'"),
+])
+def test_arm_scene_mistakes_are_located_input_errors(tmp_path, old, new, key, words):
+    with pytest.raises(InputError) as info:
+        load_scene(_variant(tmp_path, old, new))
+    e = info.value
+    assert e.key == key and words in e.message and e.line is not None, str(e)
+
+
+def test_an_arm_beside_another_robot_is_refused_at_its_key(tmp_path):
+    base = ("  - name: F\n    space: se2\n    footprint: [{box: {size: [0.2, 0.2, 0.2]}}]\n"
+            "    start: {x: -0.8, y: -0.8, yaw: 0.0}\n")
+    p = _variant(tmp_path, "objects:\n", base + "objects:\n")
+    from asymov_ompl.roadmaps.roadmap_set import RoadmapSet
+    from asymov_ompl.symbolic.task import load_task
+    sc = load_scene(p)
+    problem = tmp_path / "problem.pddl"
+    problem.write_text((ARM / "problem.pddl").read_text().replace("R - robot", "R F - robot"))
+    task = load_task(ARM / "domain.pddl", problem, sc)
+    with pytest.raises(InputError) as info:
+        RoadmapSet(sc, task.vocabulary, 1, None)
+    assert info.value.key == "robots.R.arm" and "other robots" in info.value.message
+
+
+# --- the arm's roadmap checks ------------------------------------------------------------------
+
+def test_joint_space_is_bounded_by_the_limits_and_straight(scene):
+    space = make_space(scene.robots[0], scene.workspace)
+    assert isinstance(space, JointSpace) and space.dim == 7
+    lo, hi = np.array(scene.robots[0].arm.lower), np.array(scene.robots[0].arm.upper)
+    assert space.satisfies_bounds(tuple(0.5 * (lo + hi))) and not space.satisfies_bounds(space.outside())
+    a, b = 0.3 * lo + 0.7 * hi, 0.6 * lo + 0.4 * hi
+    pts = space.interpolate_batch(a, b, 0.05)
+    assert np.allclose(pts[0], a) and np.allclose(pts[-1], b)
+    assert np.linalg.norm(np.diff(pts, axis=0), axis=1).max() <= 0.05 + 1e-12
+    assert space.path_length(pts) == pytest.approx(np.linalg.norm(b - a))
+    assert space.distance(a, b) == pytest.approx(np.linalg.norm(b - a))
+
+
+def test_no_point_of_the_arm_moves_more_than_the_resolution_between_two_checks(scene, body):
+    """The check step's argument (geometry/arm_body.py), measured: the world positions of every
+    frame and of vertices of every collision geometry (the held disk's included) move at most
+    `resolution` between two samples `resolution / joint_reach` apart in joint space."""
+    held = holding(body, scene.object("B"), scene.grasps[0])
+    resolution = 0.02
+    step = resolution / joint_reach(held)
+    model, geom = held.model, held.geometry
+    data, gdata = model.createData(), geom.createData()
+    local = []  # (geometry index, (K, 3) local points: its AABB's corners)
+    for k, g in enumerate(geom.geometryObjects):
+        g.geometry.computeLocalAABB()
+        bb = g.geometry.aabb_local
+        lo, hi = np.asarray(bb.min_), np.asarray(bb.max_)
+        local.append((k, np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])))
+
+    def points(q):
+        pin.updateGeometryPlacements(model, data, geom, gdata, q)
+        pin.updateFramePlacements(model, data)
+        out = [np.asarray(f.translation) for f in data.oMf]
+        for k, pts in local:
+            M = gdata.oMg[k]
+            out += list(pts @ np.asarray(M.rotation).T + np.asarray(M.translation))
+        return np.array(out)
+
+    rng = np.random.default_rng(3)
+    lo, hi = held.limits
+    worst = 0.0
+    for _ in range(25):
+        a, b = rng.uniform(lo, hi), rng.uniform(lo, hi)
+        n = max(1, math.ceil(np.linalg.norm(b - a) / step))
+        prev = points(a)
+        for t in np.arange(1, n + 1) / n:
+            cur = points(a + t * (b - a))
+            worst = max(worst, float(np.linalg.norm(cur - prev, axis=1).max()))
+            prev = cur
+    assert 0.2 * resolution < worst <= resolution
+
+
+def test_the_margin_rejects_a_configuration_near_the_table_that_the_exact_check_accepts(scene, body):
+    table = [solid(sh, pose_matrix(o.pose)) for o in scene.obstacles for sh in o.shapes]
+    exact, margin = ArmChecks(body, table, 0.0), ArmChecks(body, table, 0.05)
+    rng = np.random.default_rng(0)
+    q = np.array(scene.robots[0].start_q)
+    target = body.ee_pose(q)
+    target[2, 3] = 0.03  # hand 3 cm above the table top (z = 0): free, but closer than 5 cm
+    from asymov_ompl.geometry.ik import Target, solution
+    near = solution(body, Target(target), rng, seed=q)
+    assert near is not None
+    assert exact.is_valid(*near) and not margin.is_valid(*near)
+    target[2, 3] = -0.05  # into the table
+    inside = solution(body, Target(target), rng, seed=q)
+    assert inside is not None and not exact.is_valid(*inside)
+
+
+def test_top_grasps_hold_the_disk_at_its_placement_and_see_the_disks_above(scene, body):
+    grasp, rng = scene.grasps[0], np.random.default_rng(1)
+    table = [solid(sh, pose_matrix(o.pose)) for o in scene.obstacles for sh in o.shapes]
+    checks = ArmChecks(body, table, 0.01)
+    for site_name in ("stack-1-1", "stack-2-3"):
+        site = scene.placement(site_name)
+        qs = top_grasps(body, site, grasp, rng, lambda q: checks.is_valid(*q), seed=scene.robots[0].start_q)
+        assert len(qs) == grasp.samples
+        for q in qs:
+            assert is_top_grasp(body, q, site, grasp)
+            obj = body.ee_pose(q) @ ee_object_transform(grasp)  # where the held disk's frame is
+            assert np.allclose(obj[:3, 3], [site.pose.x, site.pose.y, site.pose.z], atol=1e-4)
+            assert obj[2, 2] == pytest.approx(1.0, abs=1e-6)  # upright
+        assert not is_top_grasp(body, qs[0], scene.placement("stack-3-3"), grasp)
+    # at the bottom of stack-1 the hand is among the disks stacked above: the context says so
+    others = [(o.name, o.shapes, scene.placement(o.initial).pose) for o in scene.objects]
+    bottom = top_grasps(body, scene.placement("stack-1-1"), grasp, rng, lambda q: checks.is_valid(*q),
+                        seed=scene.robots[0].start_q)
+    assert checks.part_hits(bottom[:1], others)["body"] >= {"M"}
+    top = top_grasps(body, scene.placement("stack-1-3"), grasp, rng, lambda q: checks.is_valid(*q),
+                     seed=scene.robots[0].start_q)
+    assert not checks.part_hits(top, [o for o in others if o[0] != "S"])["body"]
+
+
+# --- arm-hanoi end to end --------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def arm_plan(tmp_path_factory):
+    from asymov_ompl.planning import PlanOptions, run_plan
+    import json
+    out = tmp_path_factory.mktemp("arm") / "plan.json"
+    run = run_plan(ARM / "domain.pddl", ARM / "problem.pddl", SCENE,
+                   PlanOptions(seed=1, roadmap_cache=None, time_limit_s=900.0))  # no time is asserted
+    out.write_text(json.dumps(run.document))
+    return run, out
+
+
+def test_arm_hanoi_is_solved_optimally_and_the_validator_accepts_it(arm_plan):
+    import json
+    from asymov_ompl.checker.validate import validate_files
+    run, out = arm_plan
+    doc = json.loads(out.read_text())
+    assert doc["solved"] and len(doc["plan"]) == 28
+    motions = [s["motion"] for s in doc["plan"] if s["motion"]]
+    assert len(motions) == 14 and all(len(q) == 7 for m in motions for q in m["path"])
+    report = validate_files(ARM / "domain.pddl", ARM / "problem.pddl", SCENE, out)
+    assert report.valid, report.violations[:1]
