@@ -204,27 +204,38 @@ def test_planar_primitives():
 
 def test_shares_nothing_with_the_planners_checking_path():
     """The validator and the proofs of the examples' claims import none of the planner's
-    grounding, task, roadmaps, search or geometry modules, nor pinocchio or OMPL; coal only in
-    checker/arm.py, as the narrow-phase oracle of its 3D checks (its docstring says why)."""
+    vocabulary derivation (checker/vocabulary.py is theirs), grounding, task, roadmaps, search or
+    geometry modules, nor pinocchio or OMPL; coal only in checker/arm.py, as the narrow-phase
+    oracle of its 3D checks (its docstring says why)."""
     import ast
     import subprocess
     import sys
 
-    forbidden = ("asymov_ompl.symbolic.grounding", "asymov_ompl.symbolic.task", "asymov_ompl.symbolic.taskplanners",
-                 "asymov_ompl.roadmaps", "asymov_ompl.search", "asymov_ompl.geometry", "asymov_ompl.plan",
-                 "asymov_ompl.planning")
+    forbidden = ("asymov_ompl.symbolic.vocabulary", "asymov_ompl.symbolic.grounding", "asymov_ompl.symbolic.task",
+                 "asymov_ompl.symbolic.taskplanners", "asymov_ompl.roadmaps", "asymov_ompl.search",
+                 "asymov_ompl.geometry", "asymov_ompl.plan", "asymov_ompl.planning")
     code = ("import sys, asymov_ompl.checker.validate, asymov_ompl.checker.clearance; "
             f"print(sorted(m for m in sys.modules if m.split('.')[0] in ('pinocchio', 'ompl') "
             f"or m.startswith({forbidden!r})))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
     assert out.stdout.strip() == "[]"
-    # who imports coal: checker/arm.py alone, and no other checker module names it
+    # every checker module, even one the validator does not load, and imports inside functions:
+    # none names a forbidden module (relative imports resolved: `from ..symbolic import vocabulary`
+    # counts); who imports coal: checker/arm.py alone, and no other checker module names it
     users = set()
     for path in sorted((ROOT / "asymov_ompl" / "checker").glob("*.py")):
         tree = ast.parse(path.read_text(encoding="utf-8"))
         for node in ast.walk(tree):
             names = ([a.name for a in node.names] if isinstance(node, ast.Import)
                      else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            full = names
+            if isinstance(node, ast.ImportFrom):  # `from ..m import n` in asymov_ompl.checker: asymov_ompl.m(.n)
+                package = ["asymov_ompl", "checker"]
+                base = package[:len(package) + 1 - node.level] if node.level else []
+                base += node.module.split(".") if node.module else []
+                full = [".".join(base)] + [".".join(base + [a.name]) for a in node.names]
+            bad = [n for n in full if n.startswith(forbidden)]
+            assert not bad, (path.name, bad)
             if any(n.split(".")[0] in ("coal", "pinocchio", "ompl") for n in names):
                 assert names[0].split(".")[0] == "coal", (path.name, names)
                 users.add(path.name)

@@ -6,8 +6,8 @@ there shows up here: the symbolic replay uses the lifted schemas, the geometric 
 planar tests in numpy (checker/planar.py), at a finer resolution than the planner's. An arm
 (`robot.arm`) is replayed in 3D by checker/arm.py: its own URDF kinematics and collision rule, with
 coal only as the narrow-phase test of two placed geometries (that module's docstring says why).
-What it shares are the file readers (scene, URDF/SRDF, PDDL) and, for now, the derivation of the
-basic vocabulary from the scene (symbolic/vocabulary.py).
+What it shares are the file readers (scene, URDF/SRDF, PDDL and its lifting); the basic vocabulary
+derived from the scene is its own (checker/vocabulary.py, written from docs/pddl-vocabulary.md).
 
 A format 2 document (`asymov-plan/2`, docs/plan-format.md "The schedule") is replayed as a
 sequential plan first, then its schedule is checked in time (checker/schedule.py).
@@ -25,12 +25,12 @@ from . import arm as arm3d
 from .numeric import NumericState
 from .planar import Part, compose, fmt, outside, overlap, shape_parts, wrap, xyyaw
 from .schedule import SCHEDULE_FORMAT, Done, check_schedule
+from .vocabulary import Position, Vocabulary, derive
 from ..errors import InputError
 from ..scene.loader import load_scene
 from ..scene.model import Placement, Scene
 from ..symbolic.pddl_io import parse_domain, parse_problem
 from ..symbolic.schema import ActionSchema, Atom, LiftedTask, Literal, lift
-from ..symbolic.vocabulary import Position, Vocabulary, derive
 
 POS_TOL = 1e-6  # m: continuity and endpoint tolerance
 YAW_TOL = 1e-6  # rad

@@ -62,6 +62,36 @@ def render_plan(doc: dict, scene: Scene, task: SymbolicTask, out: Path, dpi: int
     return {**drawn, "path": out} if isinstance(drawn, dict) and "path" in drawn else drawn
 
 
+def step_title(i: int, step: dict, eff, task: SymbolicTask) -> str:
+    """'i: ACTION' and its gist; i is the action's index in the plan JSON (from 0). The pictures'
+    panel titles and animation captions, planar or 3D."""
+    show, short = task.show, lambda p: short_position(p, task)
+    if isinstance(eff, Motion):
+        gist = f"{entity_name(eff.entity, task)} {short(eff.start)} \u2192 {short(eff.goal)}"
+    elif isinstance(eff, Compose):
+        gist = f"{show(eff.robot)} takes {show(eff.obj)} at {short(eff.obj_pos)}"
+    elif isinstance(eff, Decompose):
+        gist = f"{show(eff.robot)} puts {show(eff.obj)} on {short(eff.obj_pos)}"
+    else:
+        gist = " ".join(step["args"])
+    return f"{i}: {step['action']} {gist}"
+
+
+def entity_name(e: str, task: SymbolicTask) -> str:
+    """A robot as written, a composed robot upper-case (R-S)."""
+    return task.show(e).upper() if e in task.vocabulary.composed else task.show(e)
+
+
+def short_position(position: str, task: SymbolicTask) -> str:
+    """start / a pose name / 'S@stack-1-3' (a grasp of S) / 'stack-1-3' (carried there)."""
+    p = task.vocabulary.positions[position]
+    if p.kind == "pose":
+        return p.pose
+    if p.kind == "grasp":
+        return f"{p.obj}@{p.site}"
+    return p.site
+
+
 def output_kind(out: Path) -> str:
     """The extension of a file render_plan can write, or an InputError saying what it can."""
     ext = Path(out).suffix.lower()
@@ -181,28 +211,10 @@ class _World:
                 self.body(ax, e, q, alpha=1.0)
 
     def title(self, i: int, step: dict, eff) -> str:
-        """'i: ACTION' and its gist; i is the action's index in the plan JSON (from 0)."""
-        if isinstance(eff, Motion):
-            gist = f"{self.short_entity(eff.entity)} {self.short(eff.start)} \u2192 {self.short(eff.goal)}"
-        elif isinstance(eff, Compose):
-            gist = f"{self.task.show(eff.robot)} takes {self.task.show(eff.obj)} at {self.short(eff.obj_pos)}"
-        elif isinstance(eff, Decompose):
-            gist = f"{self.task.show(eff.robot)} puts {self.task.show(eff.obj)} on {self.short(eff.obj_pos)}"
-        else:
-            gist = " ".join(step["args"])
-        return f"{i}: {step['action']} {gist}"
+        return step_title(i, step, eff, self.task)
 
     def short_entity(self, e: str) -> str:
-        return self.task.show(e).upper() if e in self.vocab.composed else self.task.show(e)
-
-    def short(self, position: str) -> str:
-        """start / a pose name / 'S@stack-1-3' (a grasp of S) / 'stack-1-3' (carried there)."""
-        p = self.vocab.positions[position]
-        if p.kind == "pose":
-            return p.pose
-        if p.kind == "grasp":
-            return f"{p.obj}@{p.site}"
-        return p.site
+        return entity_name(e, self.task)
 
     def path_colour(self, entity: str) -> str:
         held = self.vocab.composed.get(entity, (None, None))[1]

@@ -46,13 +46,14 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from ..errors import AsymovError, InputError
+from ..geometry.arm_body import pose_matrix
 from ..geometry.articulated import ArticulatedBody, load_articulated
 from ..scene.model import Pose, Scene, Shape
 from ..symbolic.effects import Compose, Decompose, Motion
 from ..symbolic.task import SymbolicTask
 from .files import atomic_path
 from .postprocess import world_replay
-from .render import OBJECT_COLOURS, has_schedule
+from .render import OBJECT_COLOURS, has_schedule, step_title
 
 OUTPUTS = {".png": "figure", ".html": "MeshCat animation"}
 VIEWER_INSTALL = "pip install 'asymov-ompl[viewer]'"
@@ -113,15 +114,6 @@ def render_arm_plan(doc: dict, scene: Scene, task: SymbolicTask, out: Path, dpi:
 
 
 # --- geometry as triangles -------------------------------------------------------------------
-def pose_matrix(p: Pose) -> np.ndarray:
-    """4x4 of a scene pose (x, y, z, yaw about the vertical)."""
-    c, s = math.cos(p.yaw), math.sin(p.yaw)
-    T = np.eye(4)
-    T[:2, :2] = [[c, -s], [s, c]]
-    T[:3, 3] = (p.x, p.y, p.z)
-    return T
-
-
 def shape_frame(sh: Shape) -> np.ndarray:
     """The pose of a scene shape's centre in its parent frame (its `z` is the height of its base)."""
     up = {"box": 0.5 * sh.size[2], "cylinder": 0.5 * sh.height, "sphere": sh.radius}[sh.kind]
@@ -449,27 +441,8 @@ class ArmWorld:
               for u in np.linspace(0.0, 1.0, sub, endpoint=False)] + [path[-1]]
         return np.array([self.ee_pose(robot, q)[:3, 3] for q in qs])
 
-    # -- titles (as render.py's) --------------------------------------------------------------
     def title(self, i: int, step: dict, eff) -> str:
-        if isinstance(eff, Motion):
-            e = eff.entity
-            who = self.task.show(e).upper() if e in self.vocab.composed else self.task.show(e)
-            gist = f"{who} {self.short(eff.start)} \u2192 {self.short(eff.goal)}"
-        elif isinstance(eff, Compose):
-            gist = f"{self.task.show(eff.robot)} takes {self.task.show(eff.obj)} at {self.short(eff.obj_pos)}"
-        elif isinstance(eff, Decompose):
-            gist = f"{self.task.show(eff.robot)} puts {self.task.show(eff.obj)} on {self.short(eff.obj_pos)}"
-        else:
-            gist = " ".join(step["args"])
-        return f"{i}: {step['action']} {gist}"
-
-    def short(self, position: str) -> str:
-        p = self.vocab.positions[position]
-        if p.kind == "pose":
-            return p.pose
-        if p.kind == "grasp":
-            return f"{p.obj}@{p.site}"
-        return p.site
+        return step_title(i, step, eff, self.task)
 
     def when(self, i: int) -> str:
         t0, t1 = self.span[i]

@@ -66,12 +66,18 @@ class UrdfJoint:
     limits: tuple[float, float] | None = None  # <limit lower upper>, when both are given
 
 
+def _xml_root(path: Path, kind: str) -> ET.Element:
+    """The root element of a robot's XML file (URDF, SRDF), or an InputError naming the file."""
+    try:
+        return ET.parse(path).getroot()
+    except (ET.ParseError, OSError) as e:
+        article = "an" if kind == "SRDF" else "a"
+        raise InputError(f"{article} {kind} (XML) file was expected: {e}", file=path) from None
+
+
 def read_urdf_joints(urdf: Path) -> dict[str, UrdfJoint]:
     """The joints of a URDF as written (pinocchio drops fixed joints and ignores mimic tags)."""
-    try:
-        root = ET.parse(urdf).getroot()
-    except (ET.ParseError, OSError) as e:
-        raise InputError(f"a URDF (XML) file was expected: {e}", file=urdf) from None
+    root = _xml_root(urdf, "URDF")
     joints = {}
     for j in root.iter("joint"):
         parent, child, mimic = j.find("parent"), j.find("child"), j.find("mimic")
@@ -93,10 +99,7 @@ def read_urdf_joints(urdf: Path) -> dict[str, UrdfJoint]:
 
 def read_srdf_disabled(srdf: Path) -> set[frozenset[str]]:
     """The SRDF's disable_collisions link pairs."""
-    try:
-        root = ET.parse(srdf).getroot()
-    except (ET.ParseError, OSError) as e:
-        raise InputError(f"an SRDF (XML) file was expected: {e}", file=srdf) from None
+    root = _xml_root(srdf, "SRDF")
     return {frozenset((d.get("link1"), d.get("link2"))) for d in root.iter("disable_collisions")}
 
 
@@ -141,10 +144,7 @@ def resolve(robot: str | os.PathLike, srdf, package_dirs: Sequence
 
 def read_srdf_default(srdf: Path) -> dict[str, float]:
     """Joint values of the SRDF's group_state named "default" (every group), {} without one."""
-    try:
-        root = ET.parse(srdf).getroot()
-    except (ET.ParseError, OSError) as e:
-        raise InputError(f"an SRDF (XML) file was expected: {e}", file=srdf) from None
+    root = _xml_root(srdf, "SRDF")
     out = {}
     for gs in root.iter("group_state"):
         if gs.get("name") != "default":

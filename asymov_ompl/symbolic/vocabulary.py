@@ -76,7 +76,7 @@ def derive(scene: Scene, task: LiftedTask) -> Vocabulary:
             raise InputError(f"scene {kind} '{name}' is linked to PDDL object '{pddl}', which "
                              f"{task.problem_file.name} does not declare", file=scene.path, key=key,
                              line=scene.lines.get(key))
-        want = _param_type(task, "composed", 0 if kind == "robot" else 2)
+        want = _param_type(task, "composed", 1 if kind == "robot" else 2)  # (composed ?rc ?r ?o)
         if not task.is_subtype(task.objects[low], want):
             raise InputError(f"PDDL object '{pddl}' has type '{task.objects[low]}', but a scene {kind} needs "
                              f"type '{want}'", file=task.problem_file, line=find_line(task.problem_text, pddl))
@@ -91,7 +91,18 @@ def derive(scene: Scene, task: LiftedTask) -> Vocabulary:
                              line=scene.lines.get(key))
         return low
 
+    sources: dict[str, str] = {}  # derived name -> the scene entry it comes from
+
+    def claim(name: str, key: str) -> None:
+        """Names are joined with '-', which scene names may contain: two entries must not give one."""
+        if sources.get(name, key) != key:
+            raise InputError(f"the derived name '{name.upper()}' comes from both {sources[name]} and {key} (names "
+                             f"are joined with '-'): rename one of them", file=scene.path, key=key,
+                             line=scene.lines.get(key))
+        sources[name] = key
+
     def add(pos: Position, purposes=(), key: str = ""):
+        claim(pos.name, key)
         positions[pos.name] = pos
         facts.add(("belongs-to", pos.name, pos.owner, pos.roadmap))
         for p in purposes:
@@ -124,6 +135,7 @@ def derive(scene: Scene, task: LiftedTask) -> Vocabulary:
                 raise InputError(f"'{rc}' names the composition of {r.name} and {o.name}; rename the PDDL "
                                  f"object that uses this name", file=task.problem_file,
                                  line=find_line(task.problem_text, rc))
+            claim(rc, f"grasps.{r.name}.{o.name}")
             composed[rc] = (rp, op)
             entity_of[rc] = f"{r.name}+{o.name}"
             facts.add(("composed", rc, rp, op))
@@ -132,8 +144,8 @@ def derive(scene: Scene, task: LiftedTask) -> Vocabulary:
                              robot=r.name, obj=o.name, site=site.name)
                 t = Position(position_name(rp, op, "ta", "ti", site.name), "transfer", rc, "ta",
                              robot=r.name, obj=o.name, site=site.name)
-                add(g)
-                add(t)
+                add(g, key=f"grasps.{r.name}.{o.name}")
+                add(t, key=f"grasps.{r.name}.{o.name}")
                 pl = position_name(op, "pl", site.name)
                 for a, b in ((g.name, t.name), (t.name, pl)):
                     facts |= {("connection", a, b), ("connection", b, a)}
