@@ -206,3 +206,35 @@ def test_arm_hanoi_is_solved_optimally_and_the_validator_accepts_it(arm_plan):
     assert len(motions) == 14 and all(len(q) == 7 for m in motions for q in m["path"])
     report = validate_files(ARM / "domain.pddl", ARM / "problem.pddl", SCENE, out)
     assert report.valid, report.violations[:1]
+
+
+@pytest.mark.parametrize("old, new, key, words", [
+    ("at: [0.45, -0.3, 0.015]", "at: [0.45, -0.3, 0.005]", "objects.B.initial",
+     "closer than 0.01 m (half the transfer resolution"),
+    ("q: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]", "q: [0.0, 1.7, 0.0, -0.5, 0.0, 1.571, 0.785]",
+     "robots.R.start", "start configuration of arm R is in collision"),
+])
+def test_an_arm_scene_that_cannot_start_is_bad_input_before_any_roadmap(tmp_path, old, new, key, words):
+    """Checked before the roadmaps are grown: an object the arm could not put back (too close to
+    the table for the margin), an arm folded into the table."""
+    from asymov_ompl.roadmaps.roadmap_set import RoadmapSet
+    from asymov_ompl.symbolic.task import load_task
+    sc = load_scene(_variant(tmp_path, old, new))
+    rs = RoadmapSet(sc, load_task(ARM / "domain.pddl", ARM / "problem.pddl", sc).vocabulary, 1, None)
+    with pytest.raises(InputError) as info:
+        rs.build(precompute=True)
+    assert info.value.key == key and words in info.value.message and info.value.line is not None, str(info.value)
+    assert not rs.roadmaps  # nothing was grown
+
+
+@pytest.mark.parametrize("margin", [0.0, 0.01, 0.05])
+def test_the_broad_phase_gives_the_pairwise_verdict_margin_included(scene, body, margin):
+    """The static check's broad phase (an AABB tree) must not skip a pair closer than the margin."""
+    held = holding(body, scene.object("B"), scene.grasps[0])
+    table = [solid(sh, pose_matrix(o.pose)) for o in scene.obstacles for sh in o.shapes]
+    checks = ArmChecks(held, table, margin)
+    qs = held.random_configurations(np.random.default_rng(7), 3000)
+    fast = np.array([checks.is_valid(*q) for q in qs])
+    slow = np.array([checks.is_valid_pairwise(*q) for q in qs])
+    assert 0.3 < fast.mean() < 0.95  # both verdicts occur
+    assert (fast == slow).all()
