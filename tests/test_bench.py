@@ -18,7 +18,7 @@ from click.testing import CliRunner
 
 import ompl
 from asymov_ompl.bench.executors import ExecutorError, run_batch
-from asymov_ompl.bench.guard import check
+from asymov_ompl.bench.guard import check, load_baseline
 from asymov_ompl.bench.report import _num, summarize, table
 from asymov_ompl.bench.runner import make_specs
 from asymov_ompl.bench.suite import Tolerances, load_suite
@@ -157,6 +157,78 @@ def test_missing_scene_is_an_error_unless_the_instance_is_left_out(tmp_path):
         load_suite(path, ["7"])
     r = CliRunner().invoke(bench, [str(path), "--out", str(tmp_path / "out")])
     assert r.exit_code == 2 and "scene file not found" in r.stderr and "Traceback" not in r.output
+
+
+_BOMB = "\n".join(["a0: &a0 [1, 2, 3, 4, 5, 6, 7, 8, 9]"]
+                  + [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 9) + "]" for i in range(1, 10)])
+
+
+@pytest.mark.parametrize("old, new, key, line, words", [
+    ("runs: 3", "? [a, b]\n: 1\nruns: 3", None, 2, "a key must be a plain name, got [a, b]"),
+    ("suite: s", "suite: s\ntags: " + "[" * 100_000 + "]" * 100_000, None, 2,
+     "the YAML is nested too deeply (more than 64 levels)"),
+    ("    scene: two.yaml", "    scene: two.yaml\n    args: &a [*a]", None, 11, "nested too deeply"),
+    ("runs: 3", "runs: 3\n" + _BOMB, None, 3, "the suite expands to more than 200000 values"),
+    ("runs: 3", "runs: 3\nkill_after_s: .nan", "kill_after_s", 3, "expected a finite number, got nan"),
+    ("runs: 3", "runs: 3\ntime_limit_s: .inf", "time_limit_s", 3, "expected a finite number, got inf"),
+    ("    scene: two.yaml", "    scene: two.yaml\n    time_limit_s: -.inf", "instances[1].time_limit_s", 11,
+     "expected a finite number, got -inf"),
+    ("    paper: {cpu_time_s: 0.3}", "    paper: {steps: 3, cpu_time_s: .NaN}", "instances[0].paper.cpu_time_s", 8,
+     "expected a finite number, got nan"),
+    ("    scene: two.yaml", "    scene: two.yaml\n    args: [--x, .inf]", "instances[1].args[1]", 11,
+     "expected a finite number, got inf"),
+])
+def test_suites_that_would_crash_or_hang_the_reader_are_refused_at_their_line(tmp_path, old, new, key, line, words):
+    """Complex keys, nesting, alias bombs and non-finite numbers: refused as scene files are,
+    at once and located (they crashed, hung, or ran a batch with a NaN deadline)."""
+    for name in ("d.pddl", "p.pddl", "one.yaml", "two.yaml"):
+        (tmp_path / name).write_text("")
+    path = tmp_path / "suite.yaml"
+    assert old in GOOD
+    path.write_text(GOOD.replace(old, new, 1))
+    t0 = time.perf_counter()
+    with pytest.raises(InputError) as e:
+        load_suite(path)
+    assert time.perf_counter() - t0 < 10
+    assert (e.value.file, e.value.key, e.value.line) == (str(path), key, line) and words in e.value.message
+
+
+@pytest.mark.parametrize("doc, key, words", [
+    ({}, "instances", "missing required key 'instances'"),
+    ({"instances": []}, "instances", "expected a mapping, got a list"),
+    ({"instances": {"1": {"metrics": {"plan_length": {"median": 3}}}}}, "instances.1.success_rate",
+     "missing required key 'success_rate'"),
+    ({"instances": {"1": {"success_rate": "all", "metrics": {"plan_length": {"median": 3}}}}},
+     "instances.1.success_rate", "expected a finite number, got \"all\""),
+    ({"instances": {"1": {"success_rate": 100.0}}}, "instances.1.metrics", "missing required key 'metrics'"),
+    ({"instances": {"1": {"success_rate": 100.0, "metrics": {}}}}, "instances.1.metrics.plan_length",
+     "missing required key 'plan_length'"),
+    ({"instances": {"1": {"success_rate": 100.0, "metrics": {"plan_length": {"median": float("nan")}}}}},
+     "instances.1.metrics.plan_length.median", "expected a finite number or null, got NaN"),
+    ({"meta": [], "instances": {}}, "meta", "expected a mapping"),
+])
+def test_a_baseline_without_what_the_guard_reads_is_refused_before_any_run(fake, tmp_path, doc, key, words):
+    calls = tmp_path / "calls"
+    path = fake({"a": f"mode: ok\ncalls: {calls}"})
+    base = tmp_path / "base.json"
+    base.write_text(json.dumps({"format": "asymov-bench-summary/1", **doc}))
+    with pytest.raises(InputError) as e:
+        load_baseline(base)
+    assert (e.value.file, e.value.key) == (str(base), key) and words in e.value.message
+    r = CliRunner().invoke(bench, [str(path), "--out", str(tmp_path / "out"), "--check", str(base), "--quiet"])
+    assert r.exit_code == 2 and f"{base}: {key}: {words}" in r.stderr and "Traceback" not in r.output
+    assert not calls.exists() and not (tmp_path / "out").exists()  # nothing ran, nothing written
+
+
+def test_an_out_folder_that_cannot_be_made_is_refused_before_any_run(fake, tmp_path):
+    calls = tmp_path / "calls"
+    path = fake({"a": f"mode: ok\ncalls: {calls}"})
+    (tmp_path / "afile").write_text("x\n")
+    out = tmp_path / "afile" / "out"
+    r = CliRunner().invoke(bench, [str(path), "--out", str(out), "--quiet"])
+    assert r.exit_code == 2 and "Traceback" not in r.output
+    assert f"{out}: cannot write the outputs: [Errno 20] Not a directory (--out: " in r.stderr
+    assert not calls.exists()  # refused before the first run
 
 
 # --- the batch: failures are records ------------------------------------------------------------

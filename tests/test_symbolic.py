@@ -136,3 +136,121 @@ def test_unlinked_scene_object(tmp_path):
     with pytest.raises(InputError, match="'B'.*does not declare") as e:
         load_task(DOMAIN, p, load_scene(SCENE))
     assert e.value.key == "objects.B"
+
+
+# --- located errors: at the atom or the declaration that has them, the same whatever PYTHONHASHSEED ---
+
+def _line(text, marker, n=1):
+    """The line of the n-th line holding marker."""
+    return [i for i, l in enumerate(text.splitlines(), 1) if marker in l][n - 1]
+
+
+def _refused(tmp_path, domain=None, problem=None):
+    """The InputError `load_task` raises for the GHTP-3 files with these replacements (old, new)."""
+    d = _write(tmp_path, "d.pddl", DOMAIN.read_text().replace(*domain, 1)) if domain else DOMAIN
+    p = _write(tmp_path, "p.pddl", PROBLEM.read_text().replace(*problem, 1)) if problem else PROBLEM
+    for path, edit in ((d, domain), (p, problem)):
+        assert not edit or edit[1] in path.read_text()
+    with pytest.raises(InputError) as e:
+        load_task(d, p, load_scene(SCENE))
+    return e.value, (d if domain else p).read_text(), str(d if domain else p)
+
+
+PRE = "(on ?r ?p1) (belongs-to ?p1 ?r TI)"
+
+
+@pytest.mark.parametrize("which, old, new, marker, words", [
+    # the predicate's first occurrence is its declaration (line 17), the wrong atom is in TRANSIT (line 28)
+    ("domain", PRE, "(on ?r) (belongs-to ?p1 ?r TI)", "(on ?r) (belongs-to",
+     "action TRANSIT: predicate 'on' takes 2 arguments, got 1"),
+    ("domain", "(on ?rd ?p3) (not (stacked ?d1 ?d2))", "(on ?rd) (not (stacked ?d1 ?d2))", "(on ?rd) (not",
+     "action TAKE_FROM: predicate 'on' takes 2 arguments, got 1"),
+    # ?p is a parameter of `has-purpose` in :predicates (line 15), not of TRANSIT
+    ("domain", PRE, "(on ?r ?p) (belongs-to ?p1 ?r TI)", "(on ?r ?p) (belongs-to", "action TRANSIT: variable ?p is not"),
+    ("problem", "(on_top stack-2 floor-2)", "(on_top stack-2)", "(on_top stack-2)",
+     ":init: predicate 'on_top' takes 2 arguments, got 1"),
+    ("problem", "(height stack-3 h3))))", "(height stack-3))))", "(:goal", ":goal: predicate 'height' takes 2"),
+])
+def test_a_wrong_atom_is_reported_at_its_own_line(tmp_path, which, old, new, marker, words):
+    err, text, path = _refused(tmp_path, **{which: (old, new)})
+    assert err.message.startswith(words) and err.file == path
+    assert err.line == _line(text, marker), err
+
+
+@pytest.mark.parametrize("which, old, new, marker, words", [
+    ("domain", "    robot support - locatable\n", "    robot support - locatable\n    robot - obj\n", "robot - obj",
+     ":types: duplicate name 'robot' in typed list (already declared on line 8)"),
+    ("domain", "(:constants TI TA PL - roadmap_type)", "(:constants TI TA PL\n ta - roadmap_type)", " ta - roadmap",
+     ":constants: duplicate name 'ta' in typed list (already declared on line 10 as 'TA': PDDL names ignore case)"),
+    ("problem", "    S M B - obj", "    S M B S - obj", "S M B S - obj",
+     ":objects: duplicate name 'S' in typed list (already declared on this line)"),
+    ("problem", "    S M B - obj\n", "    S M B - obj\n    m - robot\n", "m - robot",
+     ":objects: duplicate name 'm' in typed list (already declared on line 7 as 'M': PDDL names ignore case)"),
+    ("domain", "(:action TRANSFER", "(:action TRANSIT", ("(:action TRANSIT", 2),
+     "action TRANSIT is defined twice (first on line 26)"),
+    ("domain", "(:action TRANSFER", "(:action transit", "(:action transit",
+     "action transit is defined twice (first on line 26 as 'TRANSIT': PDDL names ignore case)"),
+    ("domain", "(:predicates", "(:predicates (on ?x - locatable)", "(on ?x - locatable ?p - position)",
+     "predicate 'on' is declared twice (first on line 11)"),
+    ("domain", ":parameters (?r - robot ?p1 ?p2 - position)", ":parameters (?r - robot ?p1 ?p1 - position)",
+     ":parameters (?r - robot ?p1 ?p1", "action TRANSIT: parameter ?p1 is declared twice (both on this line)"),
+    ("problem", "floor-1 floor-2 floor-3 - floor", "floor-1 floor-2 floor-3 - flor", "- flor",
+     ":objects: unknown type 'flor' (of floor-1, floor-2, floor-3); did you mean 'floor'?"),
+    ("domain", "(bigger_than ?d1 - support ?d2 - obj)", "(bigger_than ?d1 - suport ?d2 - obj)", "suport",
+     "predicate bigger_than: types ['suport'] of term Variable(d1) are not in available types; did you mean"),
+    ("domain", "(:constants TI TA PL - roadmap_type)", "(:constants TI TA PL - roadmaptype)", "(:constants",
+     ":constants: types ['roadmaptype'] of term Constant(TI) are not in available types; did you mean 'roadmap_type'?"),
+    ("domain", ":parameters (?r - robot ?p1 ?p2 - position)", ":parameters (?r - robot ?p1 ?p2 - place)", "- place",
+     "action TRANSIT parameters: types ['place'] of term Variable(p1) are not in available types ("),
+])
+def test_a_name_declared_twice_or_an_undeclared_type_is_refused_at_its_line(tmp_path, which, old, new, marker, words):
+    err, text, path = _refused(tmp_path, **{which: (old, new)})
+    assert err.message.startswith(words) and err.file == path, err
+    assert err.line == _line(text, *(marker if isinstance(marker, tuple) else (marker,))), err
+
+
+def test_the_first_error_in_the_file_is_reported_whatever_the_hash_seed(tmp_path):
+    """The package keeps predicates, objects and :init in sets; the error is the same every run."""
+    import os
+    import subprocess
+    import sys
+
+    d = _write(tmp_path, "d.pddl", DOMAIN.read_text().replace("(:predicates", "(:predicates (on ?x - locatable)"))
+    p = _write(tmp_path, "p.pddl", PROBLEM.read_text().replace("S M B - obj", "S M B - ob"))
+    # two :init atoms of a wrong type: the first written (line 12), not the first of a set
+    p2 = _write(tmp_path, "p2.pddl", PROBLEM.read_text().replace("(on_top stack-2 floor-2)", "(on_top stack-2 h1)")
+                .replace("(bigger_than floor-3 B))", "(bigger_than floor-3 B) (bigger_than h2 S))"))
+    root = GHTP.parent.parent
+    for files, words in (([d, PROBLEM], f"{d}:17: predicate 'on' is declared twice"),
+                         ([DOMAIN, p], f"{p}:7: :objects: unknown type 'ob' (of S, M, B)"),
+                         ([DOMAIN, p2], f"{p2}:12: :init: (on_top stack-2 h1): argument 2 of 'on_top' must be")):
+        errs = {subprocess.run([sys.executable, "-m", "asymov_ompl.cli", "check", *map(str, files), str(SCENE)],
+                               cwd=root, capture_output=True, text=True, timeout=120,
+                               env=dict(os.environ, PYTHONHASHSEED=str(seed))).stderr for seed in (0, 1, 2, 3)}
+        assert len(errs) == 1 and words in errs.pop()
+
+
+def test_the_package_s_sets_are_printed_sorted():
+    from asymov_ompl.symbolic.pddl_io import _line_of_message, _sorted_sets
+
+    assert _sorted_sets("not in available types {'robot', 'obj', 'entity'}; also {'b', 'a'}") == \
+        "not in available types {'entity', 'obj', 'robot'}; also {'a', 'b'}"
+    text = DOMAIN.read_text()
+    # the quoted name, not the first of the token list
+    assert _line_of_message(text, "error while parsing tokens ['locatable', 'robot']: duplicate name 'obj' in "
+                                  "typed list") == _line(text, "obj floor - support")
+    assert _line_of_message(text.replace(" :typing", ""), "Missing PDDL requirement, :typing not found.") == 5
+
+
+def test_two_values_of_one_fluent_are_reported_at_the_second(tmp_path):
+    from asymov_ompl.symbolic.pddl_io import parse_domain, parse_problem
+    from asymov_ompl.symbolic.schema import lift
+
+    dom = DOMAIN.read_text().replace(":equality)", ":equality :numeric-fluents)").replace(
+        "(:action TRANSIT", "(:functions (fuel ?r - robot))\n  (:action TRANSIT", 1)
+    prob = PROBLEM.read_text().replace("(:init", "(:init (= (fuel R) 3)\n    (on_top stack-3 floor-3) (= (fuel r) 4)")
+    d, p = _write(tmp_path, "d.pddl", dom), _write(tmp_path, "p.pddl", prob)
+    (da, dt), (pa, pt) = parse_domain(d), parse_problem(p)
+    with pytest.raises(InputError, match=r":init gives \(fuel R\) two values") as e:
+        lift(da, dt, d, pa, pt, p)
+    assert e.value.line == _line(prob, "(= (fuel r) 4)")

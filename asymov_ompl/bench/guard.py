@@ -10,6 +10,7 @@ Instances absent from either side are reported, not judged.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 from ..errors import InputError
@@ -17,14 +18,65 @@ from .suite import Tolerances
 
 
 def load_baseline(path: str | Path) -> dict:
+    """A baseline summary, its structure checked (before any run: `check` reads these keys)."""
     path = Path(path)
     try:
         doc = json.loads(path.read_text())
     except (OSError, ValueError) as e:
         raise InputError(f"cannot read the baseline: {e}", file=path) from None
+    except RecursionError:
+        raise InputError("cannot read the baseline: the JSON is nested too deeply", file=path) from None
     if not isinstance(doc, dict) or doc.get("format") != "asymov-bench-summary/1":
         raise InputError("not a bench summary (summary.json written by `asymov bench`)", file=path)
+    _check_structure(doc, path)
     return doc
+
+
+def _check_structure(doc: dict, path: Path) -> None:
+    """What `check` reads: instances -> {id: {success_rate, metrics: {plan_length: {median}, ...}}},
+    and meta a mapping; an InputError naming the file and the key path otherwise."""
+    def fail(message: str, key: str):
+        raise InputError(f"{message} (a summary.json written by `asymov bench` has it)", file=path, key=key)
+
+    def mapping(parent: dict, name: str, key: str, required: bool = True) -> dict:
+        if name not in parent:
+            if required:
+                fail(f"missing required key '{name}'", key)
+            return {}
+        if not isinstance(parent[name], dict):
+            fail(f"expected a mapping, got {_kind(parent[name])}", key)
+        return parent[name]
+
+    def number(x, key: str, none: bool = False) -> None:
+        if x is None and none:
+            return
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+            fail(f"expected a finite number{' or null' if none else ''}, got {_kind(x)}", key)
+
+    mapping(doc, "meta", "meta", required=False)
+    for id_, s in mapping(doc, "instances", "instances").items():
+        key = f"instances.{id_}"
+        if not isinstance(s, dict):
+            fail(f"expected a mapping, got {_kind(s)}", key)
+        if "success_rate" not in s:
+            fail("missing required key 'success_rate'", f"{key}.success_rate")
+        number(s["success_rate"], f"{key}.success_rate")
+        metrics = mapping(s, "metrics", f"{key}.metrics")
+        if "plan_length" not in metrics:
+            fail("missing required key 'plan_length'", f"{key}.metrics.plan_length")
+        for m in metrics:
+            x = mapping(metrics, m, f"{key}.metrics.{m}")
+            if m == "plan_length" and "median" not in x:
+                fail("missing required key 'median'", f"{key}.metrics.{m}.median")
+            number(x.get("median"), f"{key}.metrics.{m}.median", none=True)
+
+
+def _kind(x) -> str:
+    if x is None:
+        return "null"
+    if isinstance(x, (dict, list)):
+        return "a mapping" if isinstance(x, dict) else "a list"
+    return json.dumps(x) if isinstance(x, (bool, int, float, str)) and len(str(x)) < 40 else type(x).__name__
 
 
 def check(summary: dict, baseline: dict, tol: Tolerances) -> list[tuple[str, str]]:

@@ -16,6 +16,7 @@ from collections import Counter
 from pathlib import Path
 
 from .. import __version__
+from ..errors import InputError
 from ..symbolic.taskplanners import DEFAULT_BACKEND
 from .runner import FAILURES
 from .suite import METRICS, Instance, Suite
@@ -130,6 +131,20 @@ def table(summary: dict) -> str:
             seeds = ", ".join(map(str, f["seeds"][:8])) + (", ..." if len(f["seeds"]) > 8 else "")
             lines.append(f"  ({id_}) {f['count']} x {f['outcome']}: {f['reason'] or '-'}  (seeds {seeds})")
     return "\n".join(lines) + "\n"
+
+
+def prepare_out(out: Path) -> None:
+    """Make the output folder, or an InputError naming it and --out: before the first run, so a
+    batch is not run only to find at its end that its outputs cannot be written."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        where = f": {e.filename}" if e.filename and Path(e.filename) != out else ""
+        raise InputError(f"cannot write the outputs: [Errno {e.errno}] {e.strerror}{where} "
+                         f"(--out: give a folder that can be made and written)", file=out) from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise InputError("cannot write the outputs: the folder is not writable "
+                         "(--out: give a folder that can be made and written)", file=out)
 
 
 def write_outputs(out: Path, suite: Suite, records: list[dict], summary: dict) -> list[Path]:

@@ -5,15 +5,16 @@ so a suite can list instances whose scenes do not exist yet and still run the ot
 """
 from __future__ import annotations
 
+import math
 import re
 import shlex
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from ..errors import InputError
+from ..input_files import check_regular
+from ..yaml_input import non_finite_items, read_yaml
 
 METRICS = ("cpu_time_s", "steps", "connectivities_explored", "plan_length")  # the paper's Table 1
 
@@ -24,6 +25,8 @@ INSTANCE_KEYS = {"id", "name", "domain", "problem", "scene", "warmup", "args", "
 PAPER_KEYS = {"source", "machine", "runs"}
 WORD = re.compile(r"[A-Za-z0-9_.-]+")
 KILL_MARGIN_S = 30.0  # default kill_after_s = time_limit_s + this: start-up, roadmaps, validation
+MAX_SUITE_BYTES = 10_000_000  # a suite is a page of YAML
+MAX_SUITE_DEPTH = 64  # nesting levels; a suite needs 4 (instances[0].paper.cpu_time_s)
 
 
 @dataclass(frozen=True)
@@ -134,44 +137,20 @@ def load_suite(path: str | Path, select: list[str] | None = None) -> Suite:
 
 
 def _parse(path: Path) -> tuple[Any, dict[str, int]]:
-    """YAML -> (data, {key path: line}); key paths read like `instances[2].scene`."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"cannot read suite file: {e}", file=path) from None
-    loader = yaml.SafeLoader(text)
-    lines: dict[str, int] = {}
-    try:
-        node = loader.get_single_node()
-        if node is None:
-            raise InputError("the suite file is empty", file=path)
-        _walk(node, "", lines, path)
-        data = loader.construct_document(node)
-    except yaml.MarkedYAMLError as e:
-        mark = e.problem_mark or e.context_mark
-        raise InputError(f"YAML syntax error: {e.problem or e.context}", file=path,
-                         line=mark.line + 1 if mark else None) from None
-    finally:
-        loader.dispose()
+    """YAML -> (data, {key path: line}); key paths read like `instances[2].scene`. Read as scene
+    files are (yaml_input), and more strictly: a complex key is refused by its text, nesting at
+    the line where it passes MAX_SUITE_DEPTH, and a number that is not finite anywhere."""
+    check_regular(path, "suite file", MAX_SUITE_BYTES)
+    data, positions = read_yaml(path, "suite", max_depth=MAX_SUITE_DEPTH, name_complex_keys=True)
     if not isinstance(data, dict):
         raise InputError("expected a mapping of suite keys", file=path, line=1)
+    lines = {k: line for k, (line, _) in positions.items()}
+    bad = list(non_finite_items(data))
+    if bad:
+        c = _Checker(path, lines)
+        key, value = min(bad, key=lambda kv: c.line(kv[0]) or 0)  # min is stable: the first on its line
+        raise c.error(f"expected a finite number, got {value!r}", key)
     return data, lines
-
-
-def _walk(node: yaml.Node, key: str, out: dict[str, int], path: Path) -> None:
-    out.setdefault(key, node.start_mark.line + 1)
-    if isinstance(node, yaml.MappingNode):
-        seen = set()
-        for k, v in node.value:
-            sub = f"{key}.{k.value}" if key else str(k.value)
-            if k.value in seen:
-                raise InputError(f"duplicate key '{k.value}'", file=path, key=sub, line=k.start_mark.line + 1)
-            seen.add(k.value)
-            out.setdefault(sub, k.start_mark.line + 1)
-            _walk(v, sub, out, path)
-    elif isinstance(node, yaml.SequenceNode):
-        for i, v in enumerate(node.value):
-            _walk(v, f"{key}[{i}]", out, path)
 
 
 class _Checker:
@@ -217,6 +196,8 @@ class _Checker:
         kind = int if integer else (int, float)
         if isinstance(v, bool) or not isinstance(v, kind):
             raise self.error(f"expected {'an integer' if integer else 'a number'}, got {v!r}", key or name)
+        if isinstance(v, float) and not math.isfinite(v):  # _parse refuses them already
+            raise self.error(f"expected a finite number, got {v!r}", key or name)
         if (minimum is None and v <= 0) or (minimum is not None and v < minimum):
             raise self.error(f"must be {'> 0' if minimum is None else f'>= {minimum}'}, got {v!r}", key or name)
         return v

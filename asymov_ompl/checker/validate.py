@@ -14,7 +14,6 @@ sequential plan first, then its schedule is checked in time (checker/schedule.py
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,6 +26,7 @@ from .planar import Part, compose, fmt, outside, overlap, shape_parts, wrap, xyy
 from .schedule import SCHEDULE_FORMAT, Done, check_schedule
 from .vocabulary import Position, Vocabulary, derive
 from ..errors import InputError
+from ..input_files import read_json
 from ..scene.loader import load_scene
 from ..scene.model import Placement, Scene
 from ..symbolic.pddl_io import parse_domain, parse_problem
@@ -115,13 +115,11 @@ def validate_files(domain: str | Path, problem: str | Path, scene_path: str | Pa
                    plan_json_path: str | Path, **options) -> ValidationReport:
     """Load the inputs and the plan JSON (unreadable JSON is an InputError naming the file)."""
     inputs = load_inputs(domain, problem, scene_path)
-    path = Path(plan_json_path)
-    try:
-        plan = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"cannot read plan file: {e}", file=path) from None
-    except json.JSONDecodeError as e:
-        raise InputError(f"invalid JSON: {e.msg} (column {e.colno})", file=path, line=e.lineno) from None
+    plan = read_json(plan_json_path, "plan file")
+    known = ("asymov-plan/1", SCHEDULE_FORMAT)
+    if isinstance(plan, dict) and "format" in plan and plan["format"] not in known:
+        raise InputError(f"{plan['format']!r} is not a plan format this validator reads ({', '.join(known)})",
+                         file=plan_json_path, key="format")
     return validate_plan(plan, inputs, **options)
 
 
@@ -173,6 +171,8 @@ class _Replay:
     def run(self, plan) -> None:
         if not isinstance(plan, dict) or not isinstance(plan.get("plan"), list):
             self.fail("format", "the plan document must be a mapping with a 'plan' list")
+        if "solved" in plan and not isinstance(plan["solved"], bool):
+            self.fail("format", f"'solved' must be true or false, got {plan['solved']!r}")
         if plan.get("solved") is False:
             self.fail("format", "the plan document says solved: false; there is no plan to check")
         steps = self.steps = plan["plan"]

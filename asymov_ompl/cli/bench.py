@@ -32,7 +32,7 @@ def bench(suite, runs, jobs, out, instances, executor, address, baseline, quiet)
     """Benchmark: the paper's Table 1 columns and success rate for every instance of SUITE."""
     from ..bench.executors import run_batch
     from ..bench.guard import check, load_baseline
-    from ..bench.report import machine, summarize, table, write_outputs
+    from ..bench.report import machine, prepare_out, summarize, table, write_outputs
     from ..bench.runner import make_specs
     from ..bench.suite import load_suite
 
@@ -44,6 +44,7 @@ def bench(suite, runs, jobs, out, instances, executor, address, baseline, quiet)
             raise InputError("--instances: expected instance ids such as 1,2")
         spec = load_suite(suite, select)
         base = load_baseline(baseline) if baseline else None
+        prepare_out(Path(out))  # before the first run
         runs = runs or spec.runs
         meta = {**machine(), "runs": runs, "jobs": jobs or (1 if executor == "local" else None),
                 "executor": executor}

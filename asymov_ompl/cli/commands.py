@@ -172,6 +172,9 @@ def check(domain, problem, scene, as_json, task_planner):
     try:
         sc = load_scene(scene)
         task = load_task(domain, problem, sc)
+        from ..roadmaps.roadmap_set import RoadmapSet
+
+        RoadmapSet(sc, task.vocabulary, 0, None).check_start()  # what `plan` refuses before its roadmaps
     except AsymovError as exc:
         _fail(exc)
     v = task.vocabulary

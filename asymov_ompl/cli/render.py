@@ -3,12 +3,12 @@ of its schedule (PNG; format asymov-plan/2) (docs/pictures.md). A scene with an 
 (plan/render3d.py): a PNG figure, or an HTML animation (MeshCat, the `viewer` extra)."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import click
 
 from ..errors import AsymovError, InputError
+from ..input_files import read_json
 from .common import fail
 
 PLANAR_OUTPUTS = (".png", ".gif", ".mp4")
@@ -28,6 +28,7 @@ PLANAR_OUTPUTS = (".png", ".gif", ".mp4")
 def render(plan_json, out, gantt_out, scene, domain, problem, dpi):
     """Draw a plan: the figure (like the paper's Fig. 5) or an animation of the whole plan; and/or
     the Gantt chart of its schedule. At least one of --out and --gantt."""
+    from ..plan.files import check_writable
     from ..plan.formats import validate_document
     from ..plan.gantt import render_gantt
     from ..plan.render import has_schedule, no_schedule, output_kind, render_plan
@@ -50,6 +51,9 @@ def render(plan_json, out, gantt_out, scene, domain, problem, dpi):
                              "use .png", file=gantt_out)
         if out is not None and gantt_out is not None and Path(out).resolve() == Path(gantt_out).resolve():
             raise InputError("--out and --gantt name the same file: give them two", file=out)
+        for option, path in (("--out", out), ("--gantt", gantt_out)):
+            if path is not None:
+                check_writable(path, option)  # before anything is read or drawn
         doc = _read_plan(Path(plan_json))
         validate_document(doc, plan_json)
         if gantt_out is not None and not has_schedule(doc):
@@ -81,6 +85,8 @@ def render(plan_json, out, gantt_out, scene, domain, problem, dpi):
             info = render_gantt(doc, sc, task, Path(gantt_out), dpi=dpi, source=plan_json)
             written.append((gantt_out, _pixels(info["size"]), f"{info['bars']} bars in {len(info['rows'])} rows"))
     except AsymovError as exc:
+        if isinstance(exc, InputError) and exc.file is None and (exc.key or "").startswith("plan["):
+            exc = InputError(exc.message, file=plan_json, key=exc.key)  # a step of the plan file
         fail(exc)
     for path, size, what in written:
         click.echo(f"wrote {path} ({size}, {what})")
@@ -91,9 +97,4 @@ def _pixels(size) -> str:
 
 
 def _read_plan(path: Path) -> dict:
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"cannot read plan file: {e}", file=path) from None
-    except json.JSONDecodeError as e:
-        raise InputError(f"invalid JSON: {e.msg} (column {e.colno})", file=path, line=e.lineno) from None
+    return read_json(path, "plan file")

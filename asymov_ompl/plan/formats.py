@@ -35,6 +35,9 @@ def validate_document(doc, source: str | Path | None = None) -> None:
         for i, step in enumerate(doc["plan"]):
             path = (step.get("motion") or {}).get("path") or []
             for k, q in enumerate(path):
+                if not all(math.isfinite(v) for v in q):
+                    raise InputError(f"not an asymov-plan document: a state with a value that is not a finite "
+                                     f"number: {q}", file=source, key=f"plan[{i}].motion.path[{k}]")
                 if dims and len(q) not in dims:
                     raise InputError(f"not an asymov-plan document: a state of {len(q)} values where the plan's "
                                      f"states have {dims.pop()}", file=source, key=f"plan[{i}].motion.path[{k}]")

@@ -202,7 +202,7 @@ def world_replay(steps: list[dict], task: SymbolicTask, scene: Scene):
         a = _ground(step, task)
         if a is None:
             raise InputError(f"action {i} ({' '.join([step['action']] + step['args'])}) is not an action of "
-                             f"this domain and problem")
+                             f"this domain and problem", key=f"plan[{i}]")
         eff = classify(a, task.vocabulary)
         yield i, step, eff, dict(config), dict(site)
         advance(step, eff, config, site, task)

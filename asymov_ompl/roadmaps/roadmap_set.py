@@ -173,7 +173,7 @@ class RoadmapSet:
         configurations of its positions. Roadmaps are built in a fixed order (determinism).
         Past `self.deadline` (perf_counter time), TimeLimitReached (nothing half-grown is cached)."""
         t0 = time.perf_counter()
-        self._check_start()
+        self.check_start()
         graphs, made, digests, configs, writable = {}, {}, {}, {}, True
         for key in sorted(self._robot_of):
             robot = self.scene.robot(self._robot_of[key])
@@ -354,7 +354,7 @@ class RoadmapSet:
                 raise InputError(f"object {o.name} at {p.name} overlaps object(s) {', '.join(sorted(hits))} at "
                                  f"their initial placements", **where)
 
-    def _check_start(self) -> None:
+    def check_start(self) -> None:
         """A start configuration in collision makes every plan impossible: say so up front."""
         if self._arms:
             return self._check_arm_start()

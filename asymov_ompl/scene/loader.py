@@ -11,17 +11,16 @@ entity (`robots.R`, `objects.S`, `obstacles.wall`, `stacks.stack-1`, `placements
 from __future__ import annotations
 
 import json
-import math
 import os
-import re
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 import jsonschema
-import yaml
 
 from ..errors import InputError
+from ..input_files import check_regular
+from ..yaml_input import MAX_YAML_NODES, non_finite as _non_finite, join as _join, read_yaml, value_at as _at
 from .model import (Arm, GraspFamily, Timing, MovableObject, Obstacle, Placement,
                                      PlannerOptions, Pose, RoadmapSettings, Robot, RobotPose,
                                      Scene, Shape, Workspace, wrap_angle)
@@ -41,69 +40,12 @@ def load_scene(path: str | Path) -> Scene:
 # --- parse -------------------------------------------------------------------------------------
 
 MAX_SCENE_BYTES = 10_000_000  # a scene is a page of YAML: this is far beyond any real one
-MAX_YAML_NODES = 200_000  # values once aliases are expanded (an alias bomb expands to billions)
 
 
 def _parse(path: Path) -> tuple[Any, dict[str, tuple[int, int]]]:
     """YAML -> (data, {key path: (line, column)}); lines are 1-based."""
-    try:
-        if path.stat().st_size > MAX_SCENE_BYTES:
-            raise InputError(f"the scene file is larger than {MAX_SCENE_BYTES // 1_000_000} MB", file=path)
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"cannot read scene file: {e}", file=path) from None
-    positions: dict[str, tuple[int, int]] = {}
-    loader = yaml.SafeLoader(text)
-    try:
-        node = loader.get_single_node()
-        if node is None:
-            raise InputError("the scene file is empty", file=path)
-        _walk(node, "", positions, path, [MAX_YAML_NODES])  # before constructing: merge keys rewrite the nodes
-        data = loader.construct_document(node)
-    except yaml.MarkedYAMLError as e:
-        mark = e.problem_mark or e.context_mark
-        message = f"YAML syntax error: {e.problem or e.context}"
-        if e.context and e.problem and e.context_mark:
-            message += f" ({e.context} started on line {e.context_mark.line + 1})"
-        raise InputError(message, file=path, line=mark.line + 1 if mark else None) from None
-    except yaml.YAMLError as e:
-        raise InputError(f"YAML error: {e}", file=path) from None
-    except RecursionError:
-        raise InputError("the YAML is nested too deeply", file=path) from None
-    finally:
-        loader.dispose()
-    return data, positions
-
-
-def _walk(node: yaml.Node, key: str, out: dict[str, tuple[int, int]], path: Path, budget: list[int]) -> None:
-    """Record where each key path starts; a key's own line wins over its value's. `budget` bounds
-    the values visited (aliases count each time they are used)."""
-    budget[0] -= 1
-    if budget[0] < 0:
-        raise InputError(f"the scene expands to more than {MAX_YAML_NODES} values (YAML aliases used "
-                         f"over and over?)", file=path, line=node.start_mark.line + 1)
-    out.setdefault(key, (node.start_mark.line + 1, node.start_mark.column))
-    if isinstance(node, yaml.MappingNode):
-        seen: set[str] = set()
-        for k, v in node.value:
-            if not isinstance(k, yaml.ScalarNode):
-                continue  # a complex key: construction rejects it with its own located error
-            sub = _join(key, k.value)
-            if k.value in seen:
-                raise InputError(f"duplicate key '{k.value}'", file=path, key=sub,
-                                 line=k.start_mark.line + 1)
-            seen.add(k.value)
-            out.setdefault(sub, (k.start_mark.line + 1, k.start_mark.column))
-            _walk(v, sub, out, path, budget)
-    elif isinstance(node, yaml.SequenceNode):
-        for i, v in enumerate(node.value):
-            _walk(v, f"{key}[{i}]", out, path, budget)
-
-
-def _join(key: str, part: Any) -> str:
-    if isinstance(part, int) and not isinstance(part, bool):
-        return f"{key}[{part}]"
-    return f"{key}.{part}" if key else str(part)
+    check_regular(path, "scene file", MAX_SCENE_BYTES)
+    return read_yaml(path, "scene", max_nodes=MAX_YAML_NODES, max_depth=64, name_complex_keys=True)
 
 
 def _position(positions: dict[str, tuple[int, int]], key: str) -> tuple[int, int]:
@@ -122,18 +64,6 @@ def _validator() -> jsonschema.Draft202012Validator:
     return jsonschema.Draft202012Validator(schema)
 
 
-def _non_finite(data: Any, key: str = ""):
-    """Key paths of the numbers that are not finite (YAML's .nan, .inf): no geometry means them."""
-    if isinstance(data, float) and not math.isfinite(data):
-        yield key
-    elif isinstance(data, dict):
-        for k, v in data.items():
-            yield from _non_finite(v, _join(key, k))
-    elif isinstance(data, list):
-        for i, v in enumerate(data):
-            yield from _non_finite(v, _join(key, i))
-
-
 def _validate(data: Any, positions: dict[str, tuple[int, int]], path: Path) -> None:
     """Raise the schema error that comes first in the file: the one a reader meets first."""
     bad = sorted(_non_finite(data), key=lambda k: _position(positions, k))
@@ -147,13 +77,6 @@ def _validate(data: Any, positions: dict[str, tuple[int, int]], path: Path) -> N
     if located:
         (line, _), key, message = min(located, key=lambda t: t[0])  # min is stable
         raise InputError(message, file=path, key=key or None, line=line)
-
-
-def _at(data: Any, key: str) -> Any:
-    """The value at a key path made by `_join`."""
-    for part in re.findall(r"[^.\[\]]+|\[\d+\]", key):
-        data = data[int(part[1:-1])] if part.startswith("[") else data[part]
-    return data
 
 
 _TYPE_NAMES = {"number": "a number", "integer": "an integer", "string": "a string",
@@ -184,7 +107,8 @@ def _explain(err: jsonschema.ValidationError) -> tuple[str, str]:
         expected = " or ".join(_TYPE_NAMES.get(t, t) for t in types)
         hint = ""
         if isinstance(value, str) and "number" in types and _is_float(value):
-            hint = " (YAML 1.1 reads exponents without a '.' as text: write 1.0e-3, not 1e-3)"
+            hint = (" (YAML 1.1 reads a number with an exponent as text unless it has a '.' and the exponent a "
+                    "sign: write 1.0e-3, not 1e-3, and 1.0e+308, not 1.0e308)")
         return key, f"expected {expected}, got {_show(value)}{hint}"
     if v == "exclusiveMinimum":
         return key, f"must be > {err.validator_value}, got {_show(value)}"
@@ -314,6 +238,11 @@ class _Builder:
         name = self.named("robots", key, e)
         s = e["start"]
         self.lines[f"robots.{name}.start"] = self.line(f"{key}.start")
+        wrong = [k for k in (("x", "y", "yaw") if "arm" in e else ("q",)) if k in s]
+        if wrong:
+            what = ("an arm's start is its joint values q (x, y, yaw place a mobile base)" if "arm" in e
+                    else "a mobile base's start is x, y, yaw (q is an arm's joint values)")
+            raise self.error(f"unexpected key '{wrong[0]}': {what}", f"{key}.start.{wrong[0]}")
         if "arm" in e:
             return self.arm_robot(key, e, name)
         return Robot(name=name, pddl_name=e.get("pddl", name), space=e["space"],

@@ -8,9 +8,16 @@ in file order: the FIRST unsupported construct is reported, the same way every r
 
 Supported (docs/pddl-vocabulary.md): typed STRIPS with negative literals and equality, conjunctive
 preconditions, effects and goals, PDDL2.1 numeric comparisons and effects, :metric.
+
+The same reading serves two more purposes: the declarations (a name declared twice, a type used
+and not declared: `check_domain_declarations`, `check_problem_declarations`, `check_object_types`),
+refused at the second declaration's line; and the lines of atoms (`atom_lines`), so that an error
+found later on the AST (schema.py: an arity, an undeclared variable) names the atom's own line.
 """
 from __future__ import annotations
 
+import difflib
+import functools
 import re
 from pathlib import Path
 
@@ -121,16 +128,29 @@ def check_problem(text: str, path: str | Path) -> None:
     _check(text, path, _problem)
 
 
-class _Refused(Exception):
+class _Located(Exception):
+    """A message and the line it is about."""
+
+    def __init__(self, message: str, line: int):
+        super().__init__(message)
+        self.line = line
+
+
+class _Refused(_Located):
     def __init__(self, where: str, what: str, hint: str | None, line: int):
         verb = "is" if what.split()[0] in ("a", "an", "the") else "are"
-        super().__init__(f"{where}: {what} {verb} not supported" + (f"; {hint}" if hint else ""))
-        self.line = line
+        super().__init__(f"{where}: {what} {verb} not supported" + (f"; {hint}" if hint else ""), line)
+
+
+@functools.lru_cache(maxsize=4)
+def _read_once(text: str) -> list:
+    """`read`, once per text: the checks and the locating of errors (schema.py) read it again."""
+    return read(text)
 
 
 def _check(text: str, path, walk) -> None:
     try:
-        tree = read(text)
+        tree = _read_once(text)
     except Unreadable:
         return
     except TooDeep as t:
@@ -140,7 +160,7 @@ def _check(text: str, path, walk) -> None:
         for top in tree:
             if isinstance(top, Group) and top.head == "define":
                 walk(top)
-    except _Refused as r:
+    except _Located as r:
         raise InputError(str(r), file=path, line=r.line) from None
 
 
@@ -363,3 +383,192 @@ def _fact(g: Group) -> None:
     if head in FORMULAS or head == "and" or head in COMPARISONS or head in ASSIGNMENTS:
         _refuse(":init", f"({head} ...) facts", "list ground atoms and (= (function ...) number)", g)
     _atom(g, ":init")
+
+
+# --- declarations: names declared twice, types not declared ------------------------------------
+# The package keeps actions, predicates and objects in sets: an action or a predicate declared
+# twice is kept twice (which one counts then depends on PYTHONHASHSEED), a name declared twice in
+# a typed list is refused with the package's token list, and no error says where. Checked here on
+# the text, in file order, at the line of the second declaration (PDDL names ignore case).
+
+
+def check_domain_declarations(text: str, path: str | Path) -> None:
+    """Raise an InputError at the first name the domain declares twice, or the first type it uses
+    without declaring it."""
+    _check(text, path, _domain_declarations)
+
+
+def check_problem_declarations(text: str, path: str | Path) -> None:
+    """Raise an InputError at the first object the problem declares twice."""
+    _check(text, path, _problem_declarations)
+
+
+def check_object_types(text: str, path: str | Path, types: set[str]) -> None:
+    """Raise an InputError at the first object of a type not in `types` (the domain's, lower case:
+    the package reads a problem without its domain, so it does not check them)."""
+
+    def walk(define: Group) -> None:
+        for s in define[2:]:
+            if isinstance(s, Group) and s.head == ":objects":
+                items = typed_list(s[1:])
+                for _, t in items:
+                    if t is not None and t.lower() not in types:
+                        names = ", ".join(n for n, u in items if u is t)
+                        raise _Located(f":objects: unknown type '{t}' (of {names}){_suggest(t, types)}", t.line)
+
+    _check(text, path, walk)
+
+
+def typed_list(items) -> list[tuple[Word, Word | None]]:
+    """The (name, type) pairs of a typed list `a b - t c`: the type's Word (with its line), or None
+    where there is none or it is an (either ...)."""
+    out: list[tuple[Word, Word | None]] = []
+    pending: list[Word] = []
+    i = 0
+    while i < len(items):
+        x = items[i]
+        if isinstance(x, Word) and x == "-":
+            t = items[i + 1] if i + 1 < len(items) else None
+            out += [(n, t if isinstance(t, Word) else None) for n in pending]
+            pending = []
+            i += 2
+            continue
+        if isinstance(x, Word):
+            pending.append(x)
+        i += 1
+    return out + [(n, None) for n in pending]
+
+
+def _again(first: Word, name: Word) -> str:
+    """Where `first` was declared, seen from `name`'s declaration."""
+    where = "this line" if first.line == name.line else f"line {first.line}"
+    return where if first == name else f"{where} as '{first}': PDDL names ignore case"
+
+
+def _twice(first: Word, name: Word) -> str:
+    """`(first on line 8)`, for a name declared twice."""
+    return "(both on this line)" if first.line == name.line and first == name else f"(first on {_again(first, name)})"
+
+
+def _once(seen: dict[str, Word], name: Word, message) -> None:
+    """Remember `name`; when it was seen before, raise `message(first)` at this line."""
+    first = seen.setdefault(name.lower(), name)
+    if first is not name:
+        raise _Located(message(first), name.line)
+
+
+def _unique(items, where: str) -> None:
+    seen: dict[str, Word] = {}
+    for name, _ in items:
+        _once(seen, name, lambda first, n=name: f"{where}: duplicate name '{n}' in typed list (already declared "
+                                                f"on {_again(first, n)})")
+
+
+def _suggest(t: str, types) -> str:
+    close = difflib.get_close_matches(t.lower(), sorted(types), n=1)
+    return f"; did you mean '{close[0]}'?" if close else f" ({', '.join(sorted(types))})"
+
+
+def _known(items, types: set[str], where: str, kind: str) -> None:
+    """Every type of a typed list is declared (the wording is the package's, which checks this too,
+    but in the order of its sets and naming its set of types in no order)."""
+    for name, t in items:
+        if t is not None and t.lower() not in types:
+            raise _Located(f"{where}: types ['{t}'] of term {kind}({name.lstrip('?')}) are not in available "
+                           f"types{_suggest(t, types)}", t.line)
+
+
+def _value(group: Group, key: str):
+    """What follows the keyword `key` in `(:action NAME :key value ...)`."""
+    for i, x in enumerate(group[:-1]):
+        if isinstance(x, Word) and x.lower() == key:
+            return group[i + 1]
+    return None
+
+
+def _domain_declarations(define: Group) -> None:
+    sections = [s for s in define[2:] if isinstance(s, Group)]
+    types = {"object"}
+    for s in sections:
+        if s.head == ":types":
+            _unique(typed_list(s[1:]), ":types")
+            types |= {w.lower() for w in s[1:] if isinstance(w, Word) and w != "-"}
+    predicates: dict[str, Word] = {}
+    functions: dict[str, Word] = {}
+    actions: dict[str, Word] = {}
+    for s in sections:
+        head = s.head
+        if head == ":constants":
+            items = typed_list(s[1:])
+            _unique(items, ":constants")
+            _known(items, types, ":constants", "Constant")
+        elif head in (":predicates", ":functions"):
+            kind = "predicate" if head == ":predicates" else "function"
+            for p in s[1:]:
+                if isinstance(p, Group) and p.head is not None:
+                    name = p[0]
+                    _once(predicates if kind == "predicate" else functions, name,
+                          lambda first, n=name: f"{kind} '{n}' is declared twice {_twice(first, n)}")
+                    _known(typed_list(p[1:]), types, f"{kind} {name}", "Variable")
+        elif head == ":action" and len(s) > 1 and isinstance(s[1], Word):
+            name = s[1]
+            _once(actions, name, lambda first, n=name: f"action {n} is defined twice {_twice(first, n)}")
+            params = _value(s, ":parameters")
+            if isinstance(params, Group):
+                items = typed_list(params)
+                seen: dict[str, Word] = {}
+                for v, _ in items:
+                    _once(seen, v, lambda first, v=v: f"action {name}: parameter {v} is declared twice "
+                                                      f"{_twice(first, v)}")
+                _known(items, types, f"action {name} parameters", "Variable")
+
+
+def _problem_declarations(define: Group) -> None:
+    for s in define[2:]:
+        if isinstance(s, Group) and s.head == ":objects":
+            _unique(typed_list(s[1:]), ":objects")
+
+
+# --- where an atom is written ----------------------------------------------------------------
+
+
+def _tree(text: str) -> list:
+    try:
+        return _read_once(text)
+    except (Unreadable, TooDeep):
+        return []
+
+
+def section(text: str, head: str, name: str | None = None) -> Group | None:
+    """The first `(head ...)` of the text's `(define ...)`, with `name` after the head (any case) if
+    given: `section(text, ":action", "transit")`, `section(text, ":init")`."""
+    for top in _tree(text):
+        if isinstance(top, Group) and top.head == "define":
+            for s in top[2:]:
+                if isinstance(s, Group) and s.head == head and (
+                        name is None or (len(s) > 1 and isinstance(s[1], Word) and s[1].lower() == name.lower())):
+                    return s
+    return None
+
+
+@functools.lru_cache(maxsize=64)
+def atom_lines(text: str, head: str, name: str | None = None) -> dict[tuple[str, ...], int]:
+    """(pred, arg, ...) in lower case -> the line of its first `(pred arg ...)` in that section (at
+    any depth: function terms of numeric formulas too)."""
+    out: dict[tuple[str, ...], int] = {}
+    s = section(text, head, name)
+    stack = [s] if s is not None else []
+    found = []
+    while stack:
+        g = stack.pop()
+        found.append(g)
+        stack += [x for x in reversed(g) if isinstance(x, Group)]
+    for g in found[1:]:
+        if g and all(isinstance(x, Word) for x in g):
+            out.setdefault(tuple(x.lower() for x in g), g.line)
+    return out
+
+
+def section_line(text: str, head: str, name: str | None = None) -> int | None:
+    s = section(text, head, name)
+    return s.line if s is not None else None

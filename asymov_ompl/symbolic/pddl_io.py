@@ -1,8 +1,10 @@
 """Read PDDL2.1 domain and problem files with the `pddl` package, with located errors.
 
 The parsers are built once per process (building one costs ~170 ms, reusing it ~3 ms). Syntax errors
-carry the file and line; semantic errors from the package carry the file, and the line of the first
-occurrence of the name they mention when it can be found.
+carry the file and line. Names declared twice and undeclared types are checked on the text first
+(constructs.py: at their own line, in file order); the package's other semantic errors carry the
+file, and the line of the first occurrence of the name they mention when it can be found, with the
+sets they print sorted (they would be in no order: PYTHONHASHSEED).
 """
 from __future__ import annotations
 
@@ -14,7 +16,8 @@ import lark
 from pddl.core import Domain, Problem
 
 from ..errors import InputError
-from .constructs import check_domain, check_problem
+from ..input_files import check_regular
+from .constructs import check_domain, check_domain_declarations, check_problem, check_problem_declarations
 
 
 @functools.cache
@@ -44,22 +47,18 @@ def find_line(text: str, needle: str) -> int | None:
     return stripped.count("\n", 0, m.start()) + 1 if m else None
 
 
-def find_atom_line(text: str, parts: tuple[str, ...]) -> int | None:
-    """Line (1-based) of the first `(pred arg ...)` written with these parts (case-insensitive,
-    any spacing, outside comments); else the line of the predicate's first occurrence."""
-    pattern = re.compile(r"\(\s*" + r"\s+".join(re.escape(p) for p in parts) + r"\s*\)", re.IGNORECASE)
-    stripped = strip_comments(text)
-    m = pattern.search(stripped)
-    return stripped.count("\n", 0, m.start()) + 1 if m else find_line(text, parts[0])
-
-
 def _read(path: Path) -> str:
+    check_regular(path, "PDDL file")
     try:
         return path.read_text()
     except FileNotFoundError:
         raise InputError("file not found", file=path) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"cannot read: {exc}", file=path) from None
+
+
+class _SyntaxError(InputError):
+    """The package could not read the text (not a semantic error)."""
 
 
 def _parse(path: Path, text: str, make_parser):
@@ -73,18 +72,34 @@ def _parse(path: Path, text: str, make_parser):
         what = f"unexpected {str(token)!r}" if token is not None else "syntax error"
         if expected:
             what += " (expected " + ", ".join(expected[:6]) + ")"
-        raise InputError(f"PDDL syntax error: {what}", file=path, line=line) from None
+        raise _SyntaxError(f"PDDL syntax error: {what}", file=path, line=line) from None
     except lark.exceptions.VisitError as exc:
         make_parser.cache_clear()
-        orig = exc.orig_exc
-        raise InputError(f"PDDL error: {orig}", file=path, line=_line_of_message(text, str(orig))) from None
+        message = _sorted_sets(str(exc.orig_exc))
+        raise InputError(f"PDDL error: {message}", file=path, line=_line_of_message(text, message)) from None
     except Exception as exc:  # the pddl package raises plain exceptions for semantic errors
         make_parser.cache_clear()  # a failed parse leaves the parser "in an unexpected state"
-        raise InputError(f"PDDL error: {exc}", file=path, line=_line_of_message(text, str(exc))) from None
+        message = _sorted_sets(str(exc))
+        raise InputError(f"PDDL error: {message}", file=path, line=_line_of_message(text, message)) from None
+
+
+def _sorted_sets(message: str) -> str:
+    """The package prints sets of names as they iterate ({'b', 'a'}): sorted, the message is the
+    same every run."""
+    def one(m: re.Match) -> str:
+        return "{" + ", ".join(sorted(re.findall(r"'[^']*'", m.group()))) + "}"
+
+    return re.sub(r"\{'[^']*'(?:, '[^']*')*\}", one, message)
 
 
 def _line_of_message(text: str, message: str) -> int | None:
-    """Best effort: the line of the first quoted or named term in a semantic error message."""
+    """Best effort: the line of the first quoted, else the first named term of a semantic error
+    message (after the token list the package may start it with)."""
+    message = re.sub(r"^error while parsing tokens \[.*?\]: ", "", message)
+    for name in re.findall(r"'([A-Za-z][\w\-]*)'", message):
+        line = find_line(text, name)
+        if line is not None:
+            return line
     for name in re.findall(r"[A-Za-z][\w\-]*", message):
         if name.lower() in {"types", "type", "of", "term", "variable", "constant", "are", "not", "in",
                             "available", "error", "the", "is", "predicate", "object", "name"}:
@@ -92,32 +107,37 @@ def _line_of_message(text: str, message: str) -> int | None:
         line = find_line(text, name)
         if line is not None:
             return line
-    return None
+    return find_line(text, ":requirements") if "requirement" in message.lower() else None
 
 
-def _parse_supported(path: Path, text: str, make_parser, check):
+def _parse_supported(path: Path, text: str, make_parser, check, declarations):
     """Parse, then refuse the constructs the planner does not support at their own line
     (constructs.py). When the package fails, an unsupported construct is what to report: its error
-    for one (a syntax or a requirement error) does not name it."""
+    for one (a syntax or a requirement error) does not name it. Then the declarations (names
+    declared twice, undeclared types), unless the text could not be read: the package's error for
+    those (or its silence) does not say where they are."""
     try:
         ast = _parse(path, text, make_parser)
-    except InputError as exc:
-        failed = exc
-    else:
+    except _SyntaxError:
         check(text, path)
-        return ast
+        raise
+    except InputError:
+        check(text, path)
+        declarations(text, path)
+        raise
     check(text, path)
-    raise failed
+    declarations(text, path)
+    return ast
 
 
 def parse_domain(path: str | Path) -> tuple[Domain, str]:
     """Parse a domain file; returns the AST and the text (kept for locating later errors)."""
     path = Path(path)
     text = _read(path)
-    return _parse_supported(path, text, _domain_parser, check_domain), text
+    return _parse_supported(path, text, _domain_parser, check_domain, check_domain_declarations), text
 
 
 def parse_problem(path: str | Path) -> tuple[Problem, str]:
     path = Path(path)
     text = _read(path)
-    return _parse_supported(path, text, _problem_parser, check_problem), text
+    return _parse_supported(path, text, _problem_parser, check_problem, check_problem_declarations), text

@@ -15,7 +15,8 @@ from pddl.logic.predicates import EqualTo, Predicate
 
 from ..errors import InputError
 from .numeric import Expr, Fluent, exact, fluents_of
-from .pddl_io import find_atom_line, find_line, strip_comments
+from .constructs import atom_lines, check_object_types, section, section_line
+from .pddl_io import find_line, strip_comments
 
 Atom = tuple[str, ...]  # (predicate, arg, ...)
 
@@ -199,6 +200,7 @@ def lift(domain: Domain, domain_text: str, domain_file: Path, problem: Problem, 
     types: dict[str, str | None] = {}
     for t, parent in domain.types.items():
         types[names.add(str(t))] = names.add(str(parent)) if parent else None
+    check_object_types(problem_text, problem_file, {ROOT_TYPE} | set(types) | {p for p in types.values() if p})
     preds = {}
     functions = {}
     actions = []
@@ -227,8 +229,10 @@ def lift(domain: Domain, domain_text: str, domain_file: Path, problem: Problem, 
         for o in problem.objects:
             objects[names.add(o.name)] = _type_of(o.type_tags, names)
     except ValueError as exc:
-        word = str(exc).split(":")[0].split()[-1]
-        raise InputError(str(exc), file=domain_file, line=find_line(domain_text, word)) from None
+        where = str(exc).split(":")[0].split()
+        line = action_line(domain_text, where[1]) if where[:1] == ["action"] and len(where) > 1 else \
+            find_line(domain_text, where[-1]) if where else None
+        raise InputError(str(exc), file=domain_file, line=line) from None
     init = set()
     values = {}
     for f in sorted(problem.init, key=str):
@@ -238,7 +242,7 @@ def lift(domain: Domain, domain_text: str, domain_file: Path, problem: Problem, 
             key = (names.add(fn.name),) + tuple(names.add(str(t)) for t in fn.terms)
             if key in values:
                 raise InputError(f":init gives ({' '.join(names.show(x) for x in key)}) two values",
-                                 file=problem_file, line=find_line(problem_text, fn.name))
+                                 file=problem_file, line=_second_value_line(problem_text, key))
             values[key] = exact(f.operands[1].value)
             continue
         if not isinstance(f, Predicate):
@@ -261,6 +265,20 @@ def lift(domain: Domain, domain_text: str, domain_file: Path, problem: Problem, 
                       domain_text, problem_text, functions, values, goal_num, metric)
     _check_names(task)
     return task
+
+
+def _second_value_line(text: str, key: tuple[str, ...]) -> int | None:
+    """The line of the second `(= (f args) value)` of :init for this fluent."""
+    lines = [g.line for g in (section(text, ":init") or [])[1:]
+             if getattr(g, "head", None) == "=" and len(g) == 3 and _key(g[1]) == key]
+    return lines[1] if len(lines) > 1 else section_line(text, ":init")
+
+
+def _key(g) -> tuple[str, ...] | None:
+    """(name, arg, ...) of a `(name arg ...)` written with names only, in lower case."""
+    if isinstance(g, list) and g and all(isinstance(x, str) for x in g):
+        return tuple(x.lower() for x in g)
+    return None
 
 
 TOTAL_TIME = "total-time"  # in a metric: the number of actions of the (sequential) plan
@@ -286,41 +304,54 @@ def _action_offset(text: str, name: str) -> int:
     return m.start() if m else len(text)
 
 
-def _check_names(task: LiftedTask) -> None:
-    """Every predicate used is declared with the right arity; every constant exists."""
+def atom_line(text: str, scope: tuple[str, str | None], atom: tuple[str, ...]) -> int | None:
+    """The line of `(pred arg ...)` (lower case) in a scope of the text: (":action", name), (":init",
+    None), (":goal", None) or (":metric", None); else the scope's line, else the predicate's first."""
+    return (atom_lines(text, *scope).get(tuple(x.lower() for x in atom)) or section_line(text, *scope)
+            or find_line(text, atom[0]))
 
-    def check(lit: Literal, file: Path, text: str, where: str, variables: set[str]):
+
+def _check_names(task: LiftedTask) -> None:
+    """Every predicate used is declared with the right arity; every constant exists. Each error is
+    reported at the atom that has it (in its action, :init, :goal or :metric)."""
+
+    def check(lit: Literal, file: Path, text: str, where: str, variables: set[str], scope):
         if lit.pred == "=":
             return
+        if lit.pred in task.predicates and len(lit.args) == len(task.predicates[lit.pred]) and all(
+                a in variables if a.startswith("?") else a in task.objects for a in lit.args):
+            return
+        line = atom_line(text, scope, (lit.pred,) + lit.args)
         if lit.pred not in task.predicates:
             raise InputError(f"{where}: predicate '{task.names.show(lit.pred)}' is not declared in :predicates",
-                             file=file, line=find_line(text, lit.pred))
+                             file=file, line=line)
         if len(lit.args) != len(task.predicates[lit.pred]):
             raise InputError(f"{where}: predicate '{task.names.show(lit.pred)}' takes "
                              f"{len(task.predicates[lit.pred])} arguments, got {len(lit.args)}",
-                             file=file, line=find_line(text, lit.pred))
-        check_args(lit.args, file, text, where, variables)
+                             file=file, line=line)
+        check_args(lit.args, file, where, variables, line)
 
-    def check_args(args, file: Path, text: str, where: str, variables: set[str]):
+    def check_args(args, file: Path, where: str, variables: set[str], line: int | None):
         for a in args:
             if a.startswith("?"):
                 if a not in variables:
-                    raise InputError(f"{where}: variable {a} is not a parameter", file=file, line=find_line(text, a))
+                    raise InputError(f"{where}: variable {a} is not a parameter", file=file, line=line)
             elif a not in task.objects:
                 raise InputError(f"{where}: '{task.names.show(a)}' is neither a constant nor an object",
-                                 file=file, line=find_line(text, a))
+                                 file=file, line=line)
 
-    def check_fluent(f: tuple, file: Path, text: str, where: str, variables: set[str]):
+    def check_fluent(f: tuple, file: Path, text: str, where: str, variables: set[str], scope):
         name, args = f[0], f[1:]
         if name == TOTAL_TIME and where == ":metric":
             return
+        line = atom_line(text, scope, f)
         if name not in task.functions:
             raise InputError(f"{where}: function '{task.names.show(name)}' is not declared in :functions",
-                             file=file, line=find_line(text, name))
+                             file=file, line=line)
         if len(args) != len(task.functions[name]):
             raise InputError(f"{where}: function '{task.names.show(name)}' takes {len(task.functions[name])} "
-                             f"arguments, got {len(args)}", file=file, line=find_line(text, name))
-        check_args(args, file, text, where, variables)
+                             f"arguments, got {len(args)}", file=file, line=line)
+        check_args(args, file, where, variables, line)
 
     def numeric_fluents(items) -> list:
         out = []
@@ -330,30 +361,40 @@ def _check_names(task: LiftedTask) -> None:
                 out += sorted(fluents_of(e))
         return out
 
+    dfile, dtext, pfile, ptext = task.domain_file, task.domain_text, task.problem_file, task.problem_text
     for a in task.actions:
         variables = {v for v, _ in a.params}
         where = f"action {task.names.show(a.name)}"
-        for lit in a.pre + a.add + a.delete:
-            check(lit, task.domain_file, task.domain_text, where, variables)
+        scope = (":action", a.name)
+        for lit in sorted(a.pre + a.add + a.delete,
+                          key=lambda l: atom_line(dtext, scope, (l.pred,) + l.args) or 0):
+            check(lit, dfile, dtext, where, variables, scope)
         for f in numeric_fluents(a.num_pre + a.num_eff):
-            check_fluent(f, task.domain_file, task.domain_text, where, variables)
-    for atom in sorted(task.init):
-        check(Literal(atom[0], atom[1:]), task.problem_file, task.problem_text, ":init", set())
-    for f in sorted(task.init_values):
-        check_fluent(f, task.problem_file, task.problem_text, ":init", set())
+            check_fluent(f, dfile, dtext, where, variables, scope)
+    init = (":init", None)
+    for atom in init_in_file_order(task):
+        check(Literal(atom[0], atom[1:]), pfile, ptext, ":init", set(), init)
+    for f in sorted(task.init_values, key=lambda f: (atom_line(ptext, init, f) or 0, f)):
+        check_fluent(f, pfile, ptext, ":init", set(), init)
     for lit in task.goal:
-        check(lit, task.problem_file, task.problem_text, ":goal", set())
+        check(lit, pfile, ptext, ":goal", set(), (":goal", None))
     for f in numeric_fluents(task.goal_num):
-        check_fluent(f, task.problem_file, task.problem_text, ":goal", set())
+        check_fluent(f, pfile, ptext, ":goal", set(), (":goal", None))
     if task.metric is not None:
         for f in sorted(fluents_of(task.metric[1])):
-            check_fluent(f, task.problem_file, task.problem_text, ":metric", set())
+            check_fluent(f, pfile, ptext, ":metric", set(), (":metric", None))
+
+
+def init_in_file_order(task: LiftedTask) -> list[Atom]:
+    """The atoms of :init in the order they are written (the first error is the first in the file)."""
+    lines = atom_lines(task.problem_text, ":init")
+    return sorted(task.init, key=lambda a: (lines.get(tuple(x.lower() for x in a), 0), a))
 
 
 def check_types(task: LiftedTask) -> None:
     """The objects of every ground atom of :init and :goal have the types its predicate declares
     (the task planners would refuse it, or worse, the atom would silently match no action)."""
-    for atom in task.init:
+    for atom in init_in_file_order(task):
         _check_types(task, atom, ":init")
     for lit in task.goal:
         _check_types(task, (lit.pred,) + lit.args, ":goal")
@@ -369,4 +410,4 @@ def _check_types(task: LiftedTask, atom: tuple[str, ...], where: str) -> None:
             raise InputError(f"{where}: ({' '.join(show(x) for x in atom)}): argument {i + 1} of "
                              f"'{show(atom[0])}' must be of type '{want}', but '{show(arg)}' is '{have}'",
                              file=task.problem_file,
-                             line=find_atom_line(task.problem_text, tuple(show(x) for x in atom)))
+                             line=atom_line(task.problem_text, (where, None), atom))

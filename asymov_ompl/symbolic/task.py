@@ -20,8 +20,8 @@ from .grounding import GroundAction, fluent_functions, ground
 from .numeric import (Fluent, NumericError, compare, evaluate, expr_text, fluent_text, functions_of, number_text,
                       quantize, replace_functions)
 from .pddl_io import find_line, parse_domain, parse_problem
-from .schema import (TOTAL_TIME, Atom, Comparison, LiftedTask, Literal, NumericEffect, action_line, check_types,
-                     lift)
+from .schema import (TOTAL_TIME, Atom, Comparison, LiftedTask, Literal, NumericEffect, action_line, atom_line,
+                     check_types, lift)
 from .state import SymbolicState
 from .vocabulary import GEOMETRIC_FUNCTIONS, Vocabulary, derive
 
@@ -245,7 +245,7 @@ def load_task(domain_file: str | Path, problem_file: str | Path, scene: Scene) -
     if unreachable:
         g = unreachable[0]
         raise InputError(f"goal atom ({' '.join(lifted.names.show(x) for x in g)}) can never become true",
-                         file=problem_file, line=find_line(ptext, g[0]))
+                         file=problem_file, line=atom_line(ptext, (":goal", None), g))
     goal_pos = frozenset(g for g in goal_pos if g not in static)
     task = SymbolicTask(lifted, vocab, actions, static, fluent, goal_pos, goal_neg, static_values)
     _check_effects(task)
