@@ -62,6 +62,16 @@ def render_plan(doc: dict, scene: Scene, task: SymbolicTask, out: Path, dpi: int
     return {**drawn, "path": out} if isinstance(drawn, dict) and "path" in drawn else drawn
 
 
+def panel_boxes(fig, axes) -> dict:
+    """The saved figure's size in pixels, each panel's box (left, top, right, bottom) and title."""
+    size = fig.canvas.get_width_height()
+    panels = []
+    for ax in axes:
+        x0, y0, x1, y1 = ax.get_position().extents
+        panels.append((round(x0 * size[0]), round((1 - y1) * size[1]), round(x1 * size[0]), round((1 - y0) * size[1])))
+    return {"size": size, "panels": panels, "titles": [ax.get_title(loc="left") for ax in axes]}
+
+
 def step_title(i: int, step: dict, eff, task: SymbolicTask) -> str:
     """'i: ACTION' and its gist; i is the action's index in the plan JSON (from 0). The pictures'
     panel titles and animation captions, planar or 3D."""
@@ -271,14 +281,7 @@ class _World:
         fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=7, frameon=False,
                    bbox_to_anchor=(0.5, 0.0), handlelength=2.2)
         fig.savefig(out, dpi=dpi, format="png")
-        size = fig.canvas.get_width_height()
-        panels = []
-        for ax in axes:
-            x0, y0, x1, y1 = ax.get_position().extents
-            panels.append((round(x0 * size[0]), round((1 - y1) * size[1]), round(x1 * size[0]),
-                           round((1 - y0) * size[1])))
-        titles = [ax.get_title(loc="left") for ax in axes]
-        return {"path": out, "size": size, "panels": panels, "titles": titles}
+        return {"path": out, **panel_boxes(fig, axes)}
 
     def final(self) -> tuple[dict, dict]:
         """(config, site) after the last step."""

@@ -53,7 +53,7 @@ from ..symbolic.effects import Compose, Decompose, Motion
 from ..symbolic.task import SymbolicTask
 from .files import atomic_path
 from .postprocess import world_replay
-from .render import OBJECT_COLOURS, has_schedule, step_title
+from .render import OBJECT_COLOURS, has_schedule, panel_boxes, step_title
 
 OUTPUTS = {".png": "figure", ".html": "MeshCat animation"}
 VIEWER_INSTALL = "pip install 'asymov-ompl[viewer]'"
@@ -522,13 +522,7 @@ class ArmWorld:
         fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=6.5, frameon=False,
                    bbox_to_anchor=(0.5, 0.0), handlelength=2.0, columnspacing=1.2)
         fig.savefig(out, dpi=dpi, format="png")
-        size = fig.canvas.get_width_height()
-        panels = []
-        for ax in axes:
-            x0, y0, x1, y1 = ax.get_position().extents
-            panels.append((round(x0 * size[0]), round((1 - y1) * size[1]), round(x1 * size[0]),
-                           round((1 - y0) * size[1])))
-        return {"size": size, "panels": panels, "titles": [ax.get_title(loc="left") for ax in axes]}
+        return panel_boxes(fig, axes)
 
     def initial_with_carry(self) -> State:
         return self.before[0] if self.before else self.initial()
