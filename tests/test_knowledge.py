@@ -151,3 +151,29 @@ def test_a_position_split_by_a_wall_is_reachable_only_on_the_robots_side():
     assert fixed.proven_impossible(m, SymbolicState()) and not fixed.allows(m, SymbolicState())
     assert ("asymov-apart", e1, c1, s1) in fixed.facts and "asymov-apart" in fixed.predicates()[1]
     assert GeometricKnowledge(task, rset).apart == frozenset()  # roadmaps that may grow: not told
+
+
+def test_a_mover_beside_the_disk_in_the_door_is_separated_from_the_dock_the_far_side_is_not():
+    """domains/door-block: the grasp position of D in the door has nodes on both sides of the wall,
+    so D separates no pair of positions as a whole; the side the robot stands on is proven cut
+    from the dock (issue 14 part 1), the far side is not, and D elsewhere cuts nothing."""
+    root = GHTP3.parent / "door-block"
+    scene = load_scene(root / "scene.yaml")
+    task = load_task(GHTP3.parent / "doorway" / "domain.pddl", root / "problem.pddl", scene)
+    rset = RoadmapSet(scene, task.vocabulary, 0, None)
+    rset.build(precompute=False)
+    k = GeometricKnowledge(task, rset)
+    m = Motion("r", "p-r-ti-ta-d-stack-door-1", "p-r-ti-dock", "ti")
+    k.observe(m, ("d",), {"d": "stack-door-1"})
+    k.refresh()
+    key = rset.key_of("r")
+    nodes = sorted(rset.position_nodes(m.start))
+    xs = rset.roadmaps[key].states[nodes, 0]
+    near, far = [n for n, x in zip(nodes, xs) if x < 7.8], [n for n, x in zip(nodes, xs) if x > 8.2]
+    assert near and far
+    door = SymbolicState({("on", "d", "p-d-pl-stack-door-1")})
+    assert not k.proven_impossible(m, door)  # the position as a whole is not separated
+    at = lambda n, site: (("d", ("site", site)), ("r", ("node", key, n)))  # noqa: E731
+    assert all(k.separated_here(m, at(n, "stack-door-1")) for n in near)
+    assert not any(k.separated_here(m, at(n, "stack-door-1")) for n in far)
+    assert not any(k.separated_here(m, at(n, "stack-aside-1")) for n in near)

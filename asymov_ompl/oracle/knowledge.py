@@ -224,6 +224,35 @@ class GeometricKnowledge:
         b = self.proven.get(key)
         return key in self.apart or bool(b and b & state.atoms)
 
+    def separated_here(self, motion: Motion, geo) -> bool:
+        """Whether the mover, at the node it stands on in `geo`, is provably separated from every
+        node of the motion's goal by one object observed as a blocker, where it stands now (issue
+        14 part 1): a position whose nodes lie on both sides of that object is not separated as a
+        whole, but the side the mover is on may be. The proof is the one of the facts (a disc
+        inside the mover, the conservative grid of the static world plus that object), for the
+        mover's own node; nothing is claimed when the grid cannot place the mover."""
+        g = dict(geo)
+        here = g.get(motion.entity)
+        if here is None or here[0] != "node" or self.rset.is_arm(here[1]):
+            return False
+        key, node = here[1], here[2]
+        parts = self.rset.footprints[key].parts
+        q = self.rset.roadmaps[key].states[node:node + 1]
+        for (ck, obj, site), c in self.candidates.items():
+            if ck != key or c.position is not None or g.get(obj) != ("site", site):
+                continue
+            held = not self._exempt(self.rset.scene.placement(site), motion.start, motion.goal)
+            disc = inscribed_disc(parts.get("body", ()) + (parts.get("held", ()) if held else ()))
+            if disc[0] <= 0:
+                continue
+            mine = self._grid(disc[0], obj, site).labels_at(disc_centres(q, disc))
+            free = self._grid(disc[0], None, None).labels_at(disc_centres(q, disc))
+            if not mine or not (free & self._position_labels(key, motion.goal, disc, None, None)):
+                continue  # the grid cannot place the mover, or the static world alone separates
+            if not (mine & self._position_labels(key, motion.goal, disc, obj, site)):
+                return True
+        return False
+
     def _find_motion_params(self) -> dict[str, tuple[str, str, str]]:
         """For each action schema whose ground actions are motions: the parameters that hold the
         mover, its start and its goal (read off a ground instance)."""
@@ -304,6 +333,9 @@ class ProvenView:
         key = (motion.entity, motion.start, motion.goal)
         b = self.k.proven.get(key)
         return key not in self.k.apart and not (b and b & state.atoms)
+
+    def separated_here(self, motion: Motion, geo) -> bool:
+        return self.k.separated_here(motion, geo)
 
     def constraints(self) -> dict[str, list[str]]:
         return self.k.constraints()

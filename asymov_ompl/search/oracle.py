@@ -92,6 +92,11 @@ class Knowledge(Protocol):
 
     def proven_impossible(self, motion: Motion, state: SymbolicState) -> bool: ...
 
+    def separated_here(self, motion: Motion, geo: Geo) -> bool:
+        """Whether an object where it stands in `geo` provably separates the mover, where it is,
+        from the motion's goal (a proof, as proven_impossible's)."""
+        ...
+
     def allows(self, motion: Motion, state: SymbolicState) -> bool: ...
 
     def constraints(self) -> dict[str, list[str]]:

@@ -317,7 +317,8 @@ class HybridSearch:
             return True
         if self.knowledge is None:
             return False
-        return isinstance(effect, Motion) and self.knowledge.proven_impossible(effect, node.sym)
+        return isinstance(effect, Motion) and (self.knowledge.proven_impossible(effect, node.sym)
+                                               or self.knowledge.separated_here(effect, node.geo))
 
     # --- re-instantiation (paper 4.2) ------------------------------------------------------------
     def _reinstantiate(self, node: Node, a: GroundAction, m: Motion, outcome: Outcome, score: float) -> list[Node]:
