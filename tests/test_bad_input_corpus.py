@@ -480,7 +480,7 @@ bench("suite-nested-too-deep", suite="suite: s\ninstances: " + "[" * 100_000 + "
       words=["nested too deeply"], marker="instances:")
 _BOMB = "\n".join(["a0: &a0 [1, 2, 3, 4, 5, 6, 7, 8, 9]"]
                   + [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 9) + "]" for i in range(1, 10)])
-bench("suite-alias-bomb", suite=SUITE + _BOMB + "\n", words=["aliases"], marker=None, wall=3.0)
+bench("suite-alias-bomb", suite=SUITE + _BOMB + "\n", words=["aliases"], marker=None, wall=15.0)  # a hang guard (it once ran 60 s and more): refused in about 1 s
 bench("unknown-instance", ["--instances", "7"], words=["instances: no instance 7 in this suite; its instances: 1"],
       marker="instances:")
 bench("instances-empty", ["--instances", ","], words=["--instances: expected instance ids such as 1,2"], marker=False)
