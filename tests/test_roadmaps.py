@@ -308,3 +308,29 @@ def test_reeds_shepp_ties_are_found_and_the_curve_driven_is_checked():
         # an obstacle on the curve driven 0 -> 1 only (not on the one OMPL would drive back)
         assert (rm.shortest_path(0, {1}) == [0, 1]) is expected
         assert (rm.shortest_path(1, {0}) == [1, 0]) is expected
+
+
+def test_every_edge_of_a_shipped_scenes_roadmaps_is_free_in_the_direction_it_is_driven():
+    """GHTP-3 scene 3, seed 1 (where a driven curve once differed from the one OMPL checked, issue
+    15): every edge the roadmaps would use, in both directions, is free of the static world along
+    the curve a plan drives (edge_states' curve), for the exact footprint (not grown by the
+    margin), sampled twice as finely as the roadmap checks it (each curve once)."""
+    from asymov_ompl.geometry.collision import StaticChecker
+    from asymov_ompl.roadmaps.roadmap_set import RoadmapSet
+    from asymov_ompl.scene.loader import load_scene
+    from asymov_ompl.symbolic.task import load_task
+    from support import GHTP
+
+    scene = load_scene(GHTP / "scene-3.yaml")
+    rset = RoadmapSet(scene, load_task(GHTP / "domain.pddl", GHTP / "problem.pddl", scene).vocabulary, 1, None)
+    rset.build(precompute=True)
+    checked = 0
+    for key, rm in sorted(rset.roadmaps.items()):
+        valid = StaticChecker(scene.workspace, scene.obstacles, rset.footprints[key]).is_valid
+        curves = {rm.space.edge_key(a, b) for a in range(rm.num_nodes) for b in rm.neighbors(a)
+                  if rm._statically_ok(a, b)}  # what a query may use, in either direction
+        for lo, hi in sorted(curves):  # edge_states drives the curve lo -> hi, or it reversed
+            fine = rm.space.interpolate_batch(rm.states[lo], rm.states[hi], rm.resolution / 2)
+            assert all(valid(*q) for q in fine.tolist()), (key, lo, hi)
+            checked += 1
+    assert checked > 5000
