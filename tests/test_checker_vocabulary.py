@@ -35,6 +35,10 @@ TRIPLES = {
     "battery-length": ("battery-length/domain.pddl", "battery-length/problem.pddl", "battery/scene.yaml"),
     "relay": ("relay/domain.pddl", "relay/problem.pddl", "relay/scene.yaml"),
     "arm-hanoi": ("arm-hanoi/domain.pddl", "arm-hanoi/problem.pddl", "arm-hanoi/scene.yaml"),
+    "ghtp4-open": ("ghtp3/domain.pddl", "ghtp4/problem.pddl", "ghtp4-open/scene.yaml"),
+    "ghtp5": ("ghtp3/domain.pddl", "ghtp5/problem.pddl", "ghtp5/scene.yaml"),
+    "ghtp5-obstacle": ("ghtp3/domain.pddl", "ghtp5/problem.pddl", "ghtp5-obstacle/scene.yaml"),
+    "door-block": ("doorway/domain.pddl", "door-block/problem.pddl", "door-block/scene.yaml"),
 }
 
 FIELDS = ("kind", "owner", "roadmap", "robot", "obj", "site", "pose")
