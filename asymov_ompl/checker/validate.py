@@ -706,18 +706,26 @@ class _Replay:
                                   f" (object {p.obj} on site {site.name}): {why}", 1.0, config=q.tolist(),
                       gap=gap, angle=angle)
 
+    def _arm_at_grasp(self, rc: str, q, site, failure) -> tuple:
+        """(robot, model, object) of a take or a put by an arm at q, which must be at a top grasp of
+        the site; `failure(why)` words the violation."""
+        r, o = self.vocab.composed[rc]
+        robot = self.robot_of(r)[0]
+        model = self.arm_model(robot)
+        gap, angle, point = self.arm_grasp(model, q, robot.name, self.name(o), site)
+        why = self.grasp_failure(gap, angle, point)
+        if why:
+            self.fail("endpoint", failure(why), gap=gap, angle=angle)
+        return robot, model, o
+
     def arm_take(self, rc: str, done: Done | None = None) -> None:
         """The arm must be at a top grasp of the object where it stands; it then holds the object
         where it is, in its end-effector frame."""
         r, o = self.vocab.composed[rc]
-        robot = self.robot_of(r)[0]
-        model = self.arm_model(robot)
         q, site = self.config[r], self.site[o]
-        gap, angle, point = self.arm_grasp(model, q, robot.name, self.name(o), site)
-        why = self.grasp_failure(gap, angle, point)
-        if why:
-            self.fail("endpoint", f"robot {robot.name} at {arm3d.fmt_q(q)} does not grasp object {self.name(o)} "
-                                  f"at site {site.name}: {why}", gap=gap, angle=angle)
+        robot, model, _ = self._arm_at_grasp(rc, q, site, lambda why: (
+            f"robot {self.robot_of(r)[0].name} at {arm3d.fmt_q(q)} does not grasp object {self.name(o)} at site "
+            f"{site.name}: {why}"))
         if done is not None:
             done.entity, done.obj, done.site, done.config = rc, o, site, q
         self.hold[rc] = np.linalg.inv(model.ee_pose(q)) @ self.object_pose3(o)
@@ -730,14 +738,9 @@ class _Replay:
         """The arm must be at a top grasp of the site the object is put on; the object stays where
         the arm holds it."""
         r, o = self.vocab.composed[rc]
-        robot = self.robot_of(r)[0]
-        model = self.arm_model(robot)
         q, site = self.config[rc], self.scene.placement(p2.site)
-        gap, angle, point = self.arm_grasp(model, q, robot.name, self.name(o), site)
-        why = self.grasp_failure(gap, angle, point)
-        if why:
-            self.fail("endpoint", f"object {self.name(o)} is not held over site {site.name} where it is put: "
-                                  f"{why}", gap=gap, angle=angle)
+        _, model, _ = self._arm_at_grasp(rc, q, site, lambda why: (
+            f"object {self.name(o)} is not held over site {site.name} where it is put: {why}"))
         if done is not None:
             done.entity, done.obj, done.site, done.config = rc, o, site, q
         self.pose3[o] = model.ee_pose(q) @ self.hold.pop(rc)
