@@ -1,6 +1,7 @@
 """Read PDDL2.1 domain and problem files with the `pddl` package, with located errors.
 
-The parsers are built once per process (building one costs ~170 ms, reusing it ~3 ms). Syntax errors
+The parsers are built once per process, from LALR tables kept in a cache directory between
+processes (building them costs ~170 ms a parser, loading them ~10 ms, reusing a parser ~3 ms). Syntax errors
 carry the file and line. Names declared twice and undeclared types are checked on the text first
 (constructs.py: at their own line, in file order); the package's other semantic errors carry the
 file, and the line of the first occurrence of the name they mention when it can be found, with the
@@ -9,6 +10,7 @@ sets they print sorted (they would be in no order: PYTHONHASHSEED).
 from __future__ import annotations
 
 import functools
+import os
 import re
 from pathlib import Path
 
@@ -20,18 +22,62 @@ from ..input_files import check_regular
 from .constructs import check_domain, check_domain_declarations, check_problem, check_problem_declarations
 
 
+PARSER_CACHE_ENV = "ASYMOV_PARSER_CACHE"  # a directory for the parser tables, or "off"
+
+
+def _tables_dir() -> Path | None:
+    """Where the parsers' LALR tables are kept between processes: $ASYMOV_PARSER_CACHE, else
+    $XDG_CACHE_HOME/asymov-ompl, else ~/.cache/asymov-ompl; None when "off"."""
+    chosen = os.environ.get(PARSER_CACHE_ENV)
+    if chosen == "off":
+        return None
+    if chosen:
+        return Path(chosen)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "asymov-ompl"
+
+
+def _lark(parser_cls):
+    """The package's Lark parser for `parser_cls` (its grammar, start symbol and transformer),
+    with Lark's own cache of the LALR tables in `_tables_dir()` (building them costs ~170 ms a
+    parser, loading them a few ms). Lark checks the file against the grammar and options, and
+    rebuilds it when it cannot be read (absent, truncated, another version); one it cannot write
+    is skipped. Both are silent: the cache is never an error."""
+    from pddl.parser import GRAMMAR_FILE, PARSERS_DIRECTORY
+
+    transformer = parser_cls.transformer_cls()  # one per parser, as the package's own classes do
+    folder = _tables_dir()
+    cache: str | bool = False
+    if folder is not None:
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            cache = str(folder / f"pddl-{parser_cls.start_symbol}-lark{lark.__version__}.cache")
+        except OSError:
+            pass
+    parser = lark.Lark(GRAMMAR_FILE.read_text(), parser="lalr", import_paths=[PARSERS_DIRECTORY],
+                       start=parser_cls.start_symbol, transformer=transformer, cache=cache)
+    return transformer, parser
+
+
+def _parser(parser_cls):
+    """`text -> AST` with the package's parser class's grammar and transformer (what an instance
+    of the class does, with its Lark parser from `_lark`)."""
+    _, parser = _lark(parser_cls)
+    return parser.parse
+
+
 @functools.cache
 def _domain_parser():
     from pddl.parser.domain import DomainParser
 
-    return DomainParser()
+    return _parser(DomainParser)
 
 
 @functools.cache
 def _problem_parser():
     from pddl.parser.problem import ProblemParser
 
-    return ProblemParser()
+    return _parser(ProblemParser)
 
 
 def strip_comments(text: str) -> str:
