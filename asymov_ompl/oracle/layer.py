@@ -14,10 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..roadmaps.avoidance import Avoided, Holding, Other, avoided
 from ..roadmaps.context import ObjectContacts
 from ..roadmaps.roadmap_set import RoadmapSet
-from ..scene.collision_rule import held_above, held_apart
-from ..scene.model import Pose, Scene
+from ..scene.model import Scene
 from ..search.oracle import Config, Geo, MotionRecord, Outcome
 from ..symbolic.effects import Compose, Decompose, GeometricEffect, Motion
 from ..symbolic.grounding import GroundAction
@@ -50,14 +50,11 @@ def holder_of(effect: GeometricEffect) -> str | None:
 class _MotionContext:
     key: str  # the mover's roadmap
     roadmap: object
-    others: list  # (name, shapes, pose, cache key) of every other placed object and robot
-    placed: list  # (name, site, held part counts) of the placed objects
-    moving: list  # the other robots (entries of `others`)
-    exempt: set  # objects the carried one is held above
-    exempt_goal: set  # ...of them, those below the target site (raised to be put there)
+    bodies: list[Avoided]  # every other placed object and robot (roadmaps/avoidance.py)
+    placed: list[Avoided]  # ... the placed objects
+    moving: list[Avoided]  # ... the other robots
     goal_site: str | None
     avoid_by: dict  # edges known blocked by placed objects -> the objects
-    apart: set = frozenset()  # cache keys of the loads of others held apart from the carried one
 
 
 class GeometricLayer:
@@ -68,7 +65,6 @@ class GeometricLayer:
         self._edge_cache: dict[tuple, tuple[bool, bool]] = {}
         self._node_cache: dict[tuple, tuple[bool, bool]] = {}
         self._questions: set[tuple] = set()
-        self._sites = {p.name: p for p in scene.placements}
 
     # --- instantiation -------------------------------------------------------------------------
     def initial(self) -> Geo:
@@ -158,60 +154,35 @@ class GeometricLayer:
                 "roadmap_time_s": self.rm.build_time_s + self.rm.grow_time_s}
 
     # --- context --------------------------------------------------------------------------------
-    def _others(self, g: dict, mover: str) -> list[tuple[str, tuple, tuple]]:
-        """(name, shapes, pose) of every placed object and every other active robot, plus a cache key.
-        A composed robot whose object was just taken (not moved since) is two entries of its name:
-        its body, and its load (cache key ("load", entity, roadmap, node, site taken from))."""
-        out = []
-        for ent, val in sorted(g.items()):
-            if ent == mover or ent.startswith("~"):
+    def _avoided(self, g: dict, mover: str, holding: Holding = Holding()) -> list[Avoided]:
+        """What the mover avoids in the instantiation `g` (roadmaps/avoidance.py): each other
+        robot's node names its configuration, its PICKED mark says it has just taken its object."""
+        placed = {e: v[1] for e, v in g.items() if v[0] == "site"}
+        others = {}
+        for ent, val in g.items():
+            if ent == mover or ent.startswith("~") or val[0] != "node":
                 continue
-            if val[0] == "site":
-                obj = self.scene.object(self.vocab.entity_of[ent])
-                site = self._sites[val[1]]
-                out.append((ent, obj.shapes, site.pose, ("site", ent, val[1])))
-            else:
-                key, node = val[1], val[2]
-                q = self.rm.roadmaps[key].states[node]
-                picked = g.get(mark(PICKED, ent))
-                if picked is not None:
-                    parts = self.rm.footprints[key].parts
-                    out.append((ent, parts["body"], Pose(*q), ("body", ent, key, node)))
-                    out.append((ent, parts["held"], Pose(*q), ("load", ent, key, node, picked[1])))
-                    continue
-                out.append((ent, self.rm.footprint_shapes(key), Pose(*q), ("node", ent, key, node)))
-        return out
+            picked = g.get(mark(PICKED, ent))
+            others[ent] = Other(val[1], tuple(self.rm.roadmaps[val[1]].states[val[2]]), val[2],
+                                picked[1] if picked is not None else None)
+        return avoided(self.rm, mover, placed, others, holding)
 
-    def _apart(self, others, site: str | None) -> set[tuple]:
-        """Cache keys of the loads (just taken, see _others) that an object carried just after being
-        taken from `site` passes above or below: those taken from another level of its column."""
-        if site is None:
-            return set()
-        at = self._sites[site]
-        return {o[3] for o in others if o[3][0] == "load" and held_apart(at, self._sites[o[3][4]])}
-
-    def _exempt(self, obj_sites: dict[str, str], *sites: str | None) -> set[str]:
-        """Objects stacked below the given sites: the carried object is held above them."""
-        return held_above({e: self._sites[s] for e, s in obj_sites.items()},
-                          (self._sites[s] for s in sites if s is not None))
-
-    def _blockers(self, key: str, what: tuple, states: np.ndarray, others, exempt: set[str],
-                  cache: dict, apart: set[tuple] = frozenset()) -> list[str]:
-        """Names of the others that collide with the mover at `states` (cached per item); the
-        carried object is not checked against the `exempt` names nor the loads in `apart`."""
+    def _blockers(self, key: str, what: tuple, states: np.ndarray, bodies: list[Avoided],
+                  cache: dict) -> list[str]:
+        """Names of the bodies that block the mover at `states` (each contact cached per body)."""
         t0 = time.perf_counter()
         hit = []
         checker = self.rm.context_checker(key)
-        for name, shapes, pose, okey in others:
-            ck = (key, what, okey)
+        for b in bodies:
+            ck = (key, what, b.tag)
             res = cache.get(ck)
             if res is None:
                 self._lazy_checks += 1
-                parts = checker.part_hits(states, [(name, shapes, pose)])
+                parts = checker.part_hits(states, [(b.name, b.shapes, b.pose)])
                 res = (bool(parts.get("body")), bool(parts.get("held")))
                 cache[ck] = res
-            if (res[0] or (res[1] and name not in exempt and okey not in apart)) and name not in hit:
-                hit.append(name)  # (a robot's body and its load are two entries of one name)
+            if b.blocks(*res) and b.name not in hit:
+                hit.append(b.name)  # (a robot's body and its load are two entries of one name)
         self._lazy_time += time.perf_counter() - t0
         return hit
 
@@ -219,46 +190,37 @@ class GeometricLayer:
     def _setup(self, g: dict, m: Motion) -> _MotionContext:
         """What a motion of `m.entity` from where it is now must avoid."""
         key = g[m.entity][1]
-        others = self._others(g, m.entity)
-        obj_sites = {e: v[1] for e, v in g.items() if v[0] == "site"}
         p1, p2 = self.vocab.positions[m.start], self.vocab.positions[m.goal]
-        exempt_goal: set[str] = set()
-        exempt: set[str] = set()
-        apart: set[tuple] = set()
+        holding = Holding()
         if m.roadmap == "ta":
             # the collision rule: held above the stack it was just taken from, and raised above the
             # stack it is brought to only to be put there (then its put must follow); the marks are
             # the mover's own, whatever the other robots did since
             picked = g.get(mark(PICKED, m.entity))
-            if picked is not None and picked[1] == p1.site:
-                exempt = self._exempt(obj_sites, p1.site)
-                apart = self._apart(others, p1.site)
-            exempt_goal = self._exempt(obj_sites, p2.site) - exempt
-            exempt = exempt | exempt_goal
+            holding = Holding(p1.site if picked is not None and picked[1] == p1.site else None, p2.site)
+        bodies = self._avoided(g, m.entity, holding)
         # placed objects: edges already found blocked by an object at its site are skipped by the
         # search; the others are checked lazily, only on candidate paths, once per object and site
-        placed = [(o[0], o[3][2], o[0] not in exempt) for o in others if o[3][0] == "site"]
-        moving = [o for o in others if o[3][0] != "site"]
+        placed = [b for b in bodies if b.kind == "site"]
+        moving = [b for b in bodies if b.kind != "site"]
         avoid_by: dict[tuple[int, int], set[str]] = {}  # edges known blocked, by which objects
-        for name, site, counts in placed:
-            for e, (body, held) in self.ctx.known_edges(key, name, site).items():
-                if body or (held and counts):
-                    avoid_by.setdefault(e, set()).add(name)
-        return _MotionContext(key, self.rm.roadmaps[key], others, placed, moving, exempt, exempt_goal, p2.site,
-                              avoid_by, apart)
+        for b in placed:
+            for e, hits in self.ctx.known_edges(key, b.name, b.site).items():
+                if b.blocks(*hits):
+                    avoid_by.setdefault(e, set()).add(b.name)
+        return _MotionContext(key, self.rm.roadmaps[key], bodies, placed, moving, p2.site, avoid_by)
 
     def _free_nodes(self, mc: _MotionContext, nodes) -> tuple[set[int], set[str]]:
         """The nodes where the mover is free in the context, and the objects that block the others."""
         free, blocked_by = set(), set()
         for n in nodes:
             hits = set()
-            for name, site, counts in mc.placed:
-                body, held = self.ctx.node_hit(mc.key, name, site, n)
-                if body or (held and counts):
-                    hits.add(name)
+            for b in mc.placed:
+                if b.blocks(*self.ctx.node_hit(mc.key, b.name, b.site, n)):
+                    hits.add(b.name)
             if mc.moving:
-                hits |= set(self._blockers(mc.key, ("n", n), mc.roadmap.states[n:n + 1], mc.moving, mc.exempt,
-                                           self._node_cache, mc.apart))
+                hits |= set(self._blockers(mc.key, ("n", n), mc.roadmap.states[n:n + 1], mc.moving,
+                                           self._node_cache))
             if hits:
                 blocked_by |= hits
             else:
@@ -295,8 +257,8 @@ class GeometricLayer:
         start = cur[2]
         mc = mc or self._setup(g, m)
         key, roadmap = mc.key, mc.roadmap
-        ctx = tuple(o[3] for o in mc.others)
-        self._questions.add((key, start, m.goal, ctx, tuple(sorted(mc.exempt))))
+        ctx = tuple(b.tag for b in mc.bodies)
+        self._questions.add((key, start, m.goal, ctx, tuple(b.name for b in mc.placed if b.held_passes)))
         targets = self.rm.position_nodes(m.goal)
         if goal_nodes is not None:
             targets = targets & goal_nodes
@@ -309,11 +271,9 @@ class GeometricLayer:
 
         def edge_ok(i: int, j: int) -> bool:
             e = self.ctx.edge_key(key, i, j)  # as the roadmap's search names blocked edges
-            hits = [name for name, site, counts in mc.placed
-                    if (lambda r: r[0] or (r[1] and counts))(self.ctx.edge_hit(key, name, site, i, j))]
+            hits = [b.name for b in mc.placed if b.blocks(*self.ctx.edge_hit(key, b.name, b.site, i, j))]
             if mc.moving:
-                hits += self._blockers(key, ("e", *e), roadmap.edge_states(*e), mc.moving, mc.exempt,
-                                       self._edge_cache, mc.apart)
+                hits += self._blockers(key, ("e", *e), roadmap.edge_states(*e), mc.moving, self._edge_cache)
             if hits:
                 found_by[e] = set(hits)
             return not hits
@@ -332,9 +292,9 @@ class GeometricLayer:
         path = roadmap.path_states(nodes)
         g[m.entity] = ("node", key, nodes[-1])
         g.pop(mark(PICKED, m.entity), None)
-        if mc.exempt_goal:
-            over = [o for o in mc.others if o[0] in mc.exempt_goal]
-            if self.rm.context_checker(key).part_hits(path, [o[:3] for o in over]).get("held"):
+        over = [(b.name, b.shapes, b.pose) for b in mc.bodies if b.for_put]
+        if over:
+            if self.rm.context_checker(key).part_hits(path, over).get("held"):
                 g[mark(RAISED, m.entity)] = ("raised", mc.goal_site)
         length = roadmap.space.path_length(path)
         return Outcome(True, tuple(sorted(g.items())),
@@ -372,11 +332,9 @@ class GeometricLayer:
         g.pop(c.robot)
         g.pop(c.obj)
         g[mark(PICKED, c.composite)] = ("picked", osite[1])
-        others = self._others(g, c.composite)
-        obj_sites = {e: v[1] for e, v in g.items() if v[0] == "site"}
-        exempt = self._exempt(obj_sites, osite[1])
-        hits = self._blockers(key, ("n", node), self.rm.roadmaps[key].states[node:node + 1], others, exempt,
-                              self._node_cache, self._apart(others, osite[1]))
+        bodies = self._avoided(g, c.composite, Holding(took_from=osite[1]))
+        hits = self._blockers(key, ("n", node), self.rm.roadmaps[key].states[node:node + 1], bodies,
+                              self._node_cache)
         if hits:
             return Outcome(False, reason=f"taking {c.obj.upper()} collides with {', '.join(hits).upper()}",
                            blocking=tuple(hits))

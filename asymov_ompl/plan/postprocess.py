@@ -22,17 +22,15 @@ import copy
 import math
 import time
 
-import numpy as np
 from ompl import geometric as og
 from ompl import util as ou
 
 from ..checker.validate import CheckInputs, load_inputs, validate_plan
 from ..errors import InputError
 from ..geometry.collision import Footprint, StaticChecker
-from ..geometry.shapes import compose, shape_radius
+from ..roadmaps.avoidance import Holding, Other, avoided, config_validity
 from ..roadmaps.roadmap_set import RoadmapSet
 from ..roadmaps.spaces import make_space
-from ..scene.collision_rule import held_above, held_apart
 from ..scene.model import Pose, Robot, Scene
 from ..symbolic.effects import Compose, Decompose, Motion, classify
 from ..symbolic.task import SymbolicTask
@@ -233,8 +231,9 @@ def _smooth(steps: list[dict], task: SymbolicTask, scene: Scene, roadmaps: Roadm
             if key not in statics:
                 statics[key] = roadmaps.static_checker(key) if roadmaps.is_arm(key) else \
                     StaticChecker(scene.workspace, scene.obstacles, roadmaps.checked[key])
-            valid = context_validity(eff, config, site, _held_over(eff, before, after, task), task, scene,
-                                     roadmaps, statics[key], _loads_apart(eff, before, earlier, config, task, scene))
+            bodies = avoided(roadmaps, eff.entity, site, _others(eff, earlier, config, task, roadmaps),
+                             _holding(eff, before, after, task))
+            valid = config_validity(roadmaps, key, statics[key], bodies)
             path = _shorten(step["motion"]["path"], eff, valid, task, scene, roadmaps)
             if path is not None:
                 step["motion"] = dict(step["motion"], path=path)  # same ends: the replay goes on
@@ -253,34 +252,28 @@ def _holders_step(replay, entity: str):
     return None
 
 
-def _loads_apart(m: Motion, before, earlier, config: dict, task: SymbolicTask, scene: Scene) -> set[str]:
-    """The other composed robots whose objects the one carried in motion m passes above or below
-    (the collision rule): m is the first motion after its take, and each of them took its object
-    from another level of that column and has not moved since (its last step is that take)."""
-    pos = task.vocabulary.positions
-    if m.roadmap != "ta" or not isinstance(before, Compose) or pos[before.obj_pos].site != pos[m.start].site:
-        return set()
-    mine = scene.placement(pos[m.start].site)
-    out = set()
-    for e in config:
-        took = _holders_step(earlier, e) if e != m.entity and e in task.vocabulary.composed else None
-        if isinstance(took, Compose) and held_apart(mine, scene.placement(pos[took.obj_pos].site)):
-            out.add(e)
-    return out
-
-
-def _held_over(m: Motion, before, after, task: SymbolicTask) -> list[str]:
-    """The sites whose lower objects the carried object is held above during motion m (the
-    collision rule), given its holder's step before m and after it: the one it was just taken
-    from, the one it is put on next."""
+def _holding(m: Motion, before, after, task: SymbolicTask) -> Holding:
+    """The mover's history as the collision rule reads it (roadmaps/avoidance.py), from its holder's
+    step before motion m and after it: the site it was just taken from, the one it is put on next."""
     if m.roadmap != "ta":
-        return []
+        return Holding()
     pos = task.vocabulary.positions
-    out = []
-    if isinstance(before, Compose) and pos[before.obj_pos].site == pos[m.start].site:
-        out.append(pos[m.start].site)
-    if isinstance(after, Decompose) and pos[after.obj_pos].site == pos[m.goal].site:
-        out.append(pos[m.goal].site)
+    took = pos[m.start].site if isinstance(before, Compose) and pos[before.obj_pos].site == pos[m.start].site else None
+    puts = pos[m.goal].site if isinstance(after, Decompose) and pos[after.obj_pos].site == pos[m.goal].site else None
+    return Holding(took, puts)
+
+
+def _others(m: Motion, earlier, config: dict, task: SymbolicTask, roadmaps: RoadmapSet) -> dict[str, Other]:
+    """The other robots where they are before motion m, each composed one with the site it just took
+    its object from when its last step (in `earlier`, latest first) is that take."""
+    pos = task.vocabulary.positions
+    out = {}
+    for e, q in config.items():
+        if e == m.entity:
+            continue
+        took = _holders_step(earlier, e) if e in task.vocabulary.composed else None
+        out[e] = Other(roadmaps.key_of(e), tuple(q), tuple(q),
+                       pos[took.obj_pos].site if isinstance(took, Compose) else None)
     return out
 
 
@@ -295,57 +288,6 @@ def footprint_of(entity: str, task: SymbolicTask, scene: Scene) -> tuple[Robot, 
         return robot, Footprint.holding(robot.footprint, obj.shapes, Pose(grasp.reach, 0.0))
     robot = scene.robot(vocab.entity_of[entity])
     return robot, Footprint({"body": robot.footprint})
-
-
-def context_validity(m: Motion, config: dict, site: dict, held_over: list[str], task: SymbolicTask,
-                     scene: Scene, roadmaps: RoadmapSet, static: StaticChecker, apart=frozenset()):
-    """`valid(x, y, yaw)` of the mover of motion m in the world (config, site) of its step, as the
-    planner checks it: the roadmap's footprint, `static` (for that footprint) and the roadmap's
-    context checker, the carried object exempt from the objects below the sites in `held_over`
-    and from the objects the composed robots in `apart` carry (their bodies still count)."""
-    vocab = task.vocabulary
-    key = roadmaps.key_of(m.entity)
-    others = [(o, scene.object(vocab.entity_of[o]).shapes, scene.placement(s).pose) for o, s in site.items()]
-    if roadmaps.is_arm(key):  # the only robot of its scene: the objects are all the others
-        exempt = held_above({o: scene.placement(s) for o, s in site.items()}, map(scene.placement, held_over))
-        context = roadmaps.context_checker(key)
-
-        def valid_arm(*q):
-            if not static.is_valid(*q):
-                return False
-            hits = context.part_hits([q], others)
-            return not hits["body"] and not (hits.get("held", set()) - exempt)
-
-        return valid_arm
-    fp = roadmaps.checked[key]  # the footprint as the planner checks it (grown by its margin)
-    loads = {e: f"{e} load" for e in apart}  # names of their objects' entries, apart from their bodies
-    for e, q in config.items():
-        if e == m.entity:
-            continue
-        parts = roadmaps.footprints[roadmaps.key_of(e)].parts
-        if e in loads:
-            others += [(e, parts["body"], Pose(*q)), (loads[e], parts["held"], Pose(*q))]
-        else:
-            others.append((e, roadmaps.footprint_shapes(roadmaps.key_of(e)), Pose(*q)))
-    exempt = held_above({o: scene.placement(s) for o, s in site.items()}, map(scene.placement, held_over))
-    exempt |= set(loads.values())
-    context = roadmaps.context_checker(key)
-    parts = [(sh.at.x, sh.at.y, shape_radius(sh)) for _, sh in fp.shapes()]
-    discs = [(*compose(pose.xyyaw(), sh.at.xyyaw())[:2], shape_radius(sh)) for _, shapes, pose in others
-             for sh in shapes]
-    pairs = [(ax, ay, cx, cy, (r + rc) ** 2) for ax, ay, r in parts for cx, cy, rc in discs]
-
-    def valid(x, y, yaw):
-        if not static.is_valid(x, y, yaw):
-            return False
-        c, s = math.cos(yaw), math.sin(yaw)
-        if all((x + c * ax - s * ay - cx) ** 2 + (y + s * ax + c * ay - cy) ** 2 >= r2
-               for ax, ay, cx, cy, r2 in pairs):
-            return True  # every part's bounding disc is clear of every movable shape's
-        hits = context.part_hits(np.array([[x, y, yaw]]), others)
-        return not hits["body"] and not (hits.get("held", set()) - exempt)
-
-    return valid
 
 
 def _shorten(path, m: Motion, valid, task, scene, roadmaps) -> list | None:

@@ -1,0 +1,142 @@
+"""What a moving robot must avoid in its context, and the test of a configuration against it: the
+collision rule (scene/collision_rule.py) applied to one world, written once for the planner. The
+geometric layer (validation in the search, with its caches) and post-processing (smoothing each
+trajectory where the plan has the world at that step) both describe the world and the mover's
+history here and get the same bodies and exemptions; the independent validator has its own
+(checker/validate.py).
+
+A world: the placed objects at their sites, the other robots (or composed robots) at their
+configurations, each with the site its object was just taken from when it has not moved since.
+The mover's history (`Holding`): the site it just took its object from, the site it brings it to
+to put it there next. The rule: the mover's body avoids every body; its carried object does not
+avoid the objects stacked below those two sites (held above them), nor the loads of other robots
+that were just taken from another level of the column it just took its own from (held one above
+the other).
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Hashable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry.shapes import compose, shape_radius
+from ..scene.collision_rule import held_above, held_apart
+from ..scene.model import Pose
+from .roadmap_set import RoadmapSet
+
+
+@dataclass(frozen=True)
+class Holding:
+    """A composed robot's own history, as the collision rule reads it (None: not so)."""
+    took_from: str | None = None  # the site its object was just taken from (not moved since)
+    puts_on: str | None = None  # the site it brings its object to, to put it there next
+
+
+@dataclass(frozen=True)
+class Other:
+    """Another robot where it stands: its roadmap, configuration, a hashable name of that
+    configuration (a roadmap node, the configuration itself) and the site its object was just
+    taken from when it has not moved since (None otherwise, and for a robot that holds nothing)."""
+    key: str
+    q: tuple
+    ref: Hashable
+    took_from: str | None = None
+
+
+@dataclass(frozen=True)
+class Avoided:
+    """One body the mover must avoid: an object at its site, another robot (whole, or its body
+    and its load as two entries of one name when its load was just taken)."""
+    name: str  # the PDDL entity
+    shapes: tuple
+    pose: Pose
+    tag: tuple  # ("site", name, site) | ("node"|"body", name, key, ref) | ("load", name, key, ref, site)
+    held_passes: bool  # the mover's carried object passes above or below it: only its body counts
+    for_put: bool = False  # ... only because the mover brings its object to be put above it
+
+    @property
+    def kind(self) -> str:
+        return self.tag[0]
+
+    @property
+    def site(self) -> str | None:
+        return self.tag[2] if self.kind == "site" else None
+
+    def blocks(self, body_hit: bool, held_hit: bool) -> bool:
+        """Whether contacts of the mover's body and of its carried object with this body block it."""
+        return body_hit or (held_hit and not self.held_passes)
+
+
+def avoided(rm: RoadmapSet, mover: str, placed: Mapping[str, str], others: Mapping[str, Other],
+            holding: Holding = Holding()) -> list[Avoided]:
+    """Every body the mover avoids in the world (`placed`: object -> site, `others`: robot ->
+    where it is), with the exemptions of its carried object, in the order of the entities' names."""
+    sites = {p.name: p for p in rm.scene.placements}
+    at = {o: sites[s] for o, s in placed.items()}
+    took = [sites[holding.took_from]] if holding.took_from is not None else []
+    above = held_above(at, took)
+    for_put = (held_above(at, [sites[holding.puts_on]]) - above) if holding.puts_on is not None else set()
+    out = []
+    for name in sorted(set(placed) | set(others)):
+        if name == mover:
+            continue
+        if name in placed:
+            obj = rm.scene.object(rm.vocab.entity_of[name])
+            out.append(Avoided(name, tuple(obj.shapes), sites[placed[name]].pose, ("site", name, placed[name]),
+                               name in above or name in for_put, name in for_put))
+            continue
+        o = others[name]
+        if rm.is_arm(o.key):
+            raise ValueError(f"{name}: an arm as another robot's context is not supported")
+        pose = Pose(*o.q)
+        if o.took_from is None:
+            out.append(Avoided(name, tuple(rm.footprint_shapes(o.key)), pose, ("node", name, o.key, o.ref), False))
+            continue
+        parts = rm.footprints[o.key].parts
+        apart = bool(took) and held_apart(took[0], sites[o.took_from])
+        out.append(Avoided(name, tuple(parts["body"]), pose, ("body", name, o.key, o.ref), False))
+        out.append(Avoided(name, tuple(parts["held"]), pose, ("load", name, o.key, o.ref, o.took_from), apart))
+    return out
+
+
+def blockers(checker, states: np.ndarray, bodies: list[Avoided]) -> list[str]:
+    """The names of the bodies that block the mover (checked by `checker`, the roadmap's context
+    checker) at any of `states`, in the bodies' order."""
+    if not bodies:
+        return []
+    hits = checker.part_hits(states, [(i, b.shapes, b.pose) for i, b in enumerate(bodies)])
+    body, held = hits.get("body", set()), hits.get("held", set())
+    out = []
+    for i, b in enumerate(bodies):
+        if b.blocks(i in body, i in held) and b.name not in out:
+            out.append(b.name)
+    return out
+
+
+def config_validity(rm: RoadmapSet, key: str, static, bodies: list[Avoided]):
+    """`valid(*q)`: one configuration of the mover on roadmap `key` free of the static world
+    (`static`, for the footprint as the roadmap checks it) and of the bodies. On a planar roadmap
+    a configuration whose every part's bounding disc is clear of every body's shapes' discs is
+    free without asking coal (the common case when smoothing)."""
+    checker = rm.context_checker(key)
+    if rm.is_arm(key):
+        def valid_arm(*q):
+            return static.is_valid(*q) and not blockers(checker, np.array([q], dtype=float), bodies)
+
+        return valid_arm
+    parts = [(sh.at.x, sh.at.y, shape_radius(sh)) for _, sh in rm.checked[key].shapes()]
+    discs = [(*compose(b.pose.xyyaw(), sh.at.xyyaw())[:2], shape_radius(sh)) for b in bodies for sh in b.shapes]
+    pairs = [(ax, ay, cx, cy, (r + rc) ** 2) for ax, ay, r in parts for cx, cy, rc in discs]
+
+    def valid(x, y, yaw):
+        if not static.is_valid(x, y, yaw):
+            return False
+        c, s = math.cos(yaw), math.sin(yaw)
+        if all((x + c * ax - s * ay - cx) ** 2 + (y + s * ax + c * ay - cy) ** 2 >= r2
+               for ax, ay, cx, cy, r2 in pairs):
+            return True
+        return not blockers(checker, np.array([[x, y, yaw]]), bodies)
+
+    return valid
