@@ -74,7 +74,7 @@ def test_arm_scene_mistakes_are_located_input_errors(tmp_path, old, new, key, wo
     assert e.key == key and words in e.message and e.line is not None, str(e)
 
 
-def test_an_arm_beside_another_robot_is_refused_at_its_key(tmp_path):
+def test_an_arm_beside_a_mobile_base_is_refused_at_its_key(tmp_path):
     base = ("  - name: F\n    space: se2\n    footprint: [{box: {size: [0.2, 0.2, 0.2]}}]\n"
             "    start: {x: -0.8, y: -0.8, yaw: 0.0}\n")
     p = _variant(tmp_path, "objects:\n", base + "objects:\n")
@@ -86,7 +86,7 @@ def test_an_arm_beside_another_robot_is_refused_at_its_key(tmp_path):
     task = load_task(ARM / "domain.pddl", problem, sc)
     with pytest.raises(InputError) as info:
         RoadmapSet(sc, task.vocabulary, 1, None)
-    assert info.value.key == "robots.R.arm" and "other robots" in info.value.message
+    assert info.value.key == "robots.R.arm" and "arms and mobile bases" in info.value.message
 
 
 # --- the arm's roadmap checks ------------------------------------------------------------------

@@ -6,11 +6,16 @@ lifts it 15 cm, carries it 25 cm above stack-2-1, lowers it there and puts it do
 piecewise linear in joint space through configurations found by the planner's IK (a test may use
 planner code to make its inputs; the validator may not). The problem is arm-hanoi's with the goal
 (on_top stack-2 S), which that plan reaches.
+
+Several arms: the planner's plan of domains/arm-relay (planned once for the module), tampered with:
+an arm's motion through the other arm, a take and a put at a grasp the other arm stands at, and
+schedules where the two arms move at once apart, meet, or one waits where the other comes.
 """
 from __future__ import annotations
 
 import copy
 import dataclasses
+import json
 import math
 import re
 
@@ -287,3 +292,141 @@ def test_sequential_schedule_of_an_arm_is_valid_and_too_fast_is_not(world):
     assert report.valid, report.violations
     v = first(check(world, sequential(plan(world), scene, 0.5)))
     assert (v.index, v.kind) == (0, "schedule") and "its speed 1.0 rad/s needs" in v.message, v
+
+
+# --- several arms: domains/arm-relay (A south, B north, the counter between them) --------------------
+
+RELAY = ROOT / "domains" / "arm-relay"
+RELAY_DOMAIN = ROOT / "domains" / "relay" / "domain.pddl"
+# the planner's plan, seed 1: A brings D2 to the counter and goes back to its start (0-4), B fetches it
+# from there (5-7), then A brings D1 (8-12), B puts D2 down and fetches D1 (13-17)
+RELAY_PLAN = [("TRANSIT", "A"), ("TAKE", "A-D2"), ("TRANSFER", "A-D2"), ("PUT", "A-D2"), ("TRANSIT", "A"),
+              ("TRANSIT", "B"), ("TAKE", "B-D2"), ("TRANSFER", "B-D2"), ("TRANSIT", "A")]
+
+
+@pytest.fixture(scope="module")
+def relay(tmp_path_factory):
+    """(the plan JSON's path, its document, inputs): `asymov plan` on arm-relay, seed 1."""
+    from support import asymov
+
+    out = tmp_path_factory.mktemp("arm-relay") / "plan.json"
+    r = asymov("plan", RELAY_DOMAIN, RELAY / "problem.pddl", RELAY / "scene.yaml", "--seed", 1, "--json", out,
+               "--quiet", timeout=900)
+    assert r.returncode == 0, r.stdout + r.stderr
+    doc = json.loads(out.read_text())
+    names = [(s["action"], s["args"][0]) for s in doc["plan"]]
+    assert names[:len(RELAY_PLAN)] == RELAY_PLAN, names
+    assert "COUNTER" in doc["plan"][4]["args"][1] and "COUNTER" in doc["plan"][5]["args"][2]
+    return out, doc, load_inputs(RELAY_DOMAIN, RELAY / "problem.pddl", RELAY / "scene.yaml")
+
+
+def timed(doc, inputs, starts=None):
+    """A format 2 copy of `doc`: each action when the one before it in the plan ends, or at
+    `starts[j]`; each path step timed on its arm's clock (joint-space length over `speed`)."""
+    doc = copy.deepcopy(doc)
+    end = 0.0
+    for j, step in enumerate(doc["plan"]):
+        robot = inputs.scene.robot(step["robot"])
+        t0 = (starts or {}).get(j, end)
+        if step.get("motion"):
+            p = np.array(step["motion"]["path"])
+            rel = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1) / robot.timing.speed)])
+            step["motion"]["times"] = (t0 + rel).tolist()
+            end = t0 + float(rel[-1])
+        else:
+            end = t0 + robot.timing.action
+        step.update(t_start=t0, t_end=end, after=[])
+    doc["format"] = "asymov-plan/2"
+    doc["schedule"] = {"makespan": max(s["t_end"] for s in doc["plan"])}
+    return doc
+
+
+def test_the_planners_two_arm_plan_is_valid(relay):
+    from support import asymov
+
+    path, doc, inputs = relay
+    r = asymov("validate", RELAY_DOMAIN, RELAY / "problem.pddl", RELAY / "scene.yaml", path, timeout=120)
+    assert r.returncode == 0 and r.stdout.startswith("valid: "), r.stdout + r.stderr
+    report = validate_plan(timed(doc, inputs), inputs)  # and one action at a time
+    assert report.valid, report.violations
+
+
+def test_an_arm_reaching_into_the_other_is_a_collision(relay):
+    """B goes to the counter (action 5) before A has left it (action 4): B's hand runs into A's arm."""
+    _, doc, inputs = relay
+    doc = copy.deepcopy(doc)
+    doc["plan"][4], doc["plan"][5] = doc["plan"][5], doc["plan"][4]
+    v = first(validate_plan(doc, inputs, schedule=False))
+    assert (v.index, v.kind) == (4, "collision"), v
+    assert v.message.startswith("action 4 (TRANSIT B P-B-TI-START P-B-TI-TA-D2-COUNTER-1): ")
+    assert re.search(r": link panda_\w+ of robot B hits link panda_\w+ of robot A at t=0\.\d{3} \(q=\[", v.message), v
+    assert 0 < v.time < 1
+
+
+@pytest.mark.parametrize("index, other, at", [(3, "b", 5), (6, "a", 2)])
+def test_a_take_or_a_put_touching_another_arm_is_a_collision(relay, index, other, at):
+    """The replay stopped before A's put of D2 on the counter (action 3), or B's take of it from there
+    (6), and the other arm moved in its replayed state to its own grasp of D2 there (the end of
+    action `at`): the put (A holding D2) or the take is a collision with that arm."""
+    from asymov_ompl.checker.validate import _Fail, _Replay
+
+    _, doc, inputs = relay
+    replay = _Replay(inputs, 0.01, 0.05, 0.25, 0.5)
+    replay.steps = doc["plan"]
+    for i in range(index):
+        replay.i = i
+        replay.step(doc["plan"][i])
+    replay.config[other] = np.array(doc["plan"][at]["motion"]["path"][-1])
+    replay.i = index
+    with pytest.raises(_Fail) as failure:
+        replay.step(doc["plan"][index])
+    v = failure.value.violation
+    me, you = ("A", "B") if other == "b" else ("B", "A")
+    assert (v.index, v.kind) == (index, "collision"), v
+    assert re.search(rf": link panda_\w+ of robot {me} hits link panda_\w+ of robot {you} at the grasp \(q=\[",
+                     v.message), v.message
+
+
+def test_two_arms_moving_at_once_far_apart_are_valid(relay):
+    """A leaves its start for D1 (action 8) while B carries D2 from the counter to stack-n2 (7)."""
+    _, doc, inputs = relay
+    seq = timed(doc, inputs)
+    both = timed(doc, inputs, {8: seq["plan"][7]["t_start"]})
+    assert both["plan"][8]["t_start"] < both["plan"][7]["t_end"]  # they overlap
+    report = validate_plan(both, inputs)
+    assert report.valid, report.violations
+    assert report.checked_states > validate_plan(seq, inputs).checked_states  # replayed in time
+
+
+def test_two_arms_meeting_at_the_counter_collide(relay):
+    """B leaves for the counter (action 5) half a second after A starts putting D2 down there (3):
+    its hand meets A's arm while A is on its way back (4)."""
+    _, doc, inputs = relay
+    seq = timed(doc, inputs)
+    a = seq["plan"][4]
+    t5 = seq["plan"][3]["t_start"] + 0.5
+    d = timed(doc, inputs, {5: t5, 6: t5 + seq["plan"][5]["t_end"] - seq["plan"][5]["t_start"]})
+    v = first(validate_plan(d, inputs))
+    assert (v.index, v.kind) == (5, "collision"), v
+    assert v.message.startswith("action 5 (TRANSIT B P-B-TI-START P-B-TI-TA-D2-COUNTER-1) and action 4 (TRANSIT A "
+                                "P-A-TI-TA-D2-COUNTER-1 P-A-TI-START): "), v.message
+    assert re.search(r": link panda_\w+ of robot B hits link panda_\w+ of robot A at t=\d+\.\d{3} s, B at \(q=\[",
+                     v.message), v.message
+    assert a["t_start"] < v.details["t"] < a["t_end"]  # both moving
+    assert v.details["other_action"] == 4
+
+
+def test_an_arm_waiting_where_the_other_comes_later_collides(relay):
+    """B goes to the counter first (action 5 from t=0, before A's actions 0-4 in time, none of them
+    overlapping it) and waits there: A's transfer of D2 to the counter (2) runs into it. In the plan's
+    order nothing collides; in time, A meets B where the sequential replay never saw it."""
+    _, doc, inputs = relay
+    seq = timed(doc, inputs)
+    d = timed(doc, inputs, {0: seq["plan"][5]["t_end"] - seq["plan"][5]["t_start"], 5: 0.0,
+                            6: seq["plan"][6]["t_start"]})
+    assert d["plan"][5]["t_end"] <= d["plan"][0]["t_start"]
+    v = first(validate_plan(d, inputs))
+    assert (v.index, v.kind) == (2, "collision"), v
+    assert v.message.startswith("action 2 (TRANSFER A-D2 ") and " and action 5 (TRANSIT B " in v.message, v.message
+    assert re.search(r": (link panda_\w+ of robot A|object D2 carried by robot A) hits link panda_\w+ of robot B at t=",
+                     v.message), v.message

@@ -54,17 +54,27 @@ The collision rule (per path state, and at samples between states):
 4. the carried object vs the obstacles, the placed objects except those the replay exempts (the
    held-above rule of validate.py), and the arm's links except those on the end-effector's rigid
    body (the hand and the fingers hold it);
-5. contact is collision: coal with no security margin and a GJK tolerance of 1e-10 (its default
-   1e-6 counts gaps below a micrometre as contact). Other robots are not checked against an arm
-   (an arm with other robots in one scene is not supported yet, docs/scene-format.md), nor is an
-   arm bounded by the workspace rectangle (the scene places its base).
+5. the other arms (`Placed`, `ArmModel.placed`): the geometry that moves with a moving joint
+   and the carried object vs every geometry of every other arm (its links, the base's included)
+   and what that arm carries, where they stand (the sequential replay) or where they are at that
+   instant (the schedule's replay in time, checker/schedule.py). The held-above exemptions are
+   about objects and never apply to an arm: no link passes through another arm or its load. One
+   exception, the collision rule's third case: two carried objects just taken from two levels of
+   one column are not checked against each other. This arm's geometry rigid with the world is not
+   the mover's here (it does not move): another arm's moving links meet it when that arm is the
+   mover, and two bases are where the scene puts them (never checked against each other);
+6. contact is collision: coal with no security margin and a GJK tolerance of 1e-10 (its default
+   1e-6 counts gaps below a micrometre as contact). Mobile bases are not checked against an arm
+   (arms and mobile bases in one scene are not supported, docs/scene-format.md), nor is an arm
+   bounded by the workspace rectangle (the scene places its base).
 A motion (validate.py `_Replay.arm_motion`) is checked in this order, the first failure reported:
 path states of len(joints) finite numbers ('format'); path[0] at the arm's configuration within
 JOINT_TOL ('continuity'); the limits of every state ('kinematics'); collisions at the samples up
 to the first jump ('collision'); a jump of more than MAX_JOINT_STEP in a joint between two states
 ('continuity'); the last state at the goal position: the start configuration (within JOINT_TOL)
 or a top grasp of the position's object on its site ('endpoint'). A take and a put check the top
-grasp of the site at the arm's configuration ('endpoint').
+grasp of the site at the arm's configuration ('endpoint'), then the arm there (unladen for a take,
+with its load for a put) against the other arms (rule 5, 'collision').
 
 Sampling bound. Between two path states the configuration is interpolated linearly,
 q(s) = a + s (b - a). A point p on the arm (or on the carried object) moves with velocity
@@ -79,7 +89,9 @@ largest distance of a point of the geometry from L's origin (a mesh's farthest v
 primitive's centre offset plus its bounding radius; the carried object's shapes from the EE
 link's origin through T_ee_obj). Each step is cut into m = ceil(sum_i R_i |Delta q_i| / resolution)
 equal pieces, so no point of any moving geometry or of the load moves more than `resolution`
-between two checked samples.
+between two checked samples. The other arms stand still during a motion of the sequential replay,
+so this bounds how far any point of one moves relative to any point of another, too (in time,
+checker/schedule.py says how both arms' samples are merged).
 
 Prefilter: a pair is handed to coal only where the geometries' bounding spheres overlap (a static
 geometry: its sphere against the static's axis-aligned box), with a margin of 1e-9 m: a sphere holds
@@ -320,6 +332,31 @@ def statics(shapes: tuple[Shape, ...], parent: np.ndarray, label: str, exempt: b
     return out
 
 
+@dataclass
+class Placed:
+    """Geometry of another body at each of the N checked samples (another arm's link or load, an
+    object on its site in the schedule's replay): label, whether the mover's carried object is
+    exempt from it, the coal shape, its world poses P (N or 1, 4, 4), its bounding sphere's world
+    centres c (N or 1, 3) and radius, and `present` (N,) bool: the samples at which it is there
+    (None: all of them)."""
+
+    label: str
+    exempt: bool
+    shape: object
+    P: np.ndarray
+    c: np.ndarray
+    radius: float
+    present: np.ndarray | None = None
+
+
+def placed_shapes(shapes: tuple[Shape, ...], parent: np.ndarray, label: str, exempt: bool = False,
+                  present: np.ndarray | None = None) -> list[Placed]:
+    """A scene entity's shapes standing in the world at `parent` (4x4), as `Placed` (the schedule's
+    replay: an object on its site at some of the samples)."""
+    return [Placed(label, exempt, g.shape, g.local[None], g.local[None, :3, 3], g.radius, present)
+            for g in scene_geoms(shapes, parent, label)]
+
+
 def _tf(T: np.ndarray):
     return coal.Transform3s(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
 
@@ -485,16 +522,37 @@ class ArmModel:
         return np.concatenate(qs), np.concatenate(ts)
 
     # -- collisions -------------------------------------------------------------------------------
+    def placed(self, qs, held: list[Geom] = (), exempt_load: bool = False,
+               present: np.ndarray | None = None, poses: dict | None = None) -> list[Placed]:
+        """This arm at configurations qs (N, dim) as another arm's obstacle: every collision
+        geometry (the base's too), labelled "link L of robot NAME", and the geometries it holds
+        (`held`, from `carried`), those exempt for the mover's load when `exempt_load` (two objects
+        held one above the other); `present` as in `Placed`; `poses`: link_poses(qs) if known."""
+        poses = self.link_poses(qs) if poses is None else poses
+        out = []
+        for g in self.geoms:
+            P = poses[g.link] @ g.local
+            out.append(Placed(f"{g.label} of robot {self.name}", False, g.shape, P,
+                              P[:, :3, :3] @ g.center + P[:, :3, 3], g.radius, present))
+        for g in held:
+            P = poses[self.ee_link] @ g.local
+            out.append(Placed(g.label, exempt_load, g.shape, P, P[:, :3, :3] @ g.center + P[:, :3, 3],
+                              g.radius, present))
+        return out
+
     def carried(self, shapes: tuple[Shape, ...], T_ee_obj: np.ndarray, label: str) -> list[Geom]:
         """An object's shapes held at T_ee_obj (4x4, object frame in the EE frame), as geometries
         of the end-effector link."""
         return [Geom(g.label, self.ee_link, g.local, g.shape, g.center, g.radius, g.rho)
                 for g in scene_geoms(shapes, T_ee_obj, label)]
 
-    def first_hit(self, qs: np.ndarray, world: list[Static], held: list[Geom] = ()):
+    def first_hit(self, qs: np.ndarray, world: list[Static], held: list[Geom] = (),
+                  others: list[Placed] = (), own: bool = True):
         """The earliest sample of qs (N, dim) at which the collision rule fails: (sample, part
-        label, other label), or None. At one sample, the first failing pair in the order: arm vs
-        world, load vs world, load vs arm, self-collision."""
+        label, other label, the other: a Static, a Placed or this arm's (key, Geom, label)), or
+        None. At one sample, the first failing pair in the order: arm vs world, load vs world, arm
+        vs others (rule 5), load vs others, load vs arm, self-collision; without `own`, the last
+        two are left out (checked already at these configurations)."""
         n = len(qs)
         poses = self.link_poses(qs)
         W = {}  # geometry key -> (N, 4, 4), world centres (N, 3)
@@ -512,9 +570,14 @@ class ArmModel:
             pairs += [(arm[k], s) for s in world]
         for h in load:
             pairs += [(h, s) for s in world if not s.exempt]
+        for k in self.moving:
+            pairs += [(arm[k], o) for o in others]
         for h in load:
-            pairs += [(h, a) for a in arm if self.body[a[1].link] != self.ee_body]
-        pairs += [(arm[a], arm[b]) for a, b in self.self_pairs]
+            pairs += [(h, o) for o in others if not o.exempt]
+        if own:
+            for h in load:
+                pairs += [(h, a) for a in arm if self.body[a[1].link] != self.ee_body]
+            pairs += [(arm[a], arm[b]) for a, b in self.self_pairs]
         best, found = n, None
         for (key, g, label), other in pairs:
             P, c = placed(key, g)
@@ -523,6 +586,15 @@ class ArmModel:
                 near = np.einsum("ij,ij->i", gap, gap) <= (g.radius + PREFILTER_MARGIN) ** 2
                 check = lambda k: intersect(g.shape, P[k], other.shape, other.T)
                 name = other.label
+            elif isinstance(other, Placed):
+                Q, oc = other.P, other.c
+                if len(Q) != n:  # standing still: one pose for every sample
+                    Q, oc = np.broadcast_to(Q, (n, 4, 4)), np.broadcast_to(oc, (n, 3))
+                near = np.linalg.norm(c - oc, axis=1) <= g.radius + other.radius + PREFILTER_MARGIN
+                if other.present is not None:
+                    near &= other.present
+                check = lambda k: intersect(g.shape, P[k], other.shape, Q[k])
+                name = other.label
             else:
                 okey, og, name = other
                 Q, oc = placed(okey, og)
@@ -530,7 +602,7 @@ class ArmModel:
                 check = lambda k: intersect(g.shape, P[k], og.shape, Q[k])
             for k in np.flatnonzero(near[:best]):
                 if check(int(k)):
-                    best, found = int(k), (int(k), label, name)
+                    best, found = int(k), (int(k), label, name, other)
                     break
         return found
 

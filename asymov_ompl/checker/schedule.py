@@ -27,9 +27,28 @@ validator's own planar geometry and collision rule (the replay's helpers):
 
 Arms (robots with `arm`, checked in 3D by the sequential replay, checker/arm.py): a motion's path
 steps are timed in joint space (`speed`: rad/s of the joint-space path, the Euclidean length of
-each step's change of q); an arm's motions are not replayed in time:
-while one runs, no other robot may act (a 'schedule' violation otherwise), so the sequential
-replay's check is the check in time. Mobile bases are not checked against arms.
+each step's change of q), q linear in time between two path states. While an arm moves, no mobile
+base may act (a 'schedule' violation otherwise: mobile bases are not checked against arms); other
+arms may. An arm's motion `a` is replayed in time when another robot's motion, take or put runs
+out of the plan's order with it: overlaps it, or comes before it in the plan and ends after it
+starts, or after it and starts before it ends. Otherwise every other robot and every object is,
+all along `a`, where the sequential replay had it when `a` came, and that check is the check in
+time. Replayed, the arm (links that move, and its load) is checked (checker/arm.py, rules 4 and 5,
+coal with no margin) against every other arm at that instant (all its links, and its load when it
+holds one: linear in q on its own clock while it moves, at its configuration otherwise) and every
+object standing on its site at that instant (where the arm that put it left it), under the
+collision rule per holder; the obstacles are where the sequential replay checked them.
+The instants, and why they suffice (dense checking, no margin: the guarantee of the sequential
+replay, checker/arm.py "Sampling bound"): each arm motion's own instants cut each path step into
+m = ceil(sum_i R_i |dq_i| / resolution) equal pieces of time, R_i the arm's (and load's) sweep
+radii, so that along a piece no point of that arm or its load moves more than the resolution (q
+is linear in time along it). `a` is checked at the union of its own instants, those of every
+other arm's motion running meanwhile and every action's start and end in its span: that union
+refines each motion's pieces, so between two consecutive checked instants no point of any arm
+moves more than the resolution (two points of two arms, at most twice it relative to each other,
+as for two mobile robots above), and nothing else changes between them (takes and puts change
+what is held only at those starts and ends). Both arms of two overlapping motions are each checked
+as the mover, so the link of one that moves meets the base of the other.
 
 Convention for takes and puts: during a take or a put the object stands on its site and the robot
 stands unladen at its grasp; the object is lifted at the take's `t_end` and set down at the put's
@@ -44,6 +63,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from . import arm as arm3d
 from .planar import fmt, wrap, xyyaw
 
 SCHEDULE_FORMAT = "asymov-plan/2"
@@ -72,6 +92,8 @@ class Done:
     obj: str | None = None  # take, put: the object
     site: object = None  # take, put: the Placement
     config: np.ndarray | None = None  # take, put: the robot's configuration
+    load3: list = field(default_factory=list)  # an arm's motion, take: what it holds then (checker/arm.py Geoms)
+    pose3: np.ndarray | None = None  # an arm's put: where the object stands (4x4)
 
 
 @dataclass
@@ -97,6 +119,7 @@ class _State:
     move: _Timed | None  # in motion
     held: str | None  # site its load was just taken from (the collision rule), else None
     act: int | None  # the action that brought it into this state (None: the plan's start)
+    load3: list = field(default_factory=list)  # an arm: what it holds (checker/arm.py Geoms)
 
 
 def check_schedule(replay, doc: dict) -> None:
@@ -231,7 +254,14 @@ def _read_arm_times(replay, s: _Timed, t: np.ndarray, robot) -> None:
                                      f"{t[k + 1] - t[k]:.6f} s between states {k} and {k + 1} (t={t[k]:.3f} s): its speed "
                                      f"{robot.timing.speed} rad/s needs {need[k]:.6f} s", k / n, state=k,
               needed=float(need[k]))
-    s.times, s.instants = t, t.copy()
+    # own instants: each path step cut so that no point of the arm and its load moves more than the
+    # resolution between two of them (checker/arm.py, the sampling bound)
+    model = replay.arm_model(robot)
+    radii = np.maximum(model.radius, model.held_radii(d.load3)) if d.load3 else model.radius
+    m = np.maximum(1, np.ceil(np.abs(np.diff(path, axis=0)) @ radii / replay.resolution)).astype(int)
+    seg = np.repeat(np.arange(len(m)), m)
+    frac = (np.arange(int(m.sum())) - np.repeat(np.cumsum(m) - m, m)) / m[seg]
+    s.times, s.instants = t, np.concatenate([t[seg] + frac * (t[seg + 1] - t[seg]), t[-1:]])
 
 
 def _check_summary(replay, schedule: dict, timed: list[_Timed]) -> None:
@@ -343,6 +373,14 @@ def _at(s: _Timed, ts: np.ndarray) -> np.ndarray:
                      np.interp(ts, s.times, s.yaw)], axis=1)
 
 
+def _at_q(s: _Timed, ts: np.ndarray) -> np.ndarray:
+    """An arm's motion's configurations at instants ts (linear in each joint between its states)."""
+    path = s.done.path
+    if len(path) == 1:
+        return np.repeat(path, len(ts), axis=0)
+    return np.stack([np.interp(ts, s.times, path[:, j]) for j in range(path.shape[1])], axis=1)
+
+
 def _timelines(replay, timed: list[_Timed]):
     """Each robot's states ({scene name: [_State]}), each object's ({PDDL name: [(t, placement or
     None when carried, action)]}), in time order (the per-robot check made it the plan's order)."""
@@ -356,13 +394,13 @@ def _timelines(replay, timed: list[_Timed]):
         d = s.done
         if d.kind == "motion":
             states = robots[s.robot]
-            states.append(_State(s.t0, d.entity, None, s, d.held, d.i))
-            states.append(_State(s.t1, d.entity, d.path[-1:], None, None, d.i))
+            states.append(_State(s.t0, d.entity, None, s, d.held, d.i, d.load3))
+            states.append(_State(s.t1, d.entity, d.path[-1:], None, None, d.i, d.load3))
         elif d.kind in ("take", "put"):
             r = replay.vocab.composed[d.entity][0]
             robots[s.robot].append(_State(s.t0, r, d.config[None], None, None, d.i))
             if d.kind == "take":
-                robots[s.robot].append(_State(s.t1, d.entity, d.config[None], None, d.site.name, d.i))
+                robots[s.robot].append(_State(s.t1, d.entity, d.config[None], None, d.site.name, d.i, d.load3))
                 objects[d.obj].append((s.t1, None, d.i))
             else:
                 objects[d.obj].append((s.t0, d.site, d.i))
@@ -382,11 +420,23 @@ def _replay_in_time(replay, timed: list[_Timed]) -> None:
     arms = {r.name for r in replay.scene.robots if r.arm is not None}
     for a in motions:
         if a.robot in arms:
-            _check_arm_alone(replay, a, timed)
+            _check_no_base(replay, a, timed, arms)
     best = None  # (t, -index, violation arguments)
     for a in motions:
         if a.robot in arms:
-            continue  # checked by the sequential replay: nothing else moved meanwhile
+            if not _out_of_order(a, timed):
+                continue  # the world of the sequential replay all along: checked there
+            lo, hi = a.times[0], a.times[-1]
+            ts = [a.instants, events[(events >= lo) & (events <= hi)]]
+            for b in motions:
+                if b.robot != a.robot and b.robot in arms and b.times[0] <= hi and b.times[-1] >= lo:
+                    ts.append(b.instants[(b.instants >= lo) & (b.instants <= hi)])
+            ts = np.unique(np.concatenate(ts))
+            replay.checked += len(ts)
+            found = _first_arm_collision(replay, a, ts, robots, starts, objects, object_starts, nexts)
+            if found is not None and (best is None or (found[0], -a.done.i) < best[:2]):
+                best = (found[0], -a.done.i, found[1], found[2])
+            continue
         lo, hi = a.times[0], a.times[-1]
         ts = [a.instants, events[(events >= lo) & (events <= hi)]]
         for b in motions:
@@ -401,15 +451,86 @@ def _replay_in_time(replay, timed: list[_Timed]) -> None:
         replay.fail_at(*best[2], **best[3])
 
 
-def _check_arm_alone(replay, a: _Timed, timed: list[_Timed]) -> None:
-    """No other robot acts while an arm moves (the validator checks an arm's motion only in the
-    world the sequential replay saw)."""
+def _check_no_base(replay, a: _Timed, timed: list[_Timed], arms: set) -> None:
+    """No mobile base acts while an arm moves (the validator checks arms against arms only)."""
     for s in timed:
-        if s.robot is not None and s.robot != a.robot and s.t0 < a.t1 - ORDER_TOL and a.t0 < s.t1 - ORDER_TOL:
+        if s.robot is not None and s.robot != a.robot and s.robot not in arms \
+                and s.t0 < a.t1 - ORDER_TOL and a.t0 < s.t1 - ORDER_TOL:
             _fail(replay, a.done, "schedule",
                   f"robot {a.robot}'s arm motion (t={a.t0:.3f}-{a.t1:.3f} s) and action {s.done.i} {s.done.text} of "
                   f"robot {s.robot} (t={s.t0:.3f}-{s.t1:.3f} s) run at once: the validator checks an arm's motion "
-                  "only while no other robot acts", other=s.done.i)
+                  "against other arms only, not against a mobile base", other=s.done.i)
+
+
+def _out_of_order(a: _Timed, timed: list[_Timed]) -> bool:
+    """Whether another robot's motion, take or put runs out of the plan's order with motion `a`:
+    overlaps it in time, or comes before it in the plan and ends after it starts, or after it and
+    starts before it ends. If none does, the world `a` meets in time is the sequential replay's."""
+    return any(s.robot is not None and s.robot != a.robot and s.done.kind in ("motion", "take", "put")
+               and (s.t1 > a.t0 + ORDER_TOL if s.done.i < a.done.i else s.t0 < a.t1 - ORDER_TOL)
+               for s in timed)
+
+
+def _first_arm_collision(replay, a: _Timed, ts: np.ndarray, robots, starts, objects, object_starts, nexts):
+    """The earliest collision of arm motion `a` at instants ts, in time (the module docstring):
+    (t, fail_at arguments, details) or None. The other action a message names: the other arm's
+    motion when it is moving, else as in _first_collision."""
+    d = a.done
+    robot = replay.robot_of(d.entity)[0]
+    model = replay.arm_model(robot)
+    qs = _at_q(a, ts)
+    load = replay.vocab.composed.get(d.entity, (None, None))[1]
+
+    def culprit(act, late):
+        return late if late is not None and (late < d.i or act is None) else act
+
+    others, tags = [], []  # arm3d.Placed; (action or None, where)
+    for o, states in objects.items():
+        if o == load:
+            continue
+        idx = np.searchsorted(object_starts[o], ts, side="right") - 1
+        for e in np.unique(idx):
+            _, at, act = states[e]
+            if at is None:
+                continue  # carried: part of its holder's load
+            put = replay.done[act] if act is not None else None
+            pose = put.pose3 if put is not None and put.pose3 is not None else arm3d.pose_matrix(at.pose)
+            obj = replay.scene.object(replay.name(o))
+            exempt = o in replay.below(d.sites, {o: at})
+            for item in arm3d.placed_shapes(obj.shapes, pose, f"object {obj.name}", exempt, idx == e):
+                others.append(item)
+                tags.append((culprit(act, nexts[o][e]), f" on site {at.name}"))
+    for name, states in robots.items():
+        other = replay.scene.robot(name)
+        if name == a.robot or other.arm is None:
+            continue
+        body = replay.arm_model(other)
+        idx = np.searchsorted(starts[name], ts, side="right") - 1
+        qb = np.empty((len(ts), len(other.arm.joints)))
+        for e in np.unique(idx):
+            st, rows = states[e], idx == e
+            qb[rows] = _at_q(st.move, ts[rows]) if st.move is not None else st.q
+        poses = body.link_poses(qb)
+        for e in np.unique(idx):
+            st = states[e]
+            act = st.act if st.move is not None else culprit(st.act, nexts[name][e])
+            for item in body.placed(qb, st.load3, replay.held_apart(d.taken, st.held), idx == e, poses):
+                others.append(item)
+                tags.append((act, ""))
+    first = model.first_hit(qs, [], d.load3, others, own=False)
+    if first is None:
+        return None
+    k, label, name, hit = first
+    act, where = tags[next(n for n, o in enumerate(others) if o is hit)]
+    t = float(ts[k])
+    n_states = max(len(d.path) - 1, 1)
+    frac = float(np.interp(t, a.times, np.arange(len(d.path)))) / n_states if len(d.path) > 1 else 0.0
+    head = f"action {d.i} {d.text}"
+    if act is not None and act != d.i:
+        head += f" and action {act} {replay.done[act].text}"
+    message = f"{head}: {label} hits {name}{where} at t={t:.3f} s, {d.entity.upper()} at {arm3d.fmt_q(qs[k])}"
+    details = dict(part=label, other=name + where, t=t, config=qs[k].tolist(), other_action=act)
+    return t, (d.i, d.text, "collision", message, frac), details
 
 
 def _first_collision(replay, a: _Timed, ts: np.ndarray, robots, starts, objects, object_starts, nexts):

@@ -5,7 +5,8 @@ geometry, roadmaps or search package: tests/test_validate.py inspects its import
 there shows up here: the symbolic replay uses the lifted schemas, the geometric replay its own exact
 planar tests in numpy (checker/planar.py), at a finer resolution than the planner's. An arm
 (`robot.arm`) is replayed in 3D by checker/arm.py: its own URDF kinematics and collision rule, with
-coal only as the narrow-phase test of two placed geometries (that module's docstring says why).
+coal only as the narrow-phase test of two placed geometries (that module's docstring says why); with
+several arms, each motion, take and put of one is checked against the others where they stand.
 What it shares are the file readers (scene, URDF/SRDF, PDDL and its lifting); the basic vocabulary
 derived from the scene is its own (checker/vocabulary.py, written from docs/pddl-vocabulary.md).
 
@@ -633,6 +634,7 @@ class _Replay:
             done.entity, done.path = x, path
             done.taken, done.sites = self.exempt_sites(x, p1, p2)
             done.held = self.taken.get(x)
+            done.load3 = self.arm_load(x)
         q0, n = self.config[x], len(path) - 1
         if np.max(np.abs(path[0] - q0)) > arm3d.JOINT_TOL:
             self.fail("continuity", f"the path starts at {arm3d.fmt_q(path[0])} but {x.upper()} is at "
@@ -657,19 +659,50 @@ class _Replay:
         self.config[x] = path[-1]
         self.taken.pop(x, None)
 
+    def arm_load(self, e: str) -> list[arm3d.Geom]:
+        """What the arm or composition `e` carries, as geometries of its end-effector link (the
+        object in the frame its take fixed); [] for an arm alone."""
+        robot, o = self.robot_of(e)
+        if o is None:
+            return []
+        obj = self.scene.object(self.name(o))
+        return self.arm_model(robot).carried(obj.shapes, self.hold[e], f"object {obj.name} carried by robot {robot.name}")
+
+    def arm_others(self, x: str, taken: str | None) -> list[arm3d.Placed]:
+        """The other arms where they stand, as obstacles of arm `x` (checker/arm.py, rule 5): all
+        their geometry and what they carry; a load exempt for x's own load only when the two were
+        just taken from two levels of one column (`taken`: the site x's load was just taken from)."""
+        out = []
+        for e, q in self.config.items():
+            robot = self.robot_of(e)[0]
+            if e != x and robot.arm is not None:
+                out += self.arm_model(robot).placed(q[None], self.arm_load(e), self.apart(taken, e))
+        return out
+
     def check_arm_collisions(self, x: str, p1: Position, p2: Position, path: np.ndarray, last: int,
                              model: arm3d.ArmModel, robot, o: str | None) -> None:
-        held = []
-        if o is not None:
-            obj = self.scene.object(self.name(o))
-            held = model.carried(obj.shapes, self.hold[x], f"object {obj.name} carried by robot {robot.name}")
+        held = self.arm_load(x)
         qs, ts = model.samples(path, last, self.resolution, held)
         self.checked += len(qs)
-        first = model.first_hit(qs, self.arm_statics(x, p1, p2), held)
+        others = self.arm_others(x, self.exempt_sites(x, p1, p2)[0])
+        first = model.first_hit(qs, self.arm_statics(x, p1, p2), held, others)
         if first is not None:
-            k, label, other = first
+            k, label, other, _ = first
             self.fail("collision", f"{label} hits {other} at t={ts[k]:.3f} {arm3d.fmt_q(qs[k])}", float(ts[k]),
                       part=label, other=other, config=qs[k].tolist())
+
+    def check_arm_clear(self, e: str, q: np.ndarray) -> None:
+        """A take or a put: arm or composition `e` at its grasp q clear of the other arms (rule 5)."""
+        robot = self.robot_of(e)[0]
+        others = self.arm_others(e, self.taken.get(e))
+        if not others:
+            return
+        self.checked += 1
+        first = self.arm_model(robot).first_hit(q[None], [], self.arm_load(e), others, own=False)
+        if first is not None:
+            _, label, other, _ = first
+            self.fail("collision", f"{label} hits {other} at the grasp {arm3d.fmt_q(q)}", part=label, other=other,
+                      config=q.tolist())
 
     def arm_grasp(self, model: arm3d.ArmModel, q: np.ndarray, robot: str, obj: str, site: Placement):
         """(position gap, tilt, grasp point) of the end-effector at q from a top grasp of `obj`
@@ -726,9 +759,11 @@ class _Replay:
         robot, model, _ = self._arm_at_grasp(rc, q, site, lambda why: (
             f"robot {self.robot_of(r)[0].name} at {arm3d.fmt_q(q)} does not grasp object {self.name(o)} at site "
             f"{site.name}: {why}"))
+        self.check_arm_clear(r, q)
+        self.hold[rc] = np.linalg.inv(model.ee_pose(q)) @ self.object_pose3(o)
         if done is not None:
             done.entity, done.obj, done.site, done.config = rc, o, site, q
-        self.hold[rc] = np.linalg.inv(model.ee_pose(q)) @ self.object_pose3(o)
+            done.load3 = self.arm_load(rc)
         self.config[rc] = self.config.pop(r)
         self.taken[rc] = site.name
         del self.site[o]
@@ -741,9 +776,11 @@ class _Replay:
         q, site = self.config[rc], self.scene.placement(p2.site)
         _, model, _ = self._arm_at_grasp(rc, q, site, lambda why: (
             f"object {self.name(o)} is not held over site {site.name} where it is put: {why}"))
+        self.check_arm_clear(rc, q)
+        self.pose3[o] = model.ee_pose(q) @ self.hold.pop(rc)
         if done is not None:
             done.entity, done.obj, done.site, done.config = rc, o, site, q
-        self.pose3[o] = model.ee_pose(q) @ self.hold.pop(rc)
+            done.pose3 = self.pose3[o]
         self.config[r] = self.config.pop(rc)
         self.taken.pop(rc, None)
         self.site[o] = site

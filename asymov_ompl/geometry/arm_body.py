@@ -59,6 +59,45 @@ def solid(shape: Shape, parent: np.ndarray) -> tuple[coal.CollisionGeometry, np.
     return geom, parent @ local
 
 
+class Solids:
+    """Collision geometry placed in the world: what another arm is at one configuration, as
+    (coal geometry, 4x4 world transform) pairs. `key` names it for the checkers' caches (two
+    Solids with one key are the same geometry at the same place)."""
+
+    __slots__ = ("key", "items")
+
+    def __init__(self, key, items):
+        self.key, self.items = key, tuple(items)
+
+    def __hash__(self) -> int:
+        return hash(self.key)
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Solids) and self.key == other.key
+
+
+def arm_solids(body: ArticulatedBody, q, key, part: str | None = None) -> Solids:
+    """The arm `body` at configuration q as Solids: all its geometry, or only its `part`
+    ("held": the grasped object's, "body": the rest)."""
+    keep = (lambda p: True) if part is None else \
+        (lambda p: (p.name in body.grasped) == (part == "held"))
+    return Solids(key, [(p.obj.collisionGeometry(), _matrix(p.obj.getTransform())) for p in body.placed(q) if keep(p)])
+
+
+def _matrix(tf: coal.Transform3s) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = tf.getRotation(), tf.getTranslation()
+    return T
+
+
+def placed_solids(shapes, pose: Pose | None) -> list[tuple[coal.CollisionGeometry, np.ndarray]]:
+    """(coal geometry, world 4x4) of a context entry: scene shapes at a pose, or Solids as they are."""
+    if isinstance(shapes, Solids):
+        return list(shapes.items)
+    parent = pose_matrix(pose)
+    return [solid(sh, parent) for sh in shapes]
+
+
 def load_arm(scene: Scene, robot: Robot) -> ArticulatedBody:
     """The planner's body of a scene arm; a problem with its files is reported at its key."""
     arm = robot.arm
@@ -126,6 +165,22 @@ def joint_reach(body: ArticulatedBody) -> float:
     return math.sqrt(sq)
 
 
+SPHERE_TOL = 1e-9  # m: rounding room of the context checks' broad phase
+CHUNK = 8  # consecutive configurations the context checks' broad phase takes at once
+
+
+def _sphere(geom: coal.CollisionGeometry) -> tuple[np.ndarray, float]:
+    """Centre (in the geometry's frame) and radius of a sphere holding the geometry."""
+    geom.computeLocalAABB()
+    return np.asarray(geom.aabb_center, dtype=float), float(geom.aabb_radius)
+
+
+def _world_sphere(g: pin.GeometryObject) -> tuple[np.ndarray, float]:
+    """A sphere holding a geometry fixed in the world (its placement is its world pose)."""
+    c, r = _sphere(g.geometry)
+    return g.placement.rotation @ c + g.placement.translation, r
+
+
 class ArmChecks:
     """Static validity (self and static obstacles) and contacts with a context's movable things,
     both with a security margin; the same interface as collision.StaticChecker (`is_valid`) and
@@ -155,6 +210,10 @@ class ArmChecks:
         # on every configuration tried: tests/test_arm_planning.py)
         self._broad = pin.BroadPhaseManager_DynamicAABBTreeArrayCollisionManager(self.model, *self._static)
         self._contexts: dict[tuple, tuple] = {}
+        # a sphere about each moving geometry's frame origin holding it (the context checks' broad phase)
+        self._joint_reach = joint_reach(body)
+        self._reach = np.array([_sphere(gos[k].geometry)[1] + float(np.linalg.norm(_sphere(gos[k].geometry)[0]))
+                                for k in self._moving])
 
     def _data_of(self, gm: pin.GeometryModel) -> pin.GeometryData:
         gd = gm.createData()
@@ -174,7 +233,9 @@ class ArmChecks:
         return all(self.is_valid(*q) for q in np.asarray(configs, dtype=float).tolist())
 
     def _context(self, others) -> tuple:
-        key = tuple((name, tuple(shapes), pose) for name, shapes, pose in others)
+        """Others: (name, scene shapes, pose), or (name, Solids, None) for another arm."""
+        key = tuple((name, shapes if isinstance(shapes, Solids) else tuple(shapes), pose)
+                    for name, shapes, pose in others)
         ctx = self._contexts.get(key)
         if ctx is None:
             gm = pin.GeometryModel()
@@ -183,9 +244,7 @@ class ArmChecks:
                 gm.addGeometryObject(pin.GeometryObject(gos[k]))
             names, owners = [], []
             for name, shapes, pose in others:
-                parent = pose_matrix(pose)
-                for sh in shapes:
-                    geom, T = solid(sh, parent)
+                for geom, T in placed_solids(shapes, pose):
                     gid = gm.addGeometryObject(pin.GeometryObject(f"other_{len(names)}", 0, se3(T), geom))
                     names.append(name)
                     owners.append(gid)
@@ -194,7 +253,10 @@ class ArmChecks:
                 for n, gid in enumerate(owners):
                     gm.addCollisionPair(pin.CollisionPair(a, gid))
                     pairs.append((self._part[self._moving[a]], names[n]))
-            ctx = (gm, self._data_of(gm), pairs)
+            spheres = [_world_sphere(gm.geometryObjects[gid]) for gid in owners]
+            centres = np.array([c for c, _ in spheres], dtype=float).reshape(-1, 3)
+            radii = np.array([r for _, r in spheres], dtype=float)
+            ctx = (gm, self._data_of(gm), pairs, centres, radii)
             if len(self._contexts) >= 256:
                 self._contexts.clear()
             self._contexts[key] = ctx
@@ -205,15 +267,41 @@ class ArmChecks:
         q = np.asarray(configs, dtype=float).reshape(-1, self.model.nq)
         if not len(q) or not others:
             return hits
-        gm, gd, pairs = self._context(others)
-        for row in q:
-            if not pin.computeCollisions(self.model, self._data, gm, gd, row, first_only):
+        gm, gd, pairs, centres, radii = self._context(others)
+        n_other, n_moving = len(radii), len(self._moving)
+        reach = (self._reach[:, None] + radii[None, :] + self.margin + SPHERE_TOL)  # (moving, others)
+        reach2 = reach * reach
+        for c0 in range(0, len(q), CHUNK):
+            chunk = q[c0:c0 + CHUNK]
+            # broad phase, per run of consecutive configurations: the pairs whose bounding spheres
+            # (the others' about their centres, each moving geometry's about its frame origin at
+            # the run's first configuration, grown by how far any point can move within the run:
+            # the joint-space bound of the module docstring) come within the margin; coal then
+            # decides those pairs only, configuration by configuration: the verdicts of checking
+            # every pair everywhere, with far fewer calls
+            pin.updateGeometryPlacements(self.model, self._data, gm, gd, chunk[0])
+            oMg = gd.oMg
+            origins = np.array([oMg[a].translation for a in range(n_moving)])
+            d = origins[:, None, :] - centres[None, :, :]
+            if len(chunk) > 1:
+                r = reach + self._joint_reach * math.sqrt(float(((chunk - chunk[0]) ** 2).sum(axis=1).max()))
+                close = np.einsum("ijk,ijk->ij", d, d) <= r * r
+            else:
+                close = np.einsum("ijk,ijk->ij", d, d) <= reach2
+            if not close.any():
                 continue
-            for k, (part, name) in enumerate(pairs):
-                if gd.collisionResults[k].isCollision():
-                    hits[part].add(name)
-                    if first_only:
-                        return hits
+            candidates = [int(a) * n_other + int(n) for a, n in zip(*np.nonzero(close))]
+            for i, row in enumerate(chunk):
+                if i:
+                    pin.updateGeometryPlacements(self.model, self._data, gm, gd, row)
+                for k in candidates:
+                    part, name = pairs[k]
+                    if name in hits[part]:
+                        continue
+                    if pin.computeCollision(gm, gd, k):
+                        hits[part].add(name)
+                        if first_only:
+                            return hits
         return hits
 
     def part_hits(self, configs, others) -> dict[str, set[str]]:

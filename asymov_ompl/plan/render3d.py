@@ -22,6 +22,13 @@ lasts |dq| / speed (the joint-space distance, Euclidean, over the robot's `timin
 an action without motion `timing.action`.
 The animation has a keyframe at every instant where a path state is reached or an action ends.
 
+Several arms: each is drawn in every panel and keyframe, in its own colours (ARM_COLOURS, in the
+scene's order; one arm keeps ARM_FACE and ROBOT). A figure's motion panel shows the world before
+the motion in the plan's order, the moving arm with its poses and end-effector path, the others'
+bodies where they stand (holding what they hold), and names the moving arm (and any other that
+moves meanwhile on the schedule). The animation replays every arm on the one clock: motions that
+overlap in the schedule move their arms at once.
+
 Matplotlib's object API on the Agg canvas (no pyplot), as render.py; MeshCat is imported only to
 write an .html (the `viewer` extra).
 """
@@ -68,6 +75,10 @@ ELEV, AZIM = 28.0, -50.0  # the figure's view (degrees): from the front right, a
 MARGIN = 0.06  # m around what the figure shows
 ROBOT = "#222222"
 ARM_FACE = "#c9ccd1"
+# Several arms: each its own (body, lines) colours, in the scene's order; pale bodies, so that
+# the objects' saturated colours stand out on them. One arm keeps (ARM_FACE, ROBOT).
+ARM_COLOURS = [("#d6b8dd", "#6a2f7c"), ("#b9d6a3", "#2f6b1c"), ("#e0d29c", "#6e5c10"), ("#a9bfe0", "#1f4f8f"),
+               ("#a9d9d6", "#11605c"), ("#e6b3b3", "#832222")]  # violet, green, sand, blue, teal, rose
 OBSTACLE = "#e4e2dc"
 STACK = "#999999"
 CYLINDER_SIDES = 28
@@ -100,8 +111,11 @@ def viewer_missing() -> bool:
 
 def render_arm_plan(doc: dict, scene: Scene, task: SymbolicTask, out: Path, dpi: int = 100) -> dict:
     """Write `out` (.png: the figure; .html: the MeshCat animation). Returns what was drawn:
-    {"path", "size": (w, h) pixels, "panels", "titles"} for a figure; {"path", "bytes",
-    "frames": keyframes, "times": their instants (s), "duration"} for an animation."""
+    {"path", "size": (w, h) pixels, "panels", "titles", "arms"} for a figure, "arms" per panel
+    {"moving": the robot whose motion it is or None, "also": the other robots moving meanwhile,
+    "drawn": {robot: {"q", "colour", "triangles", "sticks", "trail" (the moving arm's)}}};
+    {"path", "bytes", "frames": keyframes, "times": their instants (s), "duration", "keys"} for an
+    animation."""
     out = Path(out)
     ext = output_kind(out)
     world = ArmWorld(doc, scene, task)
@@ -271,6 +285,10 @@ class ArmWorld:
                 srdf=str(a.srdf) if a.srdf is not None else None, package_dirs=[str(d) for d in a.package_dirs],
                 samples=16)  # without an SRDF: its self-collision pairs are sampled, and pictures check none
         self._data = {n: (b.model.createData(), b.geometry.createData()) for n, b in self.bodies.items()}
+        self.arm_colour: dict[str, tuple[str, str]] = (  # robot -> (body, lines)
+            {n: ARM_COLOURS[k % len(ARM_COLOURS)] for k, n in enumerate(self.bodies)} if len(self.bodies) > 1
+            else {n: (ARM_FACE, ROBOT) for n in self.bodies})
+        self._drawn: dict | None = None  # what the figure's current panel draws of the arms (figure())
         self._local = {n: [geometry_triangles(g.geometry) for g in b.geometry.geometryObjects]
                        for n, b in self.bodies.items()}  # each collision geometry's triangles, in its frame
         self.steps = list(world_replay(doc["plan"], task, scene))
@@ -444,6 +462,21 @@ class ArmWorld:
     def title(self, i: int, step: dict, eff) -> str:
         return step_title(i, step, eff, self.task)
 
+    def concurrent(self, i: int) -> list[str]:
+        """The other arms that move while motion i runs on the schedule (their motions' spans
+        overlap its own); none without a schedule (one action after the other)."""
+        if not self.timed:
+            return []
+        t0, t1 = self.span[i]
+        robot = self.robot_of(self.steps[i][2].entity)
+        out = []
+        for j in self.paths:
+            other = self.robot_of(self.steps[j][2].entity)
+            a, b = self.span[j]
+            if other != robot and other not in out and max(t0, a) < min(t1, b) - 1e-9:
+                out.append(other)
+        return out
+
     def when(self, i: int) -> str:
         t0, t1 = self.span[i]
         return f"[{t0:.1f}\u2013{t1:.1f} s]"
@@ -500,29 +533,48 @@ class ArmWorld:
                 ax.add_collection3d(_polys(polys, **style))
             axes.append(ax)
         ls = LightSource(azdeg=AZIM + 180.0 - 40.0, altdeg=55.0)
+        arms = []  # per panel: which arm moves, which arms are drawn (and how)
+        self._drawn = {}
         self._still(axes[0], self.initial_with_carry(), ls)
+        arms.append({"moving": None, "also": [], "drawn": self._drawn})
         axes[0].set_title("initial state", fontsize=8, loc="left")
         for ax, (i, step, eff) in zip(axes[1:-1], motions):
+            self._drawn = {}
             self._motion(ax, i, eff, ls)
+            arms.append({"moving": self.robot_of(eff.entity), "also": self.concurrent(i), "drawn": self._drawn})
             bad = i == self.rejected
             when = f"  {self.when(i)}" if self.timed else ""
             ax.set_title(self.title(i, step, eff) + when + (" (rejected)" if bad else ""), fontsize=7.5, loc="left",
                          color="#c00000" if bad else "black")
+        self._drawn = {}
         self._still(axes[-1], self.after, ls)
+        arms.append({"moving": None, "also": [], "drawn": self._drawn})
+        self._drawn = None
         end = f" (t = {self.makespan:.1f} s)" if self.timed else ""
         axes[-1].set_title("final state" + end, fontsize=8, loc="left")
         handles = [Line2D([], [], linestyle="none", marker="o", markersize=7, markerfacecolor=self.colour[o.name],
                           markeredgecolor="black", markeredgewidth=0.5) for o in self.scene.objects]
         labels = [f"object {o.name}" for o in self.scene.objects]
-        handles += [Line2D([], [], color=ROBOT, linewidth=1.6), Line2D([], [], color=ROBOT, linewidth=0.9, marker=".",
-                                                                      markersize=4, alpha=0.6),
-                    Patch(facecolor=ARM_FACE, edgecolor="#777777", linewidth=0.5)]
-        labels += ["end-effector path (transit; a transfer in its object's colour)",
-                   f"arm: joints at {POSES} poses", "arm at the end (collision geometry)"]
+        if len(self.bodies) == 1:
+            handles += [Line2D([], [], color=ROBOT, linewidth=1.6),
+                        Line2D([], [], color=ROBOT, linewidth=0.9, marker=".", markersize=4, alpha=0.6),
+                        Patch(facecolor=ARM_FACE, edgecolor="#777777", linewidth=0.5)]
+            labels += ["end-effector path (transit; a transfer in its object's colour)",
+                       f"arm: joints at {POSES} poses", "arm at the end (collision geometry)"]
+        else:
+            handles += [Line2D([], [], color=ROBOT, linewidth=1.6),
+                        Line2D([], [], color=ROBOT, linewidth=0.9, marker=".", markersize=4, alpha=0.6)]
+            labels += ["end-effector path of the moving arm (transit in its colour; a transfer in its object's)",
+                       f"moving arm: joints at {POSES} poses"]
+            for robot, (face, line) in self.arm_colour.items():
+                handles.append(Patch(facecolor=face, edgecolor=line, linewidth=0.8))
+                labels.append(f"arm {robot}")
         fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=6.5, frameon=False,
                    bbox_to_anchor=(0.5, 0.0), handlelength=2.0, columnspacing=1.2)
         fig.savefig(out, dpi=dpi, format="png")
-        return panel_boxes(fig, axes)
+        drawn = panel_boxes(fig, axes)
+        drawn["arms"] = arms
+        return drawn
 
     def initial_with_carry(self) -> State:
         return self.before[0] if self.before else self.initial()
@@ -577,13 +629,18 @@ class ArmWorld:
                                        edgecolor="none", zorder=3, shade=True))
 
     def _arm(self, ax, robot: str, q, ls) -> None:
-        ax.add_collection3d(_polys(list(self._arm_triangles(robot, q)), facecolor=ARM_FACE, edgecolor="none", zorder=4,
-                                   shade=True, lightsource=ls))
+        tris = self._arm_triangles(robot, q)
+        face = self.arm_colour[robot][0]
+        ax.add_collection3d(_polys(list(tris), facecolor=face, edgecolor="none", zorder=4, shade=True, lightsource=ls))
+        if self._drawn is not None:
+            self._drawn[robot] = {"q": [float(v) for v in q], "colour": face, "triangles": len(tris), "sticks": 0}
 
     def _stick(self, ax, robot: str, q, alpha: float) -> None:
         p = self.joints(robot, q)
-        ax.plot(p[:, 0], p[:, 1], p[:, 2], color=to_rgba(ROBOT, alpha), linewidth=0.9, marker=".", markersize=3.0,
-                zorder=6)
+        ax.plot(p[:, 0], p[:, 1], p[:, 2], color=to_rgba(self.arm_colour[robot][1], alpha), linewidth=0.9, marker=".",
+                markersize=3.0, zorder=6)
+        if self._drawn is not None and robot in self._drawn:
+            self._drawn[robot]["sticks"] += 1
 
     def _still(self, ax, state: State, ls) -> None:
         self._labels(ax)
@@ -619,9 +676,19 @@ class ArmWorld:
         for j, q in enumerate(poses):
             self._stick(ax, robot, q, 0.25 + 0.7 * j / max(1, len(poses) - 1))
         curve = self.ee_curve(i)
-        colour = self.colour[carried] if carried else ROBOT
+        colour = self.colour[carried] if carried else self.arm_colour[robot][1]
         ax.plot(curve[:, 0], curve[:, 1], curve[:, 2], color=colour, linewidth=1.6, zorder=7)
         ax.plot([curve[0, 0]], [curve[0, 1]], [curve[0, 2]], marker="o", color=colour, markersize=3, zorder=7)
+        if self._drawn is not None:
+            self._drawn[robot]["trail"] = len(curve)
+        if len(self.bodies) > 1:  # which arm moves, in its colour; any other moving at the same time
+            ax.text2D(0.02, 0.98, f"arm {robot} moves", transform=ax.transAxes, ha="left", va="top", fontsize=7,
+                      fontweight="bold", color=self.arm_colour[robot][1])
+            also = self.concurrent(i)
+            if also:
+                ax.text2D(0.02, 0.90, f"{', '.join(also)} moves too (shown as in plan order)",
+                          transform=ax.transAxes, ha="left", va="top", fontsize=6,
+                          color=self.arm_colour[also[0]][1])
         moved = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())  # joint-space length
         ee = float(np.linalg.norm(np.diff(curve, axis=0), axis=1).sum()) if len(curve) > 1 else 0.0
         ax.text2D(0.98, 0.98, f"end-effector {ee:.2f} m\njoints {moved:.2f} rad", transform=ax.transAxes,
@@ -690,11 +757,11 @@ class ArmWorld:
                 _shape_object(node, mg, sh, _hex(self.colour[o.name]))
         for robot, body in self.bodies.items():
             for g in body.geometry.geometryObjects:
-                _geometry_object(root["robots"][robot][g.name]["shape"], mg, g)
+                _geometry_object(root["robots"][robot][g.name]["shape"], mg, g, _hex(self.arm_colour[robot][0]))
         for i, _, eff, _, _ in self.steps:
             if isinstance(eff, Motion):
                 carried = self.before[i].held.get(self.robot_of(eff.entity))
-                colour = _hex(self.colour[carried]) if carried else _hex(ROBOT)
+                colour = _hex(self.colour[carried]) if carried else _hex(self.arm_colour[self.robot_of(eff.entity)][1])
                 pts = self.ee_curve(i).T.astype(np.float32)
                 root["paths"][str(i)].set_object(mg.Line(mg.PointsGeometry(pts), mg.LineBasicMaterial(color=colour)))
 
@@ -723,6 +790,12 @@ class ArmWorld:
                 count += 1
         return count
 
+    def _arm_chip(self, robot: str) -> str:
+        """'■ A' in the arm's colour (the timeline of several arms)."""
+        face, line = self.arm_colour[robot]
+        return (f'<span style="color:{face};-webkit-text-stroke:0.5px {line}">\u25a0</span> '
+                f'<b style="color:{line}">{html_text.escape(robot)}</b>')
+
     def scene_name(self) -> str:
         """'arm-hanoi/scene.yaml': the scene file and its folder."""
         return f"{self.scene.path.parent.name}/{self.scene.path.name}" if self.scene.path.parent.name else \
@@ -731,16 +804,20 @@ class ArmWorld:
     def _timeline_html(self) -> str:
         """The actions and their times, in a corner: the viewer's time slider is in seconds."""
         rows = []
+        several = len(self.bodies) > 1
         for i, step, eff, _, _ in self.steps:
             t0, t1 = self.span[i]
             what = html_text.escape(self.title(i, step, eff))
-            rows.append(f"<tr><td>{t0:.1f}\u2013{t1:.1f} s</td><td>{what}</td></tr>")
+            robot = self._action_robot(eff) if several else None
+            who = f"<td>{self._arm_chip(robot)}</td>" if robot is not None else "<td></td>" if several else ""
+            rows.append(f"<tr><td>{t0:.1f}\u2013{t1:.1f} s</td>{who}<td>{what}</td></tr>")
         clock = "the plan's schedule" if self.timed else "one action after the other"
+        arms = ("; arms " + ", ".join(self._arm_chip(r) for r in self.bodies)) if several else ""
         return ('<details id="asymov-plan" style="position:fixed;left:8px;bottom:8px;max-height:40vh;overflow:auto;'
                 'background:rgba(255,255,255,0.85);font:11px sans-serif;padding:4px 6px;border-radius:3px">'
                 f"<summary><b>{html_text.escape(self.scene_name())}</b>: {len(self.steps)} actions, "
                 f"{self.makespan:.1f} s ({clock}); Open Controls &gt; Animations &gt; default &gt; time (s) "
-                f"scrubs</summary><table>{''.join(rows)}</table></details>")
+                f"scrubs{arms}</summary><table>{''.join(rows)}</table></details>")
 
 
 # --- helpers -------------------------------------------------------------------------------------
@@ -796,10 +873,10 @@ def _shape_object(node, mg, sh: Shape, colour: int, opacity: float = 1.0) -> Non
         node.set_object(mg.Sphere(sh.radius), material)
 
 
-def _geometry_object(node, mg, g: pin.GeometryObject) -> None:
-    """An arm's collision geometry at `node` (in its geometry frame): its mesh file as the URDF
-    names it, else the coal primitive, else its triangles."""
-    material = mg.MeshPhongMaterial(color=_hex(ARM_FACE))
+def _geometry_object(node, mg, g: pin.GeometryObject, colour: int) -> None:
+    """An arm's collision geometry at `node` (in its geometry frame), in `colour`: its mesh file
+    as the URDF names it, else the coal primitive, else its triangles."""
+    material = mg.MeshPhongMaterial(color=colour)
     geom, path = g.geometry, Path(g.meshPath) if g.meshPath else None
     loaders = {".stl": mg.StlMeshGeometry, ".obj": mg.ObjMeshGeometry, ".dae": mg.DaeMeshGeometry}
     if isinstance(geom, coal.BVHModelBase) and path is not None and path.suffix.lower() in loaders and path.is_file():

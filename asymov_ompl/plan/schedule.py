@@ -45,6 +45,7 @@ class _Step:
     times: list[float] | None = None  # per path state, from the action's start (motions)
     path: np.ndarray | None = None  # (N, 3) the path's states, yaw unwrapped
     sample_times: np.ndarray | None = None  # when the motion is at each of `configs`, from its start
+    swept: tuple[np.ndarray, np.ndarray] | None = None  # an arm motion: a box holding all it sweeps
 
     def at(self, t: np.ndarray) -> np.ndarray:
         """(len(t), 3) configurations at times t from the motion's start (linear between states;
@@ -57,7 +58,8 @@ def schedule_plan(doc: dict, task: SymbolicTask, scene: Scene, parallel: bool = 
     """Write the schedule into a solved plan document (format asymov-plan/2: each step's robot,
     t_start, t_end, after, a motion's times; the document's `schedule`) and return `schedule`.
     Not `parallel`: each action after the one before it (the plan run one action at a time)."""
-    steps = [_describe(step, eff, task, scene) for _, step, eff, _, _ in
+    arms: dict[str, _ArmSweep] = {}
+    steps = [_describe(step, eff, task, scene, arms) for _, step, eff, _, _ in
              world_replay(doc["plan"], task, scene)]
     starts, ends, after = timetable(steps, parallel)
     for j, (step, s) in enumerate(zip(doc["plan"], steps)):
@@ -104,6 +106,8 @@ def _orders(steps: list[_Step]) -> tuple[list[list[int]], list[list[int]]]:
             a = steps[i]
             if _ordered(a, b):
                 h.append(i)
+            elif a.swept is not None and b.swept is not None and _boxes_meet(a.swept, b.swept):
+                h.append(i)  # two arms' motions whose swept boxes meet: one after the other
             elif a.footprint is not None and b.footprint is not None and _meet(a, b):
                 first = next(k for k in range(i + 1, j + 1) if steps[k].robot == b.robot and steps[k].footprint)
                 (s if first == j else h).append(i)
@@ -165,7 +169,50 @@ def arm_motion_times(path, timing: Timing) -> list[float]:
     return [0.0] + np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1) / timing.speed).tolist()
 
 
-def _describe(step: dict, eff, task: SymbolicTask, scene: Scene) -> _Step:
+class _ArmSweep:
+    """The box an arm's motion sweeps: every collision geometry of the arm (and what it holds)
+    along the path, sampled so that no point of it moves more than SWEEP_STEP between two samples
+    (the planner's bound on how far a point moves per joint-space distance, geometry/arm_body.py),
+    their axis-aligned boxes merged and grown by half of it. Two motions whose boxes are apart
+    can run at the same time: every point of each stays inside its own box."""
+
+    def __init__(self, scene: Scene, robot):
+        from ..geometry.arm_body import holding, joint_reach, load_arm
+
+        self.scene, self.robot = scene, robot
+        self._load, self._holding, self._reach = load_arm, holding, joint_reach
+        self._bodies: dict[str | None, object] = {}
+
+    def _body(self, obj: str | None):
+        if obj not in self._bodies:
+            body = self._load(self.scene, self.robot) if obj is None else self._body(None)[0]
+            if obj is not None:
+                body = self._holding(body, self.scene.object(obj), self.scene.grasp(self.robot.name, obj))
+            self._bodies[obj] = (body, self._reach(body))
+        return self._bodies[obj]
+
+    def box(self, path, obj: str | None) -> tuple[np.ndarray, np.ndarray]:
+        body, reach = self._body(obj)
+        p = np.asarray(path, dtype=float)
+        step = SWEEP_STEP / reach
+        qs = [p[:1]]
+        for a, b in zip(p[:-1], p[1:]):
+            m = max(1, math.ceil(float(np.linalg.norm(b - a)) / step))
+            qs.append(a + (np.arange(1, m + 1) / m)[:, None] * (b - a))
+        lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+        for q in np.vstack(qs):
+            for placed in body.placed(q):
+                aabb = placed.obj.getAABB()
+                lo = np.minimum(lo, np.asarray(aabb.min_))
+                hi = np.maximum(hi, np.asarray(aabb.max_))
+        return lo - SWEEP_STEP / 2, hi + SWEEP_STEP / 2
+
+
+def _boxes_meet(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> bool:
+    return bool((a[0] <= b[1]).all() and (b[0] <= a[1]).all())
+
+
+def _describe(step: dict, eff, task: SymbolicTask, scene: Scene, arms: dict) -> _Step:
     """What one plan step reads and changes (atoms, numeric fluents), who performs it, its motion."""
     action = task.action(step["action"], tuple(step["args"]))
     reads = set(action.pre | action.pre_neg)
@@ -178,10 +225,15 @@ def _describe(step: dict, eff, task: SymbolicTask, scene: Scene) -> _Step:
     robot = _robot_of(action, eff, task, scene)
     timing = scene.robot(robot).timing if robot else Timing()
     if isinstance(eff, Motion) and scene.robot(robot).arm is not None:
-        # an arm is the only robot of its scene (roadmap_set): its motions follow each other, so
-        # no swept volume is needed; its clock runs on the joint-space distance
+        # its clock runs on the joint-space distance; with other arms in the scene, the box it
+        # sweeps orders it with theirs (a scene has arms only or mobile bases only: roadmap_set)
         times = arm_motion_times(step["motion"]["path"], timing)
-        return _Step(robot, frozenset(reads), frozenset(writes), None, None, times[-1], times)
+        swept = None
+        if len(scene.robots) > 1:
+            sweep = arms.setdefault(robot, _ArmSweep(scene, scene.robot(robot)))
+            held = task.vocabulary.composed.get(eff.entity, (None, None))[1]
+            swept = sweep.box(step["motion"]["path"], task.vocabulary.entity_of[held] if held else None)
+        return _Step(robot, frozenset(reads), frozenset(writes), None, None, times[-1], times, swept=swept)
     if isinstance(eff, Motion):
         return motion_step(robot, reads, writes, footprint_of(eff.entity, task, scene)[1], step["motion"]["path"],
                            timing)

@@ -50,8 +50,8 @@ class Avoided:
     """One body the mover must avoid: an object at its site, another robot (whole, or its body
     and its load as two entries of one name when its load was just taken)."""
     name: str  # the PDDL entity
-    shapes: tuple
-    pose: Pose
+    shapes: tuple  # scene shapes in the entity's frame, or an arm's Solids (placed in the world)
+    pose: Pose | None  # the entity's frame (None for Solids)
     tag: tuple  # ("site", name, site) | ("node"|"body", name, key, ref) | ("load", name, key, ref, site)
     held_passes: bool  # the mover's carried object passes above or below it: only its body counts
     for_put: bool = False  # ... only because the mover brings its object to be put above it
@@ -88,16 +88,12 @@ def avoided(rm: RoadmapSet, mover: str, placed: Mapping[str, str], others: Mappi
                                name in above or name in for_put, name in for_put))
             continue
         o = others[name]
-        if rm.is_arm(o.key):
-            raise ValueError(f"{name}: an arm as another robot's context is not supported")
-        pose = Pose(*o.q)
         if o.took_from is None:
-            out.append(Avoided(name, tuple(rm.footprint_shapes(o.key)), pose, ("node", name, o.key, o.ref), False))
+            out.append(Avoided(name, *rm.placed(o.key, o.q), ("node", name, o.key, o.ref), False))
             continue
-        parts = rm.footprints[o.key].parts
         apart = bool(took) and held_apart(took[0], sites[o.took_from])
-        out.append(Avoided(name, tuple(parts["body"]), pose, ("body", name, o.key, o.ref), False))
-        out.append(Avoided(name, tuple(parts["held"]), pose, ("load", name, o.key, o.ref, o.took_from), apart))
+        out.append(Avoided(name, *rm.placed(o.key, o.q, "body"), ("body", name, o.key, o.ref), False))
+        out.append(Avoided(name, *rm.placed(o.key, o.q, "held"), ("load", name, o.key, o.ref, o.took_from), apart))
     return out
 
 
@@ -122,8 +118,16 @@ def config_validity(rm: RoadmapSet, key: str, static, bodies: list[Avoided]):
     free without asking coal (the common case when smoothing)."""
     checker = rm.context_checker(key)
     if rm.is_arm(key):
+        entries = [(i, b.shapes, b.pose) for i, b in enumerate(bodies)]
+        held_counts = [i for i, b in enumerate(bodies) if not b.held_passes]
+
         def valid_arm(*q):
-            return static.is_valid(*q) and not blockers(checker, np.array([q], dtype=float), bodies)
+            if not static.is_valid(*q):
+                return False
+            if not entries:
+                return True
+            hits = checker.part_hits(np.array([q], dtype=float), entries)
+            return not hits["body"] and not (hits.get("held", set()) & set(held_counts))
 
         return valid_arm
     parts = [(sh.at.x, sh.at.y, shape_radius(sh)) for _, sh in rm.checked[key].shapes()]

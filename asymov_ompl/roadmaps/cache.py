@@ -115,3 +115,58 @@ def _check(states: np.ndarray, edges: np.ndarray, lengths: np.ndarray, dim: int)
         raise ValueError("edge to a missing node")
     if lengths.shape != edges.shape or not np.isfinite(lengths).all() or (lengths < 0).any():
         raise ValueError("bad edge lengths")
+
+
+# --- an arm's grasp configurations (inverse kinematics: seconds per run, the same every time) ---
+
+GRASPS_FORMAT = 1
+
+
+def save_grasps(directory: str | Path, name: str, key: str, sites: list[str], grasps: list[list],
+                approaches: list[list], rng_after: dict) -> Path:
+    """Write an arm's grasps of one object (per site, each with its approach or None) and the
+    state the random generator was left in, atomically."""
+    path = cache_path(directory, name, key)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    rows = [q for qs in grasps for q in qs]
+    pre = [[math.nan] * len(q) if p is None else p for ps, qs in zip(approaches, grasps) for p, q in zip(ps, qs)]
+    dim = len(rows[0]) if rows else 0
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, digest=np.array(key), name=np.array(name), format=np.array(GRASPS_FORMAT),
+                     sites=np.array(sites, dtype=str), counts=np.array([len(qs) for qs in grasps], dtype=np.int64),
+                     grasps=np.array(rows, dtype=float).reshape(-1, dim), approaches=np.array(pre, dtype=float).reshape(-1, dim),
+                     rng=np.array(json.dumps(rng_after)))
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+    return path
+
+
+def load_grasps(directory: str | Path, name: str, key: str, sites: list[str]):
+    """(grasps, approaches, rng state) as `save_grasps` took them, or None (missing, corrupt or
+    mismatched: warned, ignored)."""
+    path = cache_path(directory, name, key)
+    if not path.exists():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if int(z["format"]) != GRASPS_FORMAT or str(z["digest"]) != key or str(z["name"]) != name:
+                raise ValueError("made for other grasps or format")
+            if [str(s) for s in z["sites"]] != list(sites):
+                raise ValueError("other sites")
+            counts, rows, pre = z["counts"], z["grasps"], z["approaches"]
+            state = json.loads(str(z["rng"]))
+        if counts.sum() != len(rows) or pre.shape != rows.shape or not np.isfinite(rows).all():
+            raise ValueError("bad grasp arrays")
+    except Exception as e:  # noqa: BLE001 - whatever is wrong with the file, it is a cache miss
+        log.warning("ignoring grasp cache %s: %s", path, e)
+        return None
+    grasps, approaches, k = [], [], 0
+    for n in counts.tolist():
+        grasps.append([tuple(float(v) for v in q) for q in rows[k:k + n]])
+        approaches.append([None if np.isnan(p).any() else tuple(float(v) for v in p) for p in pre[k:k + n]])
+        k += n
+    return grasps, approaches, state

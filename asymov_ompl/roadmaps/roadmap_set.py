@@ -18,8 +18,8 @@ import coal
 import numpy as np
 
 from ..errors import InputError
-from ..geometry.arm_body import (ArmChecks, approach, holding, is_top_grasp, joint_reach, load_arm, pose_matrix,
-                                 solid, top_grasps)
+from ..geometry.arm_body import (ArmChecks, Solids, approach, arm_solids, holding, is_top_grasp, joint_reach,
+                                 load_arm, pose_matrix, solid, top_grasps)
 from ..geometry.articulated import ArticulatedBody
 from ..geometry.collision import ContextChecker, Footprint, StaticChecker
 from ..scene.model import MovableObject, Pose, Robot, RoadmapSettings, Scene, wrap_angle
@@ -31,6 +31,7 @@ from .spaces import make_space
 log = logging.getLogger(__name__)
 
 GRASP_TOL = 1e-6
+GRASP_IK_VERSION = 1  # bump when the inverse kinematics changes what it returns
 APPROACH_LIFT = 0.1  # m: an arm's approach node holds the end-effector this far above its grasp
 
 
@@ -71,10 +72,11 @@ class RoadmapSet:
         self._extra: dict[str, list[tuple[float, ...]]] = {}  # nodes that are no position (approaches)
         self._arm_sig: dict[str, dict] = {}
         rng = np.random.default_rng(seed)
-        if any(r.arm is not None for r in scene.robots) and len(scene.robots) > 1:
-            r = next(r for r in scene.robots if r.arm is not None)
-            raise InputError("an arm in a scene with other robots is not supported yet (one arm, or mobile bases "
-                             "only)", file=scene.path, key=f"robots.{r.name}.arm", line=scene.lines.get(f"robots.{r.name}"))
+        arms = [r for r in scene.robots if r.arm is not None]
+        if arms and len(arms) < len(scene.robots):
+            raise InputError("arms and mobile bases in one scene are not supported yet (arms only, or mobile "
+                             "bases only)", file=scene.path, key=f"robots.{arms[0].name}.arm",
+                             line=scene.lines.get(f"robots.{arms[0].name}"))
         for r in scene.robots:
             rp = r.pddl_name.lower()
             if r.arm is not None:
@@ -151,11 +153,34 @@ class RoadmapSet:
         ti, ta = self._key[rp], self._key[rc]
         body = self._arm_bodies[robot.name]
         both = lambda q: self._static[ti].is_valid(*q) and self._static[ta].is_valid(*q)  # noqa: E731
-        for site in self.scene.placements_for(obj.name):
-            qs = top_grasps(body, site, grasp, rng, both, seed=robot.start_q)
+        sites = self.scene.placements_for(obj.name)
+        names = [site.name for site in sites]
+        # the inverse kinematics costs seconds and gives the same answer for the same inputs: cached
+        # with the roadmaps, keyed by everything it reads (the random generator's state included,
+        # which is left as computing them would leave it)
+        key = None if self.cache_dir is None else cache.digest(
+            "arm-grasps", GRASP_IK_VERSION, self._arm_sig[ti], self._arm_sig[ta], _world_sig(self.scene),
+            [(site.name, list(site.pose.xyyaw()), site.pose.z) for site in sites], grasp, list(robot.start_q),
+            APPROACH_LIFT, rng.bit_generator.state)
+        name = f"grasps-{robot.name}-{obj.name}"
+        hit = None if key is None else cache.load_grasps(self.cache_dir, name, key, names)
+        if hit is not None:
+            grasps, approaches, state = hit
+            rng.bit_generator.state = state
+        else:
+            grasps, approaches = [], []
+            for site in sites:
+                qs = top_grasps(body, site, grasp, rng, both, seed=robot.start_q)
+                grasps.append(qs)
+                approaches.append([approach(body, q, APPROACH_LIFT, rng, both) for q in qs])
+            if key is not None:
+                try:
+                    cache.save_grasps(self.cache_dir, name, key, names, grasps, approaches, rng.bit_generator.state)
+                except OSError as e:
+                    log.warning("cannot write the grasp cache in %s: %s", self.cache_dir, e)
+        for site, qs, pres in zip(sites, grasps, approaches):
             self._grasps[(robot.name, obj.name, site.name)] = qs
-            for q in qs:
-                pre = approach(body, q, APPROACH_LIFT, rng, both)
+            for pre in pres:
                 if pre is not None:
                     self._extra[ti].append(pre)
                     self._extra[ta].append(pre)
@@ -399,6 +424,13 @@ class RoadmapSet:
             if hits:
                 raise InputError(f"the start configuration of arm {r.name} is in collision with object(s) "
                                  f"{', '.join(sorted(hits))} at their initial placements", **where)
+            arms = [(o.name, self.solids(self._key[o.pddl_name.lower()], o.start_q), None)
+                    for o in scene.robots if o is not r]
+            hits = self._static[key].part_hits([r.start_q], arms)["body"]
+            if hits:
+                raise InputError(f"the start configuration of arm {r.name} is in collision with arm(s) "
+                                 f"{', '.join(sorted(hits))} at their starts, or closer to them than "
+                                 f"{0.5 * scene.transit.resolution:g} m (the planner's safety margin)", **where)
         margin = 0.5 * scene.transfer.resolution
         req, placed = coal.CollisionRequest(), [(o, scene.placement(o.initial)) for o in scene.objects]
         req.security_margin = margin
@@ -429,6 +461,23 @@ class RoadmapSet:
     def static_checker(self, key: str):
         """The roadmap's static validity (`is_valid(*q)`), as the roadmap checks it (with its margin)."""
         return self._static[key]
+
+    def placed(self, key: str, q, part: str | None = None) -> tuple:
+        """The body of roadmap `key` at configuration q as the others see it (exact, no margin):
+        (scene shapes, their frame's pose) for a planar robot, (Solids, None) for an arm placed by
+        its kinematics; all of it, or its `part` ("body", or "held": what it carries). The checkers
+        take either as an entry (name, shapes, pose)."""
+        if self.is_arm(key):
+            return self.solids(key, q, part), None
+        fp = self.footprints[key]
+        shapes = self.footprint_shapes(key) if part is None else fp.parts[part]
+        return tuple(shapes), Pose(*q)
+
+    def solids(self, key: str, q, part: str | None = None) -> Solids:
+        """An arm of roadmap `key` at configuration q as the others see it (its exact geometry, no
+        margin: the mover's checks carry it): all of it, or its `part` ("body" or "held")."""
+        q = tuple(float(v) for v in q)
+        return arm_solids(self._arms[key], q, ("arm", key, q, part), part)
 
     def is_arm(self, key: str) -> bool:
         """Whether the roadmap is an arm's (joint space, 3D checks)."""
