@@ -102,6 +102,11 @@ def test_arm_relay_is_planned_with_both_arms_and_validated(tmp_path):
     doc = json.loads(out.read_text())
     movers = {s["robot"] for s in doc["plan"] if s.get("motion")}
     assert movers == {"A", "B"}
+    # the arms move at the same time where what they sweep is apart (and the validator replayed it)
+    assert doc["schedule"]["parallel"] and doc["schedule"]["makespan"] < doc["schedule"]["sequential"]
+    motions = [s for s in doc["plan"] if s.get("motion")]
+    assert any(a["robot"] != b["robot"] and a["t_start"] < b["t_end"] and b["t_start"] < a["t_end"]
+               for a in motions for b in motions)
     v = asymov("validate", DOMAIN, PROBLEM, SCENE, out)
     assert v.returncode == 0 and v.stdout.startswith("valid"), v.stdout + v.stderr
 

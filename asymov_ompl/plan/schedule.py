@@ -45,13 +45,15 @@ class _Step:
     times: list[float] | None = None  # per path state, from the action's start (motions)
     path: np.ndarray | None = None  # (N, 3) the path's states, yaw unwrapped
     sample_times: np.ndarray | None = None  # when the motion is at each of `configs`, from its start
-    swept: tuple[np.ndarray, np.ndarray] | None = None  # an arm motion: a box holding all it sweeps
+    spheres: np.ndarray | None = None  # an arm's motion among arms: (samples, G, 4), see _ArmSweep
+    sweep: _ArmSweep | None = None
+    held: str | None = None  # the object the arm carries (scene name)
 
     def at(self, t: np.ndarray) -> np.ndarray:
         """(len(t), 3) configurations at times t from the motion's start (linear between states;
         at its ends before and after)."""
         times = np.asarray(self.times)
-        return np.stack([np.interp(t, times, self.path[:, k]) for k in range(3)], axis=1)
+        return np.stack([np.interp(t, times, self.path[:, k]) for k in range(self.path.shape[1])], axis=1)
 
 
 def schedule_plan(doc: dict, task: SymbolicTask, scene: Scene, parallel: bool = True) -> dict:
@@ -106,8 +108,9 @@ def _orders(steps: list[_Step]) -> tuple[list[list[int]], list[list[int]]]:
             a = steps[i]
             if _ordered(a, b):
                 h.append(i)
-            elif a.swept is not None and b.swept is not None and _boxes_meet(a.swept, b.swept):
-                h.append(i)  # two arms' motions whose swept boxes meet: one after the other
+            elif a.spheres is not None and b.spheres is not None and _spheres_meet(a.spheres, b.spheres):
+                first = next(k for k in range(i + 1, j + 1) if steps[k].robot == b.robot and steps[k].spheres is not None)
+                (s if first == j else h).append(i)
             elif a.footprint is not None and b.footprint is not None and _meet(a, b):
                 first = next(k for k in range(i + 1, j + 1) if steps[k].robot == b.robot and steps[k].footprint)
                 (s if first == j else h).append(i)
@@ -141,6 +144,9 @@ def _clear(a: _Step, start_a: float, b: _Step, start_b: float) -> bool:
     ts = np.concatenate([start_a + a.sample_times, start_b + b.sample_times, [start_b, end]])
     ts = np.unique(ts[(ts >= start_b) & (ts <= end)])
     qa, qb = a.at(ts - start_a), b.at(ts - start_b)
+    if a.spheres is not None:  # two arms: their grown spheres at each instant
+        sa, sb = a.sweep.spheres(qa, a.held), b.sweep.spheres(qb, b.held)
+        return not any(_spheres_meet(sa[k], sb[k]) for k in range(len(ts)))
     near = np.hypot(*(qa[:, :2] - qb[:, :2]).T) <= a.footprint.bounding_radius() + b.footprint.bounding_radius()
     if not near.any():
         return True
@@ -170,46 +176,73 @@ def arm_motion_times(path, timing: Timing) -> list[float]:
 
 
 class _ArmSweep:
-    """The box an arm's motion sweeps: every collision geometry of the arm (and what it holds)
-    along the path, sampled so that no point of it moves more than SWEEP_STEP between two samples
-    (the planner's bound on how far a point moves per joint-space distance, geometry/arm_body.py),
-    their axis-aligned boxes merged and grown by half of it. Two motions whose boxes are apart
-    can run at the same time: every point of each stays inside its own box."""
+    """What an arm's motions sweep. Every collision geometry of the arm (and of what it holds) is
+    held by a sphere (about the centre of its own bounding box); a motion is sampled so that no
+    point moves more than SWEEP_STEP between two samples (the planner's bound on how far a point
+    moves per joint-space distance, geometry/arm_body.py), and its spheres at the samples, grown by
+    half of that, hold every point of the arm at every instant of the motion. Two motions whose
+    grown spheres are apart can run at the same time; `box` bounds them all, to skip far pairs."""
 
     def __init__(self, scene: Scene, robot):
         from ..geometry.arm_body import holding, joint_reach, load_arm
 
         self.scene, self.robot = scene, robot
         self._load, self._holding, self._reach = load_arm, holding, joint_reach
-        self._bodies: dict[str | None, object] = {}
+        self._bodies: dict[str | None, tuple] = {}
 
     def _body(self, obj: str | None):
         if obj not in self._bodies:
             body = self._load(self.scene, self.robot) if obj is None else self._body(None)[0]
             if obj is not None:
                 body = self._holding(body, self.scene.object(obj), self.scene.grasp(self.robot.name, obj))
-            self._bodies[obj] = (body, self._reach(body))
+            local = []
+            for g in body.geometry.geometryObjects:
+                g.geometry.computeLocalAABB()
+                local.append((np.asarray(g.geometry.aabb_center, dtype=float), float(g.geometry.aabb_radius)))
+            self._bodies[obj] = (body, self._reach(body), local)
         return self._bodies[obj]
 
-    def box(self, path, obj: str | None) -> tuple[np.ndarray, np.ndarray]:
-        body, reach = self._body(obj)
-        p = np.asarray(path, dtype=float)
-        step = SWEEP_STEP / reach
-        qs = [p[:1]]
-        for a, b in zip(p[:-1], p[1:]):
+    def spheres(self, configs: np.ndarray, obj: str | None) -> np.ndarray:
+        """(len(configs), G, 4): centre and radius (grown by SWEEP_STEP / 2) of each geometry's
+        sphere at each configuration."""
+        body, _, local = self._body(obj)
+        out = np.empty((len(configs), len(local), 4))
+        for i, q in enumerate(configs):
+            for k, (p, (c, r)) in enumerate(zip(body.placed(q), local)):
+                tf = p.obj.getTransform()
+                out[i, k, :3] = np.asarray(tf.getRotation()) @ c + np.asarray(tf.getTranslation())
+                out[i, k, 3] = r + SWEEP_STEP / 2
+        return out
+
+    def samples(self, path: np.ndarray, times: np.ndarray, obj: str | None) -> tuple[np.ndarray, np.ndarray]:
+        """Configurations along the path (linear between its states) with no point moving more
+        than SWEEP_STEP between two, and when the motion is at each."""
+        step = SWEEP_STEP / self._body(obj)[1]
+        qs, ts = [path[:1]], [times[:1]]
+        for k in range(len(path) - 1):
+            a, b = path[k], path[k + 1]
             m = max(1, math.ceil(float(np.linalg.norm(b - a)) / step))
-            qs.append(a + (np.arange(1, m + 1) / m)[:, None] * (b - a))
-        lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
-        for q in np.vstack(qs):
-            for placed in body.placed(q):
-                aabb = placed.obj.getAABB()
-                lo = np.minimum(lo, np.asarray(aabb.min_))
-                hi = np.maximum(hi, np.asarray(aabb.max_))
-        return lo - SWEEP_STEP / 2, hi + SWEEP_STEP / 2
+            f = (np.arange(1, m + 1) / m)[:, None]
+            qs.append(a + f * (b - a))
+            ts.append(times[k] + f[:, 0] * (times[k + 1] - times[k]))
+        return np.vstack(qs), np.concatenate(ts)
 
 
-def _boxes_meet(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> bool:
-    return bool((a[0] <= b[1]).all() and (b[0] <= a[1]).all())
+def _spheres_meet(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether any sphere of `a` (..., 4) meets any of `b`, in blocks (memory stays small)."""
+    a, b = a.reshape(-1, 4), b.reshape(-1, 4)
+    lo = np.maximum(a[:, :3].min(0) - a[:, 3].max(), b[:, :3].min(0) - b[:, 3].max())
+    hi = np.minimum(a[:, :3].max(0) + a[:, 3].max(), b[:, :3].max(0) + b[:, 3].max())
+    if (lo > hi).any():
+        return False
+    a = a[((a[:, :3] + a[:, 3:] >= lo) & (a[:, :3] - a[:, 3:] <= hi)).all(1)]
+    b = b[((b[:, :3] + b[:, 3:] >= lo) & (b[:, :3] - b[:, 3:] <= hi)).all(1)]
+    for k in range(0, len(a), 256):
+        blk = a[k:k + 256]
+        d2 = ((blk[:, None, :3] - b[None, :, :3]) ** 2).sum(-1)
+        if (d2 <= (blk[:, None, 3] + b[None, :, 3]) ** 2).any():
+            return True
+    return False
 
 
 def _describe(step: dict, eff, task: SymbolicTask, scene: Scene, arms: dict) -> _Step:
@@ -225,15 +258,18 @@ def _describe(step: dict, eff, task: SymbolicTask, scene: Scene, arms: dict) -> 
     robot = _robot_of(action, eff, task, scene)
     timing = scene.robot(robot).timing if robot else Timing()
     if isinstance(eff, Motion) and scene.robot(robot).arm is not None:
-        # its clock runs on the joint-space distance; with other arms in the scene, the box it
-        # sweeps orders it with theirs (a scene has arms only or mobile bases only: roadmap_set)
+        # its clock runs on the joint-space distance; with other arms in the scene, what it sweeps
+        # orders it with theirs (a scene has arms only or mobile bases only: roadmap_set)
         times = arm_motion_times(step["motion"]["path"], timing)
-        swept = None
-        if len(scene.robots) > 1:
-            sweep = arms.setdefault(robot, _ArmSweep(scene, scene.robot(robot)))
-            held = task.vocabulary.composed.get(eff.entity, (None, None))[1]
-            swept = sweep.box(step["motion"]["path"], task.vocabulary.entity_of[held] if held else None)
-        return _Step(robot, frozenset(reads), frozenset(writes), None, None, times[-1], times, swept=swept)
+        if len(scene.robots) == 1:
+            return _Step(robot, frozenset(reads), frozenset(writes), None, None, times[-1], times)
+        sweep = arms.setdefault(robot, _ArmSweep(scene, scene.robot(robot)))
+        held = task.vocabulary.composed.get(eff.entity, (None, None))[1]
+        held = task.vocabulary.entity_of[held] if held else None
+        path = np.asarray(step["motion"]["path"], dtype=float)
+        configs, sample_times = sweep.samples(path, np.asarray(times), held)
+        return _Step(robot, frozenset(reads), frozenset(writes), None, configs, times[-1], times, path, sample_times,
+                     spheres=sweep.spheres(configs, held), sweep=sweep, held=held)
     if isinstance(eff, Motion):
         return motion_step(robot, reads, writes, footprint_of(eff.entity, task, scene)[1], step["motion"]["path"],
                            timing)
