@@ -45,28 +45,30 @@ class Other:
     took_from: str | None = None
 
 
-@dataclass(frozen=True)
 class Avoided:
     """One body the mover must avoid: an object at its site, another robot (whole, or its body
-    and its load as two entries of one name when its load was just taken)."""
-    name: str  # the PDDL entity
-    shapes: tuple  # scene shapes in the entity's frame, or an arm's Solids (placed in the world)
-    pose: Pose | None  # the entity's frame (None for Solids)
-    tag: tuple  # ("site", name, site) | ("node"|"body", name, key, ref) | ("load", name, key, ref, site)
-    held_passes: bool  # the mover's carried object passes above or below it: only its body counts
-    for_put: bool = False  # ... only because the mover brings its object to be put above it
+    and its load as two entries of one name when its load was just taken). A plain class with
+    slots: the search reads these in its innermost loops."""
 
-    @property
-    def kind(self) -> str:
-        return self.tag[0]
+    __slots__ = ("name", "shapes", "pose", "tag", "held_passes", "for_put", "kind", "site")
 
-    @property
-    def site(self) -> str | None:
-        return self.tag[2] if self.kind == "site" else None
+    def __init__(self, name: str, shapes, pose: Pose | None, tag: tuple, held_passes: bool,
+                 for_put: bool = False):
+        self.name = name  # the PDDL entity
+        self.shapes = shapes  # scene shapes in the entity's frame, or an arm's Solids (placed in the world)
+        self.pose = pose  # the entity's frame (None for Solids)
+        self.tag = tag  # ("site", name, site) | ("node"|"body", name, key, ref) | ("load", name, key, ref, site)
+        self.held_passes = held_passes  # the mover's carried object passes above or below it: its body counts
+        self.for_put = for_put  # ... only because the mover brings its object to be put above it
+        self.kind = tag[0]
+        self.site = tag[2] if tag[0] == "site" else None
 
     def blocks(self, body_hit: bool, held_hit: bool) -> bool:
         """Whether contacts of the mover's body and of its carried object with this body block it."""
         return body_hit or (held_hit and not self.held_passes)
+
+    def __repr__(self) -> str:
+        return f"Avoided({self.tag!r}, held_passes={self.held_passes}, for_put={self.for_put})"
 
 
 def avoided(rm: RoadmapSet, mover: str, placed: Mapping[str, str], others: Mapping[str, Other],
