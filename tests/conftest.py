@@ -33,3 +33,15 @@ def ghtp3_two_json(tmp_path_factory) -> Path:
                "--roadmap-cache", cache, "--quiet", timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
     return out
+
+
+@pytest.fixture(scope="session")
+def arm_relay_json(tmp_path_factory) -> Path:
+    """The JSON plan of `asymov plan` on domains/arm-relay (two Panda arms), seed 1; the roadmaps
+    (and grasps) cached beside the scene, as a user's second run has them."""
+    root = DOMAIN.parent.parent
+    out = tmp_path_factory.mktemp("arm-relay") / "plan.json"
+    r = asymov("plan", root / "relay" / "domain.pddl", root / "arm-relay" / "problem.pddl",
+               root / "arm-relay" / "scene.yaml", "--seed", 1, "--json", out, "--quiet", timeout=900)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return out

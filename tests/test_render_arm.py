@@ -36,7 +36,7 @@ from asymov_ompl.scene.loader import load_scene
 from asymov_ompl.symbolic.effects import Compose, Decompose, Motion, classify
 from asymov_ompl.symbolic.task import load_task
 
-from support import GHTP, ROOT, asymov
+from support import GHTP, ROOT
 
 ARM = ROOT / "domains" / "arm-hanoi"
 SCENE = ARM / "scene.yaml"
@@ -303,13 +303,9 @@ def test_a_headless_browser_draws_the_html(arm, tmp_path):
 
 # --- several arms: domains/arm-relay -------------------------------------------------------------
 @pytest.fixture(scope="module")
-def relay(tmp_path_factory):
+def relay(arm_relay_json):
     """(doc, scene, task): `asymov plan` on arm-relay, seed 1 (format 2: a schedule)."""
-    out = tmp_path_factory.mktemp("arm-relay") / "plan.json"
-    r = asymov("plan", RELAY_DOMAIN, RELAY / "problem.pddl", RELAY / "scene.yaml", "--seed", 1, "--json", out,
-               "--quiet", timeout=900)
-    assert r.returncode == 0, r.stdout + r.stderr
-    doc = json.loads(out.read_text())
+    doc = json.loads(arm_relay_json.read_text())
     scene = load_scene(RELAY / "scene.yaml")
     task = load_task(RELAY_DOMAIN, RELAY / "problem.pddl", scene)
     assert doc["format"] == "asymov-plan/2" and [r.name for r in scene.robots] == ["A", "B"]

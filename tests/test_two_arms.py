@@ -94,12 +94,10 @@ def test_arms_touching_at_their_starts_are_refused(tmp_path):
     assert info.value.key == "robots.A.start" and "arm(s) B" in info.value.message
 
 
-def test_arm_relay_is_planned_with_both_arms_and_validated(tmp_path):
-    out = tmp_path / "plan.json"
-    r = asymov("plan", DOMAIN, PROBLEM, SCENE, "--seed", "1", "--json", out)
-    assert r.returncode == 0, r.stderr
-    assert "; search" in r.stdout and "validated" in r.stdout
+def test_arm_relay_is_planned_with_both_arms_and_validated(arm_relay_json):
+    out = arm_relay_json
     doc = json.loads(out.read_text())
+    assert doc["solved"]
     movers = {s["robot"] for s in doc["plan"] if s.get("motion")}
     assert movers == {"A", "B"}
     # the arms move at the same time where what they sweep is apart (and the validator replayed it)

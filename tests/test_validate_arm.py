@@ -305,14 +305,9 @@ RELAY_PLAN = [("TRANSIT", "A"), ("TAKE", "A-D2"), ("TRANSFER", "A-D2"), ("PUT", 
 
 
 @pytest.fixture(scope="module")
-def relay(tmp_path_factory):
+def relay(arm_relay_json):
     """(the plan JSON's path, its document, inputs): `asymov plan` on arm-relay, seed 1."""
-    from support import asymov
-
-    out = tmp_path_factory.mktemp("arm-relay") / "plan.json"
-    r = asymov("plan", RELAY_DOMAIN, RELAY / "problem.pddl", RELAY / "scene.yaml", "--seed", 1, "--json", out,
-               "--quiet", timeout=900)
-    assert r.returncode == 0, r.stdout + r.stderr
+    out = arm_relay_json
     doc = json.loads(out.read_text())
     names = [(s["action"], s["args"][0]) for s in doc["plan"]]
     assert names[:len(RELAY_PLAN)] == RELAY_PLAN, names

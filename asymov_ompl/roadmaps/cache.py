@@ -88,19 +88,27 @@ def load(directory: str | Path, name: str, key: str, space: ConfigSpace, valid: 
 def load_arrays(directory: str | Path, name: str, key: str, space: ConfigSpace) -> dict | None:
     """The cached graph for `key` as `Roadmap.to_arrays` gives it, or None (missing, corrupt or
     mismatched: warned, ignored)."""
-    path = cache_path(directory, name, key)
+    def read(z):
+        states, edges, lengths = z["states"], z["edges"], z["lengths"]
+        _check(states, edges, lengths, space.dim)
+        return {"states": states, "edges": edges, "lengths": lengths}
+
+    return _read(cache_path(directory, name, key), name, key, FORMAT, "roadmap", read)
+
+
+def _read(path: Path, name: str, key: str, fmt: int, what: str, read: Callable):
+    """`read(npz)` of the cache file if it was written for (name, key, format), else None: a file
+    missing, unreadable, malformed or made for something else is a cache miss (warned)."""
     if not path.exists():
         return None
     try:
         with np.load(path, allow_pickle=False) as z:
-            if int(z["format"]) != FORMAT or str(z["digest"]) != key or str(z["name"]) != name:
-                raise ValueError("made for another roadmap or format")
-            states, edges, lengths = z["states"], z["edges"], z["lengths"]
-        _check(states, edges, lengths, space.dim)
+            if int(z["format"]) != fmt or str(z["digest"]) != key or str(z["name"]) != name:
+                raise ValueError(f"made for another {what} or format")
+            return read(z)
     except Exception as e:  # noqa: BLE001 - whatever is wrong with the file, it is a cache miss
-        log.warning("ignoring roadmap cache %s: %s", path, e)
+        log.warning("ignoring %s cache %s: %s", what, path, e)
         return None
-    return {"states": states, "edges": edges, "lengths": lengths}
 
 
 def _check(states: np.ndarray, edges: np.ndarray, lengths: np.ndarray, dim: int) -> None:
@@ -148,22 +156,18 @@ def save_grasps(directory: str | Path, name: str, key: str, sites: list[str], gr
 def load_grasps(directory: str | Path, name: str, key: str, sites: list[str]):
     """(grasps, approaches, rng state) as `save_grasps` took them, or None (missing, corrupt or
     mismatched: warned, ignored)."""
-    path = cache_path(directory, name, key)
-    if not path.exists():
-        return None
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            if int(z["format"]) != GRASPS_FORMAT or str(z["digest"]) != key or str(z["name"]) != name:
-                raise ValueError("made for other grasps or format")
-            if [str(s) for s in z["sites"]] != list(sites):
-                raise ValueError("other sites")
-            counts, rows, pre = z["counts"], z["grasps"], z["approaches"]
-            state = json.loads(str(z["rng"]))
+    def read(z):
+        if [str(s) for s in z["sites"]] != list(sites):
+            raise ValueError("other sites")
+        counts, rows, pre = z["counts"], z["grasps"], z["approaches"]
         if counts.sum() != len(rows) or pre.shape != rows.shape or not np.isfinite(rows).all():
             raise ValueError("bad grasp arrays")
-    except Exception as e:  # noqa: BLE001 - whatever is wrong with the file, it is a cache miss
-        log.warning("ignoring grasp cache %s: %s", path, e)
+        return counts, rows, pre, json.loads(str(z["rng"]))
+
+    got = _read(cache_path(directory, name, key), name, key, GRASPS_FORMAT, "grasp", read)
+    if got is None:
         return None
+    counts, rows, pre, state = got
     grasps, approaches, k = [], [], 0
     for n in counts.tolist():
         grasps.append([tuple(float(v) for v in q) for q in rows[k:k + n]])
