@@ -263,11 +263,11 @@ ARM_TIMING = "    timing: {speed: 1.0, action: 1.0}\n"
 OTHER_ROBOT = ARM_TIMING + ("  - name: Q\n    space: se2\n    footprint: [{box: {size: [0.1, 0.1, 0.1]}}]\n"
                        "    start: {x: 0.9, y: 0.9, yaw: 0.0}\n")
 for cmd in ("plan", "check"):
-    case(f"scene-arm-with-another-robot-{cmd}",
+    case(f"scene-arm-with-a-mobile-base-{cmd}",
          [cmd, ARM_DOMAIN, f"{T}/problem.pddl", SCENE_AT] + (PLAN_QUICK if cmd == "plan" else []),
          files=[("scene.yaml", edit(ARM_SCENE, (ARM_TIMING, OTHER_ROBOT))),
                 ("problem.pddl", edit(ARM_PROBLEM, ("    R - robot", "    R Q - robot")))],
-         words=("robots.R.arm", "an arm in a scene with other robots is not supported yet"), at=("scene.yaml", "- name: R"))
+         words=("robots.R.arm", "arms and mobile bases in one scene are not supported yet"), at=("scene.yaml", "- name: R"))
 scene("top-grasp-on-base", "version: 1", "version: 2", "grasps[0].top",
       "a top grasp is for an arm; robot 'R' is a mobile base (use radial)", "top:",
       more=[(GRASP, "    top: {height: 0.1}")])

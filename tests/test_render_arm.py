@@ -484,7 +484,7 @@ def test_an_idle_arm_stays_where_its_last_motion_left_it(relay, relay_html):
                 for t in mids:
                     assert np.allclose(_value(tracks[f"plan/objects/{held}"], t), first, atol=1e-6)
             checked += len(mids)
-    assert checked >= 4
+    assert checked >= 2  # (the schedule overlaps the arms where it can: few stretches have one at rest)
     assert any(w.at(0.5 * (t0 + t1)).held for r in ("A", "B") for _, t0, t1, _ in _idle(doc, r))  # B holds D2 a while
 
 
