@@ -74,21 +74,6 @@ def test_arm_scene_mistakes_are_located_input_errors(tmp_path, old, new, key, wo
     assert e.key == key and words in e.message and e.line is not None, str(e)
 
 
-def test_an_arm_beside_a_mobile_base_is_refused_at_its_key(tmp_path):
-    base = ("  - name: F\n    space: se2\n    footprint: [{box: {size: [0.2, 0.2, 0.2]}}]\n"
-            "    start: {x: -0.8, y: -0.8, yaw: 0.0}\n")
-    p = _variant(tmp_path, "objects:\n", base + "objects:\n")
-    from asymov_ompl.roadmaps.roadmap_set import RoadmapSet
-    from asymov_ompl.symbolic.task import load_task
-    sc = load_scene(p)
-    problem = tmp_path / "problem.pddl"
-    problem.write_text((ARM / "problem.pddl").read_text().replace("R - robot", "R F - robot"))
-    task = load_task(ARM / "domain.pddl", problem, sc)
-    with pytest.raises(InputError) as info:
-        RoadmapSet(sc, task.vocabulary, 1, None)
-    assert info.value.key == "robots.R.arm" and "arms and mobile bases" in info.value.message
-
-
 # --- the arm's roadmap checks ------------------------------------------------------------------
 
 def test_joint_space_is_bounded_by_the_limits_and_straight(scene):

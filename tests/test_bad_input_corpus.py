@@ -259,15 +259,14 @@ arm("erd-and-urdf", "      example-robot-data: panda", "      example-robot-data
 arm("in-version-1", "version: 2", "version: 1", "robots[0].arm",
     "an arm needs 'version: 2' at the top of the scene file", "arm:", more=[(", z: -0.05}", "}")])
 arm("start-with-x-y-yaw", "start: {q:", "start: {x: 0.0, y: 0.0, yaw: 0.0, q:", "robots[0].start.x", "", "start:")
-ARM_TIMING = "    timing: {speed: 1.0, action: 1.0}\n"
-OTHER_ROBOT = ARM_TIMING + ("  - name: Q\n    space: se2\n    footprint: [{box: {size: [0.1, 0.1, 0.1]}}]\n"
-                       "    start: {x: 0.9, y: 0.9, yaw: 0.0}\n")
-for cmd in ("plan", "check"):
-    case(f"scene-arm-with-a-mobile-base-{cmd}",
-         [cmd, ARM_DOMAIN, f"{T}/problem.pddl", SCENE_AT] + (PLAN_QUICK if cmd == "plan" else []),
-         files=[("scene.yaml", edit(ARM_SCENE, (ARM_TIMING, OTHER_ROBOT))),
-                ("problem.pddl", edit(ARM_PROBLEM, ("    R - robot", "    R Q - robot")))],
-         words=("robots.R.arm", "arms and mobile bases in one scene are not supported yet"), at=("scene.yaml", "- name: R"))
+FETCH = ROOT / "domains" / "fetch"
+for cmd in ("plan", "check"):  # a mobile base on an arm's base: the arm's start check finds it (a base is a prism to an arm)
+    case(f"scene-mobile-base-under-an-arm-{cmd}",
+         [cmd, ROOT / "domains" / "relay" / "domain.pddl", FETCH / "problem.pddl", SCENE_AT]
+         + (PLAN_QUICK if cmd == "plan" else []),
+         files=[("scene.yaml", edit(FETCH / "scene.yaml", ("start: {x: 1.5, y: 0.0, yaw: 3.14159,",
+                                                           "start: {x: 0.0, y: 0.0, yaw: 3.14159,")))],
+         words=("robots.P.start", "in collision with robot(s) F at their starts"), at=("scene.yaml", "- name: P"))
 scene("top-grasp-on-base", "version: 1", "version: 2", "grasps[0].top",
       "a top grasp is for an arm; robot 'R' is a mobile base (use radial)", "top:",
       more=[(GRASP, "    top: {height: 0.1}")])

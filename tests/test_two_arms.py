@@ -91,7 +91,7 @@ def test_arms_touching_at_their_starts_are_refused(tmp_path):
     rs = RoadmapSet(scene, load_task(DOMAIN, PROBLEM, scene).vocabulary, 1, None)
     with pytest.raises(InputError) as info:
         rs.check_start()
-    assert info.value.key == "robots.A.start" and "arm(s) B" in info.value.message
+    assert info.value.key == "robots.A.start" and "robot(s) B" in info.value.message
 
 
 def test_arm_relay_is_planned_with_both_arms_and_validated(arm_relay_json):

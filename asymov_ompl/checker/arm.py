@@ -64,9 +64,24 @@ The collision rule (per path state, and at samples between states):
    the mover's here (it does not move): another arm's moving links meet it when that arm is the
    mover, and two bases are where the scene puts them (never checked against each other);
 6. contact is collision: coal with no security margin and a GJK tolerance of 1e-10 (its default
-   1e-6 counts gaps below a micrometre as contact). Mobile bases are not checked against an arm
-   (arms and mobile bases in one scene are not supported, docs/scene-format.md), nor is an arm
-   bounded by the workspace rectangle (the scene places its base).
+   1e-6 counts gaps below a micrometre as contact). An arm is not bounded by the workspace
+   rectangle (the scene places its base);
+7. mobile bases (robots without `arm`, docs/scene-format.md): to an arm, a mobile base and what
+   it carries are vertical prisms, each primitive of its footprint (and of its load, at the grasp)
+   occupying its planar outline (checker/planar.py `Part`: a box's rectangle, a disc) at every
+   height; the arm is its links and its load in 3D. Every geometry of the arm (its base's too) and
+   its load vs every prism of every mobile base where it stands (an arm's motion, take and put:
+   `first_hit(..., bases=...)`), and every prism of a mobile base vs every geometry of every arm
+   and its load where it stands (a base's motion, take and put: `prism_first_hit`). The held-above
+   exemption of two objects just taken from two levels of one column holds between an arm's load
+   and a base's as between two arms' (rule 5); nothing else is exempt. A prism is a coal.Box(lx,
+   ly, PRISM_HEIGHT) or coal.Cylinder(r, PRISM_HEIGHT) centred at z = 0 (`prisms`). That is the
+   rule exactly, not an approximation: the tall solid is the infinite prism cut to |z| <= 500 m,
+   and a geometry lying within that slab meets the one iff it meets the other. Each geometry is
+   within its bounding sphere, and the check refuses (InputError) a sphere that reaches beyond
+   |z| = 500 m (an arm's links are within a few metres of the floor). The prefilter of a prism is
+   its planar bounding circle against the geometry's sphere in the plane (a sphere meets the
+   vertical cylinder over that circle iff their centres are within the sum of the radii in x, y).
 A motion (validate.py `_Replay.arm_motion`) is checked in this order, the first failure reported:
 path states of len(joints) finite numbers ('format'); path[0] at the arm's configuration within
 JOINT_TOL ('continuity'); the limits of every state ('kinematics'); collisions at the samples up
@@ -94,8 +109,13 @@ so this bounds how far any point of one moves relative to any point of another, 
 checker/schedule.py says how both arms' samples are merged).
 
 Prefilter: a pair is handed to coal only where the geometries' bounding spheres overlap (a static
-geometry: its sphere against the static's axis-aligned box), with a margin of 1e-9 m: a sphere holds
-its geometry, so the prefilter never hides a collision.
+geometry: its sphere against the static's axis-aligned box; a prism: as in rule 7), with a margin
+of 1e-9 m: a sphere holds its geometry, so the prefilter never hides a collision.
+
+A mobile base's motion (validate.py) is sampled as the planar replay samples it (no point of its
+footprint or load moves more than `resolution` in the plane between two samples); a prism moves
+as its outline does, and the arms stand still meanwhile (in time too: no mobile base acts while
+an arm moves, checker/schedule.py), so the bound holds for the pair.
 """
 from __future__ import annotations
 
@@ -111,6 +131,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..scene.model import Arm, Pose, Shape
+from .planar import Part, compose
 from ..scene.robot_files import read_srdf_disabled, resolve
 
 LIMIT_TOL = 1e-9  # rad or m: joint limits
@@ -120,6 +141,7 @@ GRASP_ANGLE_TOL = 1e-3  # rad: its z axis from straight down
 MAX_JOINT_STEP = 0.25  # rad (or m) per joint between consecutive path states
 PREFILTER_MARGIN = 1e-9  # m
 GJK_TOLERANCE = 1e-10
+PRISM_HEIGHT = 1000.0  # m: a mobile base's prism, centred at z = 0 (rule 7)
 
 
 # --- poses -------------------------------------------------------------------------------------
@@ -338,7 +360,8 @@ class Placed:
     object on its site in the schedule's replay): label, whether the mover's carried object is
     exempt from it, the coal shape, its world poses P (N or 1, 4, 4), its bounding sphere's world
     centres c (N or 1, 3) and radius, and `present` (N,) bool: the samples at which it is there
-    (None: all of them)."""
+    (None: all of them). A `prism` (a mobile base's, rule 7) is bounded by the vertical cylinder
+    of that radius about its axis (x, y of c), not by a sphere."""
 
     label: str
     exempt: bool
@@ -347,6 +370,69 @@ class Placed:
     c: np.ndarray
     radius: float
     present: np.ndarray | None = None
+    prism: bool = False
+
+
+def prisms(parts: list[tuple[str, Part, bool]], qs: np.ndarray, exempt_load: bool = False,
+           present: np.ndarray | None = None) -> list[tuple[Placed, bool]]:
+    """A mobile base's footprint and load as vertical prisms (rule 7) at its planar configurations
+    qs (N or 1, 3): for each (label, planar part in the robot frame, whether it is the load), the
+    prism as `Placed` (its load exempt for the mover's load when `exempt_load`) and that flag."""
+    qs = np.atleast_2d(np.asarray(qs, dtype=float))
+    out = []
+    for label, part, load in parts:
+        w = compose(qs, part.at)
+        if part.kind == "box":
+            hx, hy = part.half
+            shape, radius = coal.Box(2.0 * hx, 2.0 * hy, PRISM_HEIGHT), math.hypot(hx, hy)
+        else:
+            shape, radius = coal.Cylinder(part.radius, PRISM_HEIGHT), part.radius
+        c, s = np.cos(w[:, 2]), np.sin(w[:, 2])
+        P = np.zeros((len(w), 4, 4))
+        P[:, 0, 0], P[:, 0, 1], P[:, 1, 0], P[:, 1, 1] = c, -s, s, c
+        P[:, 2, 2] = P[:, 3, 3] = 1.0
+        P[:, 0, 3], P[:, 1, 3] = w[:, 0], w[:, 1]
+        out.append((Placed(label, load and exempt_load, shape, P, P[:, :3, 3].copy(), radius, present, True), load))
+    return out
+
+
+def _near_prism(prism: Placed, c: np.ndarray, radius: float, label: str, n: int) -> np.ndarray:
+    """(n,) bool: where a geometry's bounding sphere (centres c (n or 1, 3), radius) meets the
+    vertical cylinder about `prism` in the plane; refused where the sphere reaches beyond the
+    prism's height (then the tall solid would not be the prism: rule 7)."""
+    pc = prism.c if len(prism.c) == n else np.broadcast_to(prism.c, (n, 3))
+    c = c if len(c) == n else np.broadcast_to(c, (n, 3))
+    near = np.hypot(c[:, 0] - pc[:, 0], c[:, 1] - pc[:, 1]) <= radius + prism.radius + PREFILTER_MARGIN
+    if prism.present is not None:
+        near &= prism.present
+    if near.any() and float(np.max(np.abs(c[near, 2]))) + radius >= 0.5 * PRISM_HEIGHT:
+        raise InputError(f"{label} reaches beyond {0.5 * PRISM_HEIGHT:g} m from z = 0, where the validator's "
+                         f"prism of a mobile base ends ({prism.label})")
+    return near
+
+
+def prism_first_hit(movers: list[tuple[Placed, bool]], solids: list[Placed]):
+    """A mobile base's prisms (`prisms`, at its N samples) against the arms' geometries (`Placed`:
+    every link, the loads, at N samples or standing): the earliest sample at which a prism touches
+    one, (sample, prism label, other label, the other), or None. The mover's load is not checked
+    against an exempt geometry (the held-above rule)."""
+    if not movers or not solids:
+        return None
+    n = len(movers[0][0].P)
+    best, found = n, None
+    for prism, load in movers:
+        for other in solids:
+            if load and other.exempt:
+                continue
+            near = _near_prism(prism, other.c, other.radius, other.label, n)
+            if other.present is not None:
+                near &= other.present
+            Q = other.P if len(other.P) == n else np.broadcast_to(other.P, (n, 4, 4))
+            for k in np.flatnonzero(near[:best]):
+                if intersect(prism.shape, prism.P[int(k)], other.shape, Q[int(k)]):
+                    best, found = int(k), (int(k), prism.label, other.label, other)
+                    break
+    return found
 
 
 def placed_shapes(shapes: tuple[Shape, ...], parent: np.ndarray, label: str, exempt: bool = False,
@@ -547,12 +633,13 @@ class ArmModel:
                 for g in scene_geoms(shapes, T_ee_obj, label)]
 
     def first_hit(self, qs: np.ndarray, world: list[Static], held: list[Geom] = (),
-                  others: list[Placed] = (), own: bool = True):
+                  others: list[Placed] = (), own: bool = True, bases: list[Placed] = ()):
         """The earliest sample of qs (N, dim) at which the collision rule fails: (sample, part
         label, other label, the other: a Static, a Placed or this arm's (key, Geom, label)), or
         None. At one sample, the first failing pair in the order: arm vs world, load vs world, arm
-        vs others (rule 5), load vs others, load vs arm, self-collision; without `own`, the last
-        two are left out (checked already at these configurations)."""
+        vs others (rule 5), load vs others, arm vs bases (rule 7: every geometry of the arm, the
+        mobile bases' prisms from `prisms`), load vs bases, load vs arm, self-collision; without
+        `own`, the last two are left out (checked already at these configurations)."""
         n = len(qs)
         poses = self.link_poses(qs)
         W = {}  # geometry key -> (N, 4, 4), world centres (N, 3)
@@ -574,6 +661,10 @@ class ArmModel:
             pairs += [(arm[k], o) for o in others]
         for h in load:
             pairs += [(h, o) for o in others if not o.exempt]
+        for a in arm:
+            pairs += [(a, b) for b in bases]
+        for h in load:
+            pairs += [(h, b) for b in bases if not b.exempt]
         if own:
             for h in load:
                 pairs += [(h, a) for a in arm if self.body[a[1].link] != self.ee_body]
@@ -590,9 +681,12 @@ class ArmModel:
                 Q, oc = other.P, other.c
                 if len(Q) != n:  # standing still: one pose for every sample
                     Q, oc = np.broadcast_to(Q, (n, 4, 4)), np.broadcast_to(oc, (n, 3))
-                near = np.linalg.norm(c - oc, axis=1) <= g.radius + other.radius + PREFILTER_MARGIN
-                if other.present is not None:
-                    near &= other.present
+                if other.prism:
+                    near = _near_prism(other, c, g.radius, label, n)
+                else:
+                    near = np.linalg.norm(c - oc, axis=1) <= g.radius + other.radius + PREFILTER_MARGIN
+                    if other.present is not None:
+                        near &= other.present
                 check = lambda k: intersect(g.shape, P[k], other.shape, Q[k])
                 name = other.label
             else:

@@ -28,8 +28,8 @@ validator's own planar geometry and collision rule (the replay's helpers):
 Arms (robots with `arm`, checked in 3D by the sequential replay, checker/arm.py): a motion's path
 steps are timed in joint space (`speed`: rad/s of the joint-space path, the Euclidean length of
 each step's change of q), q linear in time between two path states. While an arm moves, no mobile
-base may act (a 'schedule' violation otherwise: mobile bases are not checked against arms); other
-arms may. An arm's motion `a` is replayed in time when another robot's motion, take or put runs
+base may act (a 'schedule' violation otherwise: an arm and a base are checked against each other
+with one of them standing still, checker/arm.py rule 7); other arms may. An arm's motion `a` is replayed in time when another robot's motion, take or put runs
 out of the plan's order with it: overlaps it, or comes before it in the plan and ends after it
 starts, or after it and starts before it ends. Otherwise every other robot and every object is,
 all along `a`, where the sequential replay had it when `a` came, and that check is the check in
@@ -37,7 +37,11 @@ time. Replayed, the arm (links that move, and its load) is checked (checker/arm.
 coal with no margin) against every other arm at that instant (all its links, and its load when it
 holds one: linear in q on its own clock while it moves, at its configuration otherwise) and every
 object standing on its site at that instant (where the arm that put it left it), under the
-collision rule per holder; the obstacles are where the sequential replay checked them.
+collision rule per holder, and every mobile base (body and load, as prisms: checker/arm.py rule 7)
+where it stands then (no base moves meanwhile); the obstacles are where the sequential replay
+checked them. A mobile base's motion, replayed in time as in 4., is also checked against every arm
+(all its links and its load, in 3D) where it stands at each instant (no arm moves meanwhile; what
+it holds changes only at a take's or a put's start or end, which are instants).
 The instants, and why they suffice (dense checking, no margin: the guarantee of the sequential
 replay, checker/arm.py "Sampling bound"): each arm motion's own instants cut each path step into
 m = ceil(sum_i R_i |dq_i| / resolution) equal pieces of time, R_i the arm's (and load's) sweep
@@ -452,14 +456,15 @@ def _replay_in_time(replay, timed: list[_Timed]) -> None:
 
 
 def _check_no_base(replay, a: _Timed, timed: list[_Timed], arms: set) -> None:
-    """No mobile base acts while an arm moves (the validator checks arms against arms only)."""
+    """No mobile base acts while an arm moves (an arm and a base are checked against each other with
+    one of them standing still)."""
     for s in timed:
         if s.robot is not None and s.robot != a.robot and s.robot not in arms \
                 and s.t0 < a.t1 - ORDER_TOL and a.t0 < s.t1 - ORDER_TOL:
             _fail(replay, a.done, "schedule",
                   f"robot {a.robot}'s arm motion (t={a.t0:.3f}-{a.t1:.3f} s) and action {s.done.i} {s.done.text} of "
-                  f"robot {s.robot} (t={s.t0:.3f}-{s.t1:.3f} s) run at once: the validator checks an arm's motion "
-                  "against other arms only, not against a mobile base", other=s.done.i)
+                  f"robot {s.robot} (t={s.t0:.3f}-{s.t1:.3f} s) run at once: a mobile base may not act while an "
+                  "arm moves", other=s.done.i)
 
 
 def _out_of_order(a: _Timed, timed: list[_Timed]) -> bool:
@@ -517,11 +522,24 @@ def _first_arm_collision(replay, a: _Timed, ts: np.ndarray, robots, starts, obje
             for item in body.placed(qb, st.load3, replay.held_apart(d.taken, st.held), idx == e, poses):
                 others.append(item)
                 tags.append((act, ""))
-    first = model.first_hit(qs, [], d.load3, others, own=False)
+    bases, base_tags = [], []  # the mobile bases' prisms (checker/arm.py rule 7), where they stand
+    for name, states in robots.items():
+        if replay.scene.robot(name).arm is not None:
+            continue
+        idx = np.searchsorted(starts[name], ts, side="right") - 1
+        for e in np.unique(idx):
+            st, rows = states[e], idx == e
+            q = np.zeros((len(ts), 3))
+            q[rows] = _at(st.move, ts[rows]) if st.move is not None else st.q
+            act = st.act if st.move is not None else culprit(st.act, nexts[name][e])
+            for item, _ in replay.prism_parts(st.entity, q, replay.held_apart(d.taken, st.held), rows):
+                bases.append(item)
+                base_tags.append((act, ""))
+    first = model.first_hit(qs, [], d.load3, others, own=False, bases=bases)
     if first is None:
         return None
     k, label, name, hit = first
-    act, where = tags[next(n for n, o in enumerate(others) if o is hit)]
+    act, where = (tags + base_tags)[next(n for n, o in enumerate(others + bases) if o is hit)]
     t = float(ts[k])
     n_states = max(len(d.path) - 1, 1)
     frac = float(np.interp(t, a.times, np.arange(len(d.path)))) / n_states if len(d.path) > 1 else 0.0
@@ -574,19 +592,42 @@ def _first_collision(replay, a: _Timed, ts: np.ndarray, robots, starts, objects,
             for item in replay.entity_parts(st.entity, q, replay.held_apart(d.taken, st.held)):
                 others.append(item + (rows,))
                 tags.append((culprit(st.act, nexts[name][e]), ""))
+    solids, solid_tags = [], []  # the arms, in 3D (checker/arm.py rule 7), where they are
+    for name, states in robots.items():
+        other = replay.scene.robot(name)
+        if other.arm is None:
+            continue
+        body = replay.arm_model(other)
+        idx = np.searchsorted(starts[name], ts, side="right") - 1
+        qb = np.empty((len(ts), len(other.arm.joints)))
+        for e in np.unique(idx):
+            st, rows = states[e], idx == e
+            qb[rows] = _at_q(st.move, ts[rows]) if st.move is not None else st.q
+        poses = body.link_poses(qb)
+        for e in np.unique(idx):
+            st = states[e]
+            act = st.act if st.move is not None else culprit(st.act, nexts[name][e])
+            for item in body.placed(qb, st.load3, replay.held_apart(d.taken, st.held), idx == e, poses):
+                solids.append(item)
+                solid_tags.append(act)
     first = replay.first_hit(parts, qs, others)
-    if first is None:
+    hit3 = arm3d.prism_first_hit(replay.prism_parts(d.entity, qs), solids)
+    if hit3 is not None and (first is None or hit3[0] < first[0]):
+        k, label, other, hit = hit3
+        act, what = solid_tags[next(n for n, o in enumerate(solids) if o is hit)], f"hits {other}"
+    elif first is None:
         return None
-    k, label, n = first
+    else:
+        k, label, n = first
+        if n < 0:
+            what, act, other = "leaves the workspace", None, "the workspace border"
+        else:
+            act, where = tags[n]
+            other = others[n][0] + where
+            what = f"hits {other}"
     t = float(ts[k])
     n_states = max(len(d.path) - 1, 1)
     frac = float(np.interp(t, a.times, np.arange(len(d.path)))) / n_states if len(d.path) > 1 else 0.0
-    if n < 0:
-        what, act, other = "leaves the workspace", None, "the workspace border"
-    else:
-        act, where = tags[n]
-        other = others[n][0] + where
-        what = f"hits {other}"
     q = qs[k].copy()
     q[2] = float(wrap(q[2]))
     head = f"action {d.i} {d.text}"

@@ -6,7 +6,10 @@ there shows up here: the symbolic replay uses the lifted schemas, the geometric 
 planar tests in numpy (checker/planar.py), at a finer resolution than the planner's. An arm
 (`robot.arm`) is replayed in 3D by checker/arm.py: its own URDF kinematics and collision rule, with
 coal only as the narrow-phase test of two placed geometries (that module's docstring says why); with
-several arms, each motion, take and put of one is checked against the others where they stand.
+several arms, each motion, take and put of one is checked against the others where they stand. With
+arms and mobile bases in one scene, a base and its load are vertical prisms to an arm (checker/arm.py,
+rule 7): each motion, take and put of a base is checked against every arm where it stands, and each
+of an arm against every base where it stands.
 What it shares are the file readers (scene, URDF/SRDF, PDDL and its lifting); the basic vocabulary
 derived from the scene is its own (checker/vocabulary.py, written from docs/pddl-vocabulary.md).
 
@@ -489,7 +492,7 @@ class _Replay:
         for o, at in self.site.items():
             out += self.object_parts(o, at, o in below)
         for e, q in self.config.items():
-            if e != x and self.robot_of(e)[0].arm is None:  # an arm is not checked against a base
+            if e != x and self.robot_of(e)[0].arm is None:  # an arm: in 3D (check_collisions)
                 out += self.entity_parts(e, q[None], self.apart(taken, e))
         return out
 
@@ -539,12 +542,57 @@ class _Replay:
         self.checked += len(qs)
         others = [o + (None,) for o in self.others(x, p1, p2)]
         first = self.first_hit(parts, qs, others)
+        hit3 = arm3d.prism_first_hit(self.prism_parts(x, qs), self.arm_solids(x, self.exempt_sites(x, p1, p2)[0]))
+        if hit3 is not None and (first is None or hit3[0] < first[0]):
+            k, label, other, _ = hit3
+            self.fail("collision", f"{label} hits {other} at t={ts[k]:.3f} {fmt(qs[k])}", float(ts[k]),
+                      part=label, other=other, config=qs[k].tolist())
         if first is not None:
             k, label, n = first
             other = "the workspace border" if n < 0 else others[n][0]
             what = "leaves the workspace" if other == "the workspace border" else f"hits {other}"
             self.fail("collision", f"{label} {what} at t={ts[k]:.3f} {fmt(qs[k])}", float(ts[k]),
                       part=label, other=other, config=qs[k].tolist())
+
+    # mobile bases and arms (checker/arm.py, rule 7)
+    def prism_parts(self, e: str, qs: np.ndarray, exempt_load: bool = False,
+                    present: np.ndarray | None = None) -> list[tuple[arm3d.Placed, bool]]:
+        """Mobile base or composition `e` (body and load) at planar configurations qs as prisms."""
+        return arm3d.prisms([(label, p, not label.endswith(" body")) for label, p in self.parts(e)], qs,
+                            exempt_load, present)
+
+    def arm_solids(self, x: str, taken: str | None) -> list[arm3d.Placed]:
+        """Every arm where it stands (all its links and what it holds), as obstacles of mobile base
+        `x`; an arm's load exempt for x's load when the two were just taken from two levels of one
+        column (`taken`: the site x's load was just taken from)."""
+        out = []
+        for e, q in self.config.items():
+            robot = self.robot_of(e)[0]
+            if e != x and robot.arm is not None:
+                out += self.arm_model(robot).placed(q[None], self.arm_load(e), self.apart(taken, e))
+        return out
+
+    def base_prisms(self, x: str, taken: str | None) -> list[arm3d.Placed]:
+        """Every mobile base where it stands (body and load), as prisms in the way of arm `x`; a
+        base's load exempt for x's load as in `arm_solids`."""
+        out = []
+        for e, q in self.config.items():
+            if e != x and self.robot_of(e)[0].arm is None:
+                out += [p for p, _ in self.prism_parts(e, q[None], self.apart(taken, e))]
+        return out
+
+    def check_base_clear(self, e: str, q: np.ndarray, taken: str | None) -> None:
+        """A mobile base's take or put: `e` (the composition, body and load) at its grasp q clear of
+        every arm (rule 7); `taken`: the site its load was just taken from, if so."""
+        solids = self.arm_solids(e, taken)
+        if not solids:
+            return
+        self.checked += 1
+        first = arm3d.prism_first_hit(self.prism_parts(e, q[None]), solids)
+        if first is not None:
+            _, label, other, _ = first
+            self.fail("collision", f"{label} hits {other} at the grasp {fmt(q)}", part=label, other=other,
+                      config=q.tolist())
 
     def check_at(self, q: np.ndarray, p: Position) -> None:
         """The last configuration of a motion must be one of its goal position's."""
@@ -577,6 +625,7 @@ class _Replay:
             self.fail("endpoint", f"robot {self.name(r)} at {fmt(q)} does not grasp object "
                                   f"{self.name(o)} at site {site.name}: the grasp point is {gap:.4f} m "
                                   f"away", gap=gap)
+        self.check_base_clear(rc, q, site.name)
         if done is not None:
             done.entity, done.obj, done.site, done.config = rc, o, site, q
         self.config[rc] = self.config.pop(r)
@@ -597,6 +646,7 @@ class _Replay:
         if gap > POS_TOL:
             self.fail("endpoint", f"object {self.name(o)} is held at (x={held[0]:.4f}, y={held[1]:.4f}), "
                                   f"{gap:.4f} m from site {site.name} where it is put", gap=gap)
+        self.check_base_clear(rc, q, self.taken.get(rc))
         if done is not None:
             done.entity, done.obj, done.site, done.config = rc, o, site, q
         self.config[r] = self.config.pop(rc)
@@ -684,21 +734,23 @@ class _Replay:
         held = self.arm_load(x)
         qs, ts = model.samples(path, last, self.resolution, held)
         self.checked += len(qs)
-        others = self.arm_others(x, self.exempt_sites(x, p1, p2)[0])
-        first = model.first_hit(qs, self.arm_statics(x, p1, p2), held, others)
+        taken = self.exempt_sites(x, p1, p2)[0]
+        first = model.first_hit(qs, self.arm_statics(x, p1, p2), held, self.arm_others(x, taken),
+                                bases=self.base_prisms(x, taken))
         if first is not None:
             k, label, other, _ = first
             self.fail("collision", f"{label} hits {other} at t={ts[k]:.3f} {arm3d.fmt_q(qs[k])}", float(ts[k]),
                       part=label, other=other, config=qs[k].tolist())
 
     def check_arm_clear(self, e: str, q: np.ndarray) -> None:
-        """A take or a put: arm or composition `e` at its grasp q clear of the other arms (rule 5)."""
+        """A take or a put: arm or composition `e` at its grasp q clear of the other arms (rule 5)
+        and of the mobile bases (rule 7)."""
         robot = self.robot_of(e)[0]
-        others = self.arm_others(e, self.taken.get(e))
-        if not others:
+        others, bases = self.arm_others(e, self.taken.get(e)), self.base_prisms(e, self.taken.get(e))
+        if not others and not bases:
             return
         self.checked += 1
-        first = self.arm_model(robot).first_hit(q[None], [], self.arm_load(e), others, own=False)
+        first = self.arm_model(robot).first_hit(q[None], [], self.arm_load(e), others, own=False, bases=bases)
         if first is not None:
             _, label, other, _ = first
             self.fail("collision", f"{label} hits {other} at the grasp {arm3d.fmt_q(q)}", part=label, other=other,

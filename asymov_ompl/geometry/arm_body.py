@@ -30,6 +30,7 @@ import pinocchio as pin
 from ..errors import InputError
 from ..scene.model import GraspFamily, MovableObject, Placement, Pose, Robot, Scene, Shape
 from .articulated import ArticulatedBody, load_articulated, se3
+from .shapes import PRISM_HEIGHT, Extruded, Solids, compose
 from .ik import Target, solutions
 
 GRASP_POS_TOL = 1e-5  # m: an end-effector this close to a top grasp holds the object
@@ -59,23 +60,6 @@ def solid(shape: Shape, parent: np.ndarray) -> tuple[coal.CollisionGeometry, np.
     return geom, parent @ local
 
 
-class Solids:
-    """Collision geometry placed in the world: what another arm is at one configuration, as
-    (coal geometry, 4x4 world transform) pairs. `key` names it for the checkers' caches (two
-    Solids with one key are the same geometry at the same place)."""
-
-    __slots__ = ("key", "items")
-
-    def __init__(self, key, items):
-        self.key, self.items = key, tuple(items)
-
-    def __hash__(self) -> int:
-        return hash(self.key)
-
-    def __eq__(self, other) -> bool:
-        return isinstance(other, Solids) and self.key == other.key
-
-
 def arm_solids(body: ArticulatedBody, q, key, part: str | None = None) -> Solids:
     """The arm `body` at configuration q as Solids: all its geometry, or only its `part`
     ("held": the grasped object's, "body": the rest)."""
@@ -91,9 +75,19 @@ def _matrix(tf: coal.Transform3s) -> np.ndarray:
 
 
 def placed_solids(shapes, pose: Pose | None) -> list[tuple[coal.CollisionGeometry, np.ndarray]]:
-    """(coal geometry, world 4x4) of a context entry: scene shapes at a pose, or Solids as they are."""
+    """(coal geometry, world 4x4) of a context entry: scene shapes at a pose (an object: in 3D),
+    a mobile base's Extruded shapes (vertical prisms, PRISM_HEIGHT tall about z = 0), or Solids
+    as they are."""
     if isinstance(shapes, Solids):
         return list(shapes.items)
+    if isinstance(shapes, Extruded):
+        out = []
+        for sh in shapes:
+            x, y, yaw = compose(pose.xyyaw(), sh.at.xyyaw())
+            geom = coal.Box(float(sh.size[0]), float(sh.size[1]), PRISM_HEIGHT) if sh.kind == "box" else \
+                coal.Cylinder(float(sh.radius), PRISM_HEIGHT)
+            out.append((geom, pose_matrix(Pose(x, y, yaw, 0.0))))
+        return out
     parent = pose_matrix(pose)
     return [solid(sh, parent) for sh in shapes]
 

@@ -9,7 +9,7 @@ from collections.abc import Iterable, Mapping, Sequence
 import coal
 import numpy as np
 
-from .shapes import (Placer, coal_geometry, compose, placed_object, shape_radius,
+from .shapes import (Z_BAND, Placer, Solids, coal_geometry, compose, placed_object, shape_radius,
                                          shifted, transform)
 from ..scene.model import Obstacle, Pose, Shape, Workspace
 
@@ -165,13 +165,21 @@ class ContextChecker:
     def _context(self, others) -> tuple:
         """names, coal geometries, transforms, disc centres (M, 2) and radii (M,) of the others."""
         try:
-            key = tuple((name, tuple(shapes), pose) for name, shapes, pose in others)
+            key = tuple((name, shapes if isinstance(shapes, Solids) else tuple(shapes), pose) for name, shapes, pose in others)
             ctx = self._contexts.get(key)
         except TypeError:  # unhashable shapes: build without caching
             key, ctx = None, None
         if ctx is None:
             names, geoms, tfs, centres, radii = [], [], [], [], []
             for name, shapes, pose in others:
+                if isinstance(shapes, Solids):  # an arm: each geometry by the disc under its bounding sphere
+                    for x, y, r in shapes.discs():
+                        names.append(name)
+                        geoms.append(coal.Cylinder(r, Z_BAND))
+                        tfs.append(transform(x, y, 0.0))
+                        centres.append((x, y))
+                        radii.append(r)
+                    continue
                 for sh in shapes:
                     x, y, yaw = compose(pose.xyyaw(), sh.at.xyyaw())
                     names.append(name)

@@ -15,6 +15,40 @@ import numpy as np
 from ..scene.model import Pose, Shape, wrap_angle
 
 Z_BAND = 1.0  # height of every extruded shape; any common value gives the same planar verdict
+PRISM_HEIGHT = 1000.0  # m: a mobile base's shape as an arm sees it, centred on z = 0 (every height)
+
+
+class Solids:
+    """Collision geometry placed in the world: what an arm is at one configuration, as (coal
+    geometry, 4x4 world transform) pairs. `key` names it for the checkers' caches (two Solids with
+    one key are the same geometry at the same place)."""
+
+    __slots__ = ("key", "items")
+
+    def __init__(self, key, items):
+        self.key, self.items = key, tuple(items)
+
+    def __hash__(self) -> int:
+        return hash(self.key)
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Solids) and self.key == other.key
+
+    def discs(self) -> list[tuple[float, float, float]]:
+        """(x, y, r): for each geometry, the disc under the sphere about its bounding box's centre
+        that holds it: its shadow on the floor, grown to a disc (what a mobile base avoids)."""
+        out = []
+        for geom, T in self.items:
+            geom.computeLocalAABB()
+            c = T[:3, :3] @ np.asarray(geom.aabb_center, dtype=float) + T[:3, 3]
+            out.append((float(c[0]), float(c[1]), float(geom.aabb_radius)))
+        return out
+
+
+class Extruded(tuple):
+    """The shapes of a mobile base (and what it carries) as a context entry: planar footprints,
+    which to an arm are vertical prisms at every height (docs/scene-format.md, "Arms and mobile
+    bases"). A tuple of Shapes, so that the planar checks read it as they always did."""
 
 
 def coal_geometry(shape: Shape) -> coal.ShapeBase:

@@ -31,17 +31,19 @@ def validate_document(doc, source: str | Path | None = None) -> None:
     `doc` is a plan document (format asymov-plan/1 or /2)."""
     err = jsonschema.exceptions.best_match(_validator().iter_errors(doc))
     if err is None:
-        dims = set()  # one robot kind a document: every state as long as the first one
+        dims: dict = {}  # per robot (format 2 names it; format 1: the document's), the first state's length
         for i, step in enumerate(doc["plan"]):
             path = (step.get("motion") or {}).get("path") or []
+            robot = step.get("robot")
             for k, q in enumerate(path):
                 if not all(math.isfinite(v) for v in q):
                     raise InputError(f"not an asymov-plan document: a state with a value that is not a finite "
                                      f"number: {q}", file=source, key=f"plan[{i}].motion.path[{k}]")
-                if dims and len(q) not in dims:
-                    raise InputError(f"not an asymov-plan document: a state of {len(q)} values where the plan's "
-                                     f"states have {dims.pop()}", file=source, key=f"plan[{i}].motion.path[{k}]")
-                dims.add(len(q))
+                want = dims.setdefault(robot, len(q))
+                if len(q) != want:
+                    whose = f"robot {robot}'s" if robot is not None else "the plan's"
+                    raise InputError(f"not an asymov-plan document: a state of {len(q)} values where {whose} "
+                                     f"states have {want}", file=source, key=f"plan[{i}].motion.path[{k}]")
         return
     key = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in err.absolute_path).lstrip(".")
     raise InputError(f"not an asymov-plan document: {err.message}", file=source, key=key or None)

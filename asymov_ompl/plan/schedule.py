@@ -15,6 +15,7 @@ the instants of both motions' samples (`_clear`); otherwise it waits.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -48,6 +49,7 @@ class _Step:
     spheres: np.ndarray | None = None  # an arm's motion among arms: (samples, G, 4), see _ArmSweep
     sweep: _ArmSweep | None = None
     held: str | None = None  # the object the arm carries (scene name)
+    kind: str | None = None  # "arm" or "base": who performs it (None: no robot)
 
     def at(self, t: np.ndarray) -> np.ndarray:
         """(len(t), 3) configurations at times t from the motion's start (linear between states;
@@ -257,6 +259,12 @@ def _describe(step: dict, eff, task: SymbolicTask, scene: Scene, arms: dict) -> 
         reads |= fluents_of(value)
     robot = _robot_of(action, eff, task, scene)
     timing = scene.robot(robot).timing if robot else Timing()
+    kind = None if robot is None else ("arm" if scene.robot(robot).arm is not None else "base")
+    return dataclasses.replace(_step_of(step, eff, task, scene, arms, robot, reads, writes, timing), kind=kind)
+
+
+def _step_of(step: dict, eff, task: SymbolicTask, scene: Scene, arms: dict, robot, reads, writes, timing) -> _Step:
+    """The _Step of `_describe`: its motion's samples and swept volume, or a take's or put's time."""
     if isinstance(eff, Motion) and scene.robot(robot).arm is not None:
         # its clock runs on the joint-space distance; with other arms in the scene, what it sweeps
         # orders it with theirs (a scene has arms only or mobile bases only: roadmap_set)
@@ -328,8 +336,11 @@ def _samples(path: np.ndarray, times: np.ndarray, reach: float) -> tuple[np.ndar
 
 def _ordered(a: _Step, b: _Step) -> bool:
     """Whether two actions must keep their order whatever the geometry: they interfere
-    symbolically, or one robot performs both."""
+    symbolically, one robot performs both, or an arm and a mobile base do (what an arm sweeps and
+    a base's prisms are not compared in time: one waits for the other)."""
     if a.writes & (b.reads | b.writes) or b.writes & a.reads:
+        return True
+    if a.kind is not None and b.kind is not None and a.kind != b.kind:
         return True
     return a.robot is not None and a.robot == b.robot
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geometry.shapes import compose, shape_radius
+from ..geometry.shapes import Solids, compose, shape_radius
 from ..scene.collision_rule import held_above, held_apart
 from ..scene.model import Pose
 from .roadmap_set import RoadmapSet
@@ -133,7 +133,10 @@ def config_validity(rm: RoadmapSet, key: str, static, bodies: list[Avoided]):
 
         return valid_arm
     parts = [(sh.at.x, sh.at.y, shape_radius(sh)) for _, sh in rm.checked[key].shapes()]
-    discs = [(*compose(b.pose.xyyaw(), sh.at.xyyaw())[:2], shape_radius(sh)) for b in bodies for sh in b.shapes]
+    discs = []  # every body's shapes by their bounding discs (an arm's geometries by their shadows)
+    for b in bodies:
+        discs += b.shapes.discs() if isinstance(b.shapes, Solids) else \
+            [(*compose(b.pose.xyyaw(), sh.at.xyyaw())[:2], shape_radius(sh)) for sh in b.shapes]
     pairs = [(ax, ay, cx, cy, (r + rc) ** 2) for ax, ay, r in parts for cx, cy, rc in discs]
 
     def valid(x, y, yaw):

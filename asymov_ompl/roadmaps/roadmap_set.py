@@ -22,6 +22,7 @@ from ..geometry.arm_body import (ArmChecks, Solids, approach, arm_solids, holdin
                                  load_arm, pose_matrix, solid, top_grasps)
 from ..geometry.articulated import ArticulatedBody
 from ..geometry.collision import ContextChecker, Footprint, StaticChecker
+from ..geometry.shapes import Extruded
 from ..scene.model import MovableObject, Pose, Robot, RoadmapSettings, Scene, wrap_angle
 from ..symbolic.vocabulary import Vocabulary
 from . import cache
@@ -72,11 +73,6 @@ class RoadmapSet:
         self._extra: dict[str, list[tuple[float, ...]]] = {}  # nodes that are no position (approaches)
         self._arm_sig: dict[str, dict] = {}
         rng = np.random.default_rng(seed)
-        arms = [r for r in scene.robots if r.arm is not None]
-        if arms and len(arms) < len(scene.robots):
-            raise InputError("arms and mobile bases in one scene are not supported yet (arms only, or mobile "
-                             "bases only)", file=scene.path, key=f"robots.{arms[0].name}.arm",
-                             line=scene.lines.get(f"robots.{arms[0].name}"))
         for r in scene.robots:
             rp = r.pddl_name.lower()
             if r.arm is not None:
@@ -382,9 +378,12 @@ class RoadmapSet:
     def check_start(self) -> None:
         """A start configuration in collision makes every plan impossible: say so up front."""
         if self._arms:
-            return self._check_arm_start()
-        self._check_objects()
+            self._check_arm_start()  # the objects too, in 3D
+        else:
+            self._check_objects()
         for r in self.scene.robots:
+            if r.arm is not None:
+                continue
             key = self._key[r.pddl_name.lower()]
             where = dict(file=self.scene.path, key=f"robots.{r.name}.start", line=self.scene.lines.get(f"robots.{r.name}"))
             exact = StaticChecker(self.scene.workspace, self.scene.obstacles, self.footprints[key])
@@ -404,12 +403,21 @@ class RoadmapSet:
                 raise InputError(f"the start configuration of robot {r.name} is in collision with object(s) "
                                  f"{', '.join(sorted(hits))} at their initial placements", file=self.scene.path,
                                  key=f"robots.{r.name}.start", line=self.scene.lines.get(f"robots.{r.name}"))
+            arms = [(o.name, *self.placed(self._key[o.pddl_name.lower()], o.start_config()))
+                    for o in self.scene.robots if o.arm is not None]
+            hits = checker.part_hits(np.array([r.start.xyyaw()]), arms)["body"]
+            if hits:
+                raise InputError(f"the start configuration of robot {r.name} is in collision with arm(s) "
+                                 f"{', '.join(sorted(hits))} at their starts (an arm's links, seen from above)",
+                                 **where)
 
     def _check_arm_start(self) -> None:
         """The arm's start, and the objects at their initial placements, clear of the static world
         (by the margin) and of each other (objects of one stack excepted)."""
         scene = self.scene
         for r in scene.robots:
+            if r.arm is None:
+                continue
             key = self._key[r.pddl_name.lower()]
             where = dict(file=scene.path, key=f"robots.{r.name}.start", line=scene.lines.get(f"robots.{r.name}"))
             if not self._exact[key].is_valid(*r.start_q):
@@ -424,11 +432,11 @@ class RoadmapSet:
             if hits:
                 raise InputError(f"the start configuration of arm {r.name} is in collision with object(s) "
                                  f"{', '.join(sorted(hits))} at their initial placements", **where)
-            arms = [(o.name, self.solids(self._key[o.pddl_name.lower()], o.start_q), None)
-                    for o in scene.robots if o is not r]
-            hits = self._static[key].part_hits([r.start_q], arms)["body"]
+            robots = [(o.name, *self.placed(self._key[o.pddl_name.lower()], o.start_config()))
+                      for o in scene.robots if o is not r]
+            hits = self._static[key].part_hits([r.start_q], robots)["body"]
             if hits:
-                raise InputError(f"the start configuration of arm {r.name} is in collision with arm(s) "
+                raise InputError(f"the start configuration of arm {r.name} is in collision with robot(s) "
                                  f"{', '.join(sorted(hits))} at their starts, or closer to them than "
                                  f"{0.5 * scene.transit.resolution:g} m (the planner's safety margin)", **where)
         margin = 0.5 * scene.transfer.resolution
@@ -464,14 +472,14 @@ class RoadmapSet:
 
     def placed(self, key: str, q, part: str | None = None) -> tuple:
         """The body of roadmap `key` at configuration q as the others see it (exact, no margin):
-        (scene shapes, their frame's pose) for a planar robot, (Solids, None) for an arm placed by
-        its kinematics; all of it, or its `part` ("body", or "held": what it carries). The checkers
+        (Extruded shapes, their frame's pose) for a planar robot (prisms at every height, to an
+        arm), (Solids, None) for an arm placed by its kinematics; all of it, or its `part` ("body", or "held": what it carries). The checkers
         take either as an entry (name, shapes, pose)."""
         if self.is_arm(key):
             return self.solids(key, q, part), None
         fp = self.footprints[key]
         shapes = self.footprint_shapes(key) if part is None else fp.parts[part]
-        return tuple(shapes), Pose(*q)
+        return Extruded(shapes), Pose(*q)
 
     def solids(self, key: str, q, part: str | None = None) -> Solids:
         """An arm of roadmap `key` at configuration q as the others see it (its exact geometry, no
