@@ -29,6 +29,15 @@ bodies where they stand (holding what they hold), and names the moving arm (and 
 moves meanwhile on the schedule). The animation replays every arm on the one clock: motions that
 overlap in the schedule move their arms at once.
 
+Mobile bases among arms (a planar robot: configurations (x, y, yaw), a footprint of boxes and
+cylinders, radial grasps): its footprint's shapes extruded from the floor (z = 0) to their own
+heights (a shape without a height, BASE_MIN_HEIGHT), at its pose; an object it carries has its
+frame `reach` ahead of the reference point, turned with the base (as the planner's
+Footprint.holding), at the height (z) of the placement it was taken from. Its motion panel
+traces the reference point's path on the floor; the animation moves it on the one clock (format
+1: motion_times, distance over `speed` or turn over `turn_rate`). Every robot, arm or base, has
+its own colour in a scene of several.
+
 Matplotlib's object API on the Agg canvas (no pyplot), as render.py; MeshCat is imported only to
 write an .html (the `viewer` extra).
 """
@@ -55,12 +64,14 @@ from matplotlib.patches import Patch
 from ..errors import AsymovError, InputError
 from ..geometry.arm_body import pose_matrix
 from ..geometry.articulated import ArticulatedBody, load_articulated
-from ..scene.model import Pose, Scene, Shape
+from ..scene.model import Pose, Scene, Shape, wrap_angle
 from ..symbolic.effects import Compose, Decompose, Motion
 from ..symbolic.task import SymbolicTask
 from .files import atomic_path
 from .postprocess import world_replay
+from .plan_io import path_length
 from .render import OBJECT_COLOURS, has_schedule, panel_boxes, step_title
+from .schedule import motion_times
 
 OUTPUTS = {".png": "figure", ".html": "MeshCat animation"}
 VIEWER_INSTALL = "pip install 'asymov-ompl[viewer]'"
@@ -84,6 +95,10 @@ STACK = "#999999"
 CYLINDER_SIDES = 28
 SPHERE_RINGS = 8
 CAMERA = (0.95, -0.8, 0.6)  # the HTML's camera, world offset from the centre of the scene (m)
+ZOOM_BASES = 1.1  # the figure's zoom with mobile bases (their floor is wide; arms alone: 1.2)
+CAMERA_SPAN = 1.5  # m: with mobile bases, a scene wider than this has the camera further away in proportion
+BASE_MIN_HEIGHT = 0.01  # m: a base's footprint shape without a height is drawn this high
+FLOOR_Z = 0.002  # m: a base's path is traced this far above the floor
 
 
 def has_arm(scene: Scene) -> bool:
@@ -111,9 +126,12 @@ def viewer_missing() -> bool:
 
 def render_arm_plan(doc: dict, scene: Scene, task: SymbolicTask, out: Path, dpi: int = 100) -> dict:
     """Write `out` (.png: the figure; .html: the MeshCat animation). Returns what was drawn:
-    {"path", "size": (w, h) pixels, "panels", "titles", "arms"} for a figure, "arms" per panel
-    {"moving": the robot whose motion it is or None, "also": the other robots moving meanwhile,
-    "drawn": {robot: {"q", "colour", "triangles", "sticks", "trail" (the moving arm's)}}};
+    {"path", "size": (w, h) pixels, "panels", "titles", "arms"} for a figure, "arms" (also
+    "robots": the same list) per panel {"moving": the robot whose motion it is or None, "also": the
+    other robots moving meanwhile, "drawn": {robot: {"kind": "arm" or "base", "q", "colour",
+    "triangles", "sticks" (an arm's stick figures, a base's outlines), "trail" (the mover's path
+    points)}, a base's also "extent" ([lo, hi] corners of its drawn body, world), "held" (the object
+    it carries or None) and "held_at" (its frame's position, or None)}};
     {"path", "bytes", "frames": keyframes, "times": their instants (s), "duration", "keys"} for an
     animation."""
     out = Path(out)
@@ -214,6 +232,23 @@ def geometry_triangles(geom: coal.CollisionGeometry) -> np.ndarray:
     return box_triangles(0.5 * (hi - lo)) + 0.5 * (hi + lo)
 
 
+def _solid(sh: Shape) -> Shape:
+    """A base's footprint shape as drawn: extruded from its z (the floor) to its height, a box of
+    two sizes or a shape without a height BASE_MIN_HEIGHT high."""
+    if sh.kind == "box":
+        h = sh.size[2] if len(sh.size) > 2 else 0.0
+        return Shape("box", size=(sh.size[0], sh.size[1], h if h > 0 else BASE_MIN_HEIGHT), at=sh.at)
+    if sh.kind == "cylinder":
+        return Shape("cylinder", radius=sh.radius, height=sh.height if sh.height > 0 else BASE_MIN_HEIGHT, at=sh.at)
+    return sh
+
+
+def _top(sh: Shape) -> float:
+    """The height of a shape's top in its parent frame."""
+    return sh.at.z + {"box": lambda: sh.size[2], "cylinder": lambda: sh.height, "sphere": lambda: 2 * sh.radius}[
+        sh.kind]()
+
+
 def transform(tris: np.ndarray, T: np.ndarray) -> np.ndarray:
     return tris @ T[:3, :3].T + T[:3, 3]
 
@@ -256,12 +291,12 @@ def box_faces(half) -> list[np.ndarray]:
 # --- the plan replayed in 3D -----------------------------------------------------------------
 @dataclass
 class State:
-    """The world at an instant: each arm's configuration, each object's frame (4x4, world)."""
+    """The world at an instant: each robot's configuration, each object's frame (4x4, world)."""
 
-    q: dict  # scene robot name -> joint vector
+    q: dict  # scene robot name -> joint vector (an arm), (x, y, yaw) (a base)
     objects: dict  # scene object name -> 4x4
     held: dict  # scene robot name -> scene object name it carries
-    grips: dict  # scene object name carried -> its frame in the end-effector frame (fixed at the take)
+    grips: dict  # scene object name carried -> its frame in the end-effector (a base's) frame, fixed at the take
 
     def copy(self) -> State:
         return State(dict(self.q), dict(self.objects), dict(self.held), dict(self.grips))
@@ -273,21 +308,22 @@ class ArmWorld:
 
     def __init__(self, doc: dict, scene: Scene, task: SymbolicTask):
         self.scene, self.task, self.vocab = scene, task, task.vocabulary
-        mobile = [r.name for r in scene.robots if r.arm is None]
-        if mobile:
-            raise InputError(f"3D pictures draw arms only; robot {mobile[0]} is a mobile base (a scene that mixes "
-                             "both has no picture yet)", file=scene.path)
-        self.bodies: dict[str, ArticulatedBody] = {}
+        self.bodies: dict[str, ArticulatedBody] = {}  # the arms
+        self.bases: dict[str, tuple[Shape, ...]] = {}  # the mobile bases: their footprints as solids
         for r in scene.robots:
+            if r.arm is None:
+                self.bases[r.name] = tuple(_solid(sh) for sh in r.footprint)
+                continue
             a, b = r.arm, r.arm.base
             self.bodies[r.name] = load_articulated(
                 a.robot, joints=a.joints, fixed=dict(a.fixed), base=[b.x, b.y, b.z, 0.0, 0.0, b.yaw], ee=a.ee,
                 srdf=str(a.srdf) if a.srdf is not None else None, package_dirs=[str(d) for d in a.package_dirs],
                 samples=16)  # without an SRDF: its self-collision pairs are sampled, and pictures check none
         self._data = {n: (b.model.createData(), b.geometry.createData()) for n, b in self.bodies.items()}
-        self.arm_colour: dict[str, tuple[str, str]] = (  # robot -> (body, lines)
-            {n: ARM_COLOURS[k % len(ARM_COLOURS)] for k, n in enumerate(self.bodies)} if len(self.bodies) > 1
-            else {n: (ARM_FACE, ROBOT) for n in self.bodies})
+        self.several = len(scene.robots) > 1
+        self.arm_colour: dict[str, tuple[str, str]] = (  # robot (arm or base) -> (body, lines)
+            {r.name: ARM_COLOURS[k % len(ARM_COLOURS)] for k, r in enumerate(scene.robots)} if self.several
+            else {r.name: (ARM_FACE, ROBOT) for r in scene.robots})
         self._drawn: dict | None = None  # what the figure's current panel draws of the arms (figure())
         self._local = {n: [geometry_triangles(g.geometry) for g in b.geometry.geometryObjects]
                        for n, b in self.bodies.items()}  # each collision geometry's triangles, in its frame
@@ -299,15 +335,17 @@ class ArmWorld:
         for i, step, eff, _, _ in self.steps:
             if isinstance(eff, Motion):
                 robot = self.robot_of(eff.entity)
-                dim = len(scene.robot(robot).arm.joints)
+                base = robot in self.bases
+                dim = 3 if base else len(scene.robot(robot).arm.joints)
                 try:
                     path = np.asarray(step["motion"]["path"], dtype=float)
                 except ValueError:
                     path = None
                 if path is None or path.ndim != 2 or path.shape[1] != dim or not np.all(np.isfinite(path)):
-                    raise InputError(f"a path of joint vectors of {dim} values (robot {robot}: "
-                                     f"{', '.join(scene.robot(robot).arm.joints)}) was expected",
-                                     key=f"plan[{i}].motion.path")
+                    what = (f"(x, y, yaw) states of 3 values (robot {robot}: a mobile base)" if base else
+                            f"joint vectors of {dim} values (robot {robot}: "
+                            f"{', '.join(scene.robot(robot).arm.joints)})")
+                    raise InputError(f"a path of {what} was expected", key=f"plan[{i}].motion.path")
                 self.paths[i] = path
         self._clock(doc)
         self._grips()
@@ -344,6 +382,9 @@ class ArmWorld:
                     n = len(self.paths[i])
                     self.times[i] = (np.asarray(times, dtype=float) if times is not None and len(times) == n
                                      else np.linspace(t0, t1, n))  # not as documented: even steps in time
+            elif i in self.paths and robot in self.bases:
+                self.times[i] = t + np.asarray(motion_times(self.paths[i], timing))  # the planner's clock
+                t0, t1 = t, float(self.times[i][-1])
             elif i in self.paths:
                 dq = np.linalg.norm(np.diff(self.paths[i], axis=0), axis=1)  # as schedule.arm_motion_times
                 self.times[i] = t + np.concatenate([[0.0], np.cumsum(dq / timing.speed)])
@@ -366,6 +407,48 @@ class ArmWorld:
     def ee_pose(self, robot: str, q) -> np.ndarray:
         return self.bodies[robot].ee_pose(np.asarray(q, dtype=float))
 
+    def base_pose(self, q) -> np.ndarray:
+        """A mobile base's frame (4x4) at (x, y, yaw), on the floor."""
+        return pose_matrix(Pose(float(q[0]), float(q[1]), float(q[2]), 0.0))
+
+    def holder_pose(self, robot: str, q) -> np.ndarray:
+        """The frame a carried object is fixed to: an arm's end-effector, a base's own frame."""
+        return self.base_pose(q) if robot in self.bases else self.ee_pose(robot, q)
+
+    def base_triangles(self, robot: str, q) -> np.ndarray:
+        """(n, 3, 3) triangles of a base's footprint solids at q (world)."""
+        T = self.base_pose(q)
+        return np.concatenate([transform(shape_triangles(sh), T) for sh in self.bases[robot]])
+
+    def base_rims(self, robot: str, q, floor: bool = False) -> list[np.ndarray]:
+        """The top outline of each of a base's footprint solids at q (world, (k, 3) closed
+        polylines); with `floor`, the outline on the floor (FLOOR_Z)."""
+        T = self.base_pose(q)
+        out = []
+        for sh in self.bases[robot]:
+            if sh.kind == "box":
+                hx, hy = 0.5 * sh.size[0], 0.5 * sh.size[1]
+                ring = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy], [hx, hy]])
+            else:
+                a = np.linspace(0.0, 2 * math.pi, 25)
+                ring = sh.radius * np.stack([np.cos(a), np.sin(a)], axis=1)
+            c, s = math.cos(sh.at.yaw), math.sin(sh.at.yaw)
+            local = np.stack([sh.at.x + c * ring[:, 0] - s * ring[:, 1], sh.at.y + s * ring[:, 0] + c * ring[:, 1],
+                              np.full(len(ring), FLOOR_Z if floor else _top(sh))], axis=1)
+            out.append(transform(local, T))
+        return out
+
+    def base_heading(self, robot: str, q, held: str | None, floor: bool = False) -> np.ndarray:
+        """A base's heading mark: from its reference point forward to the front of its footprint
+        (to the held object's centre when it carries one), on its top or the floor ((2, 3), world)."""
+        shapes = self.bases[robot]
+        front = max(sh.at.x + (0.5 * sh.size[0] if sh.kind == "box" else sh.radius) for sh in shapes)
+        if held is not None:
+            front = self.scene.grasp(robot, held).reach
+        top = FLOOR_Z if floor else max(_top(sh) for sh in shapes) + 1e-3
+        c, s = math.cos(q[2]), math.sin(q[2])
+        return np.array([[q[0], q[1], top], [q[0] + front * c, q[1] + front * s, top]])
+
     def placements(self, robot: str, q) -> list[np.ndarray]:
         """World pose (4x4) of each of the arm's collision geometries at q."""
         body = self.bodies[robot]
@@ -383,7 +466,7 @@ class ArmWorld:
         return np.array(pts)
 
     def _grips(self) -> None:
-        """self.grip[i]: the object's frame in the end-effector frame, fixed at take i."""
+        """self.grip[i]: the object's frame in the end-effector frame (a base's frame), fixed at take i."""
         self.grip: dict[int, np.ndarray] = {}
         self.before: list[State] = []
         state = self.initial()
@@ -393,8 +476,11 @@ class ArmWorld:
                 state.q[self.robot_of(eff.entity)] = self.paths[i][-1]
             elif isinstance(eff, Compose):
                 robot, obj = self.vocab.entity_of[eff.robot], self.object_of(eff.obj)
-                place = pose_matrix(self.scene.placement(site[eff.obj]).pose)
-                self.grip[i] = np.linalg.inv(self.ee_pose(robot, state.q[robot])) @ place
+                place = self.scene.placement(site[eff.obj]).pose
+                if robot in self.bases:  # `reach` ahead, turned with the base, at the placement's height
+                    self.grip[i] = _translation([self.scene.grasp(robot, obj).reach, 0.0, place.z])
+                else:
+                    self.grip[i] = np.linalg.inv(self.ee_pose(robot, state.q[robot])) @ pose_matrix(place)
                 state.held[robot], state.grips[obj] = obj, self.grip[i]
             elif isinstance(eff, Decompose):
                 robot = self.vocab.entity_of[eff.robot]
@@ -411,14 +497,15 @@ class ArmWorld:
         return State(q, objects, {}, {})
 
     def _carry(self, state: State) -> None:
-        """Move each carried object with its robot's end-effector."""
+        """Move each carried object with its robot's end-effector (a base: its frame)."""
         for robot, obj in state.held.items():
-            state.objects[obj] = self.ee_pose(robot, state.q[robot]) @ state.grips[obj]
+            state.objects[obj] = self.holder_pose(robot, state.q[robot]) @ state.grips[obj]
 
     def at(self, t: float) -> State:
         """The world at time t: a motion moves its arm linearly in joint space between the path
-        states at their times; an object taken leaves its site at the take's end, one put is on
-        its site from the put's start (as render.Timeline)."""
+        states at their times (a base: in x, y and yaw, the turn the shorter way); an object taken
+        leaves its site at the take's end, one put is on its site from the put's start (as
+        render.Timeline)."""
         state = self.initial()
         for i, step, eff, _, _ in self.steps:
             t0, t1 = self.span[i]
@@ -446,7 +533,18 @@ class ArmWorld:
         k = int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(path) - 2))
         dt = times[k + 1] - times[k]
         u = min(1.0, max(0.0, (t - times[k]) / dt)) if dt > 0 else 1.0
-        return path[k] + u * (path[k + 1] - path[k])
+        step = path[k + 1] - path[k]
+        if self.robot_of(self.steps[i][2].entity) in self.bases:
+            step[2] = wrap_angle(step[2])
+        return path[k] + u * step
+
+    def trace(self, i: int) -> np.ndarray:
+        """What motion i's picture traces (k, 3): an arm's end-effector (ee_curve), a base's
+        reference point on the floor."""
+        if self.robot_of(self.steps[i][2].entity) in self.bases:
+            path = self.paths[i]
+            return np.column_stack([path[:, 0], path[:, 1], np.full(len(path), FLOOR_Z)])
+        return self.ee_curve(i)
 
     def ee_curve(self, i: int) -> np.ndarray:
         """End-effector positions along motion i (the joint-space segments subdivided)."""
@@ -483,13 +581,25 @@ class ArmWorld:
 
     # -- what the figure shows ------------------------------------------------------------------
     def view_box(self) -> tuple[np.ndarray, np.ndarray]:
-        """(lo, hi) corners of what the figure shows: the arms along every path, the objects at
-        every placement they use, the columns; obstacles are clipped to it."""
+        """(lo, hi) corners of what the figure shows: the arms along every path (the bases' bodies
+        and what they carry), the objects at every placement they use, the columns; obstacles are
+        clipped to it."""
         pts = []
         for r in self.scene.robots:
-            pts.append(self.joints(r.name, r.start_config()))
+            if r.name in self.bases:
+                pts.append(self.base_triangles(r.name, r.start_config()).reshape(-1, 3))
+            else:
+                pts.append(self.joints(r.name, r.start_config()))
         for i, path in self.paths.items():
             robot = self.robot_of(self.steps[i][2].entity)
+            if robot in self.bases:
+                carried = self.before[i].held.get(robot)
+                grip = self.before[i].grips.get(carried)
+                for q in path[:: max(1, len(path) // 24)].tolist() + [path[-1]]:
+                    pts.append(self.base_triangles(robot, q).reshape(-1, 3))
+                    if carried:
+                        pts.append(self._object_triangles(carried, self.base_pose(q) @ grip).reshape(-1, 3))
+                continue
             for q in path[:: max(1, len(path) // 12)].tolist() + [path[-1]]:
                 pts.append(self.joints(robot, q))
             pts.append(self.ee_curve(i))
@@ -555,7 +665,15 @@ class ArmWorld:
         handles = [Line2D([], [], linestyle="none", marker="o", markersize=7, markerfacecolor=self.colour[o.name],
                           markeredgecolor="black", markeredgewidth=0.5) for o in self.scene.objects]
         labels = [f"object {o.name}" for o in self.scene.objects]
-        if len(self.bodies) == 1:
+        if self.bases:  # arms and bases: one key for the paths, one for the poses
+            handles += [Line2D([], [], color=ROBOT, linewidth=1.6),
+                        Line2D([], [], color=ROBOT, linewidth=0.9, marker=".", markersize=4, alpha=0.6)]
+            labels += ["path: end-effector (arm), reference point on the floor (base, dashed reversing); "
+                       "transit in the robot's colour, transfer in its object's", f"moving robot at {POSES} poses"]
+            for robot, (face, line) in self.arm_colour.items():
+                handles.append(Patch(facecolor=face, edgecolor=line, linewidth=0.8))
+                labels.append(f"{'base' if robot in self.bases else 'arm'} {robot}")
+        elif len(self.bodies) == 1:
             handles += [Line2D([], [], color=ROBOT, linewidth=1.6),
                         Line2D([], [], color=ROBOT, linewidth=0.9, marker=".", markersize=4, alpha=0.6),
                         Patch(facecolor=ARM_FACE, edgecolor="#777777", linewidth=0.5)]
@@ -573,7 +691,7 @@ class ArmWorld:
                    bbox_to_anchor=(0.5, 0.0), handlelength=2.0, columnspacing=1.2)
         fig.savefig(out, dpi=dpi, format="png")
         drawn = panel_boxes(fig, axes)
-        drawn["arms"] = arms
+        drawn["arms"] = drawn["robots"] = arms
         return drawn
 
     def initial_with_carry(self) -> State:
@@ -583,7 +701,7 @@ class ArmWorld:
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])
         ax.set_zlim(lo[2], hi[2])
-        ax.set_box_aspect(tuple(hi - lo), zoom=1.2)
+        ax.set_box_aspect(tuple(hi - lo), zoom=ZOOM_BASES if self.bases else 1.2)  # bases: a wider box
         ax.view_init(elev=ELEV, azim=AZIM)
         ax.set_proj_type("persp", focal_length=0.4)
         ax.set_axis_off()
@@ -633,7 +751,38 @@ class ArmWorld:
         face = self.arm_colour[robot][0]
         ax.add_collection3d(_polys(list(tris), facecolor=face, edgecolor="none", zorder=4, shade=True, lightsource=ls))
         if self._drawn is not None:
-            self._drawn[robot] = {"q": [float(v) for v in q], "colour": face, "triangles": len(tris), "sticks": 0}
+            self._drawn[robot] = {"kind": "arm", "q": [float(v) for v in q], "colour": face, "triangles": len(tris),
+                                  "sticks": 0}
+
+    def _base(self, ax, robot: str, q, ls, state: State) -> None:
+        """A base's body (its footprint's solids, shaded), the top outline and heading mark; what
+        it carries is among the state's objects (drawn by _objects)."""
+        tris = self.base_triangles(robot, q)
+        face = self.arm_colour[robot][0]
+        ax.add_collection3d(_polys(list(tris), facecolor=face, edgecolor="none", zorder=4, shade=True, lightsource=ls))
+        held = state.held.get(robot)
+        self._outline(ax, robot, q, held, 0.9)
+        if self._drawn is not None:
+            pts = tris.reshape(-1, 3)
+            self._drawn[robot] = {"kind": "base", "q": [float(v) for v in q], "colour": face, "triangles": len(tris),
+                                  "extent": [pts.min(axis=0).tolist(), pts.max(axis=0).tolist()], "sticks": 0,
+                                  "held": held,
+                                  "held_at": [float(v) for v in state.objects[held][:3, 3]] if held else None}
+
+    def _outline(self, ax, robot: str, q, held: str | None, alpha: float, floor: bool = False) -> None:
+        """A base's footprint at q drawn as lines: the outline of each solid (its top, or on the
+        floor), the heading mark."""
+        colour = to_rgba(self.arm_colour[robot][1], alpha)
+        for rim in self.base_rims(robot, q, floor):
+            ax.plot(rim[:, 0], rim[:, 1], rim[:, 2], color=colour, linewidth=0.8, zorder=6)
+        h = self.base_heading(robot, q, held, floor)
+        ax.plot(h[:, 0], h[:, 1], h[:, 2], color=colour, linewidth=1.0, zorder=6)
+
+    def _robot(self, ax, robot: str, q, ls, state: State) -> None:
+        if robot in self.bases:
+            self._base(ax, robot, q, ls, state)
+        else:
+            self._arm(ax, robot, q, ls)
 
     def _stick(self, ax, robot: str, q, alpha: float) -> None:
         p = self.joints(robot, q)
@@ -646,6 +795,9 @@ class ArmWorld:
         self._labels(ax)
         self._objects(ax, state)
         for robot, q in state.q.items():
+            if robot in self.bases:
+                self._base(ax, robot, q, ls, state)
+                continue
             self._arm(ax, robot, q, ls)
             self._stick(ax, robot, q, 0.9)
 
@@ -660,7 +812,10 @@ class ArmWorld:
         self._objects(ax, state, skip=(carried,) if carried else ())
         for other, q in state.q.items():
             if other != robot:
-                self._arm(ax, other, q, ls)
+                self._robot(ax, other, q, ls, state)
+        if robot in self.bases:
+            self._base_motion(ax, i, robot, state, ls)
+            return
         path = self.paths[i]
         poses = _along(path, POSES)
         grip = state.grips.get(carried)
@@ -681,18 +836,65 @@ class ArmWorld:
         ax.plot([curve[0, 0]], [curve[0, 1]], [curve[0, 2]], marker="o", color=colour, markersize=3, zorder=7)
         if self._drawn is not None:
             self._drawn[robot]["trail"] = len(curve)
-        if len(self.bodies) > 1:  # which arm moves, in its colour; any other moving at the same time
-            ax.text2D(0.02, 0.98, f"arm {robot} moves", transform=ax.transAxes, ha="left", va="top", fontsize=7,
-                      fontweight="bold", color=self.arm_colour[robot][1])
-            also = self.concurrent(i)
-            if also:
-                ax.text2D(0.02, 0.90, f"{', '.join(also)} moves too (shown as in plan order)",
-                          transform=ax.transAxes, ha="left", va="top", fontsize=6,
-                          color=self.arm_colour[also[0]][1])
+        self._mover(ax, i, robot)
         moved = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())  # joint-space length
         ee = float(np.linalg.norm(np.diff(curve, axis=0), axis=1).sum()) if len(curve) > 1 else 0.0
         ax.text2D(0.98, 0.98, f"end-effector {ee:.2f} m\njoints {moved:.2f} rad", transform=ax.transAxes,
                   ha="right", va="top",
+                  fontsize=6.5, color="#444444")
+
+    def _mover(self, ax, i: int, robot: str) -> None:
+        """Which robot moves, in its colour; any other moving at the same time (several robots)."""
+        if not self.several:
+            return
+        kind = "base" if robot in self.bases else "arm"
+        ax.text2D(0.02, 0.98, f"{kind} {robot} moves", transform=ax.transAxes, ha="left", va="top", fontsize=7,
+                  fontweight="bold", color=self.arm_colour[robot][1])
+        also = self.concurrent(i)
+        if also:
+            ax.text2D(0.02, 0.90, f"{', '.join(also)} moves too (shown as in plan order)",
+                      transform=ax.transAxes, ha="left", va="top", fontsize=6,
+                      color=self.arm_colour[also[0]][1])
+
+    def _base_motion(self, ax, i: int, robot: str, state: State, ls) -> None:
+        """A base's motion: its footprint's outline on the floor at POSES poses evenly spaced
+        along the path (faint to solid), its body at the end, the carried object at each pose (faint, solid at
+        the end), the reference point's path on the floor (dashed where it reverses, a dot at its
+        start)."""
+        path = self.paths[i]
+        carried = state.held.get(robot)
+        grip = state.grips.get(carried)
+        poses = _along_xy(path, POSES)
+        end = state.copy()
+        end.q[robot] = path[-1]
+        self._carry(end)
+        for j, q in enumerate(poses):
+            last = j == len(poses) - 1
+            if carried:
+                T = self.base_pose(q) @ grip
+                ax.add_collection3d(_polys(list(self._object_triangles(carried, T)), zorder=3 if last else 5,
+                                           facecolor=to_rgba(self.colour[carried], 1.0 if last else 0.25),
+                                           edgecolor="none", shade=last))
+            if last:
+                self._base(ax, robot, q, ls, end)
+        for j, q in enumerate(poses[:-1]):
+            self._outline(ax, robot, q, carried, 0.25 + 0.7 * j / max(1, len(poses) - 1), floor=True)
+        curve = self.trace(i)
+        colour = self.colour[carried] if carried else self.arm_colour[robot][1]
+        step = np.diff(path[:, :2], axis=0)
+        fwd = step[:, 0] * np.cos(path[:-1, 2]) + step[:, 1] * np.sin(path[:-1, 2]) >= 0
+        start = 0
+        for k in range(1, len(fwd) + 1):
+            if k == len(fwd) or fwd[k] != fwd[start]:
+                seg = curve[start:k + 1]
+                ax.plot(seg[:, 0], seg[:, 1], seg[:, 2], color=colour, linewidth=1.6, zorder=7,
+                        linestyle="-" if fwd[start] else (0, (2.5, 1.5)))
+                start = k
+        ax.plot([curve[0, 0]], [curve[0, 1]], [curve[0, 2]], marker="o", color=colour, markersize=3, zorder=7)
+        if self._drawn is not None:
+            self._drawn[robot].update(sticks=len(poses), trail=len(curve))
+        self._mover(ax, i, robot)
+        ax.text2D(0.98, 0.98, f"path {path_length(path):.2f} m", transform=ax.transAxes, ha="right", va="top",
                   fontsize=6.5, color="#444444")
 
     # --- the animation (MeshCat) -----------------------------------------------------------------
@@ -720,7 +922,7 @@ class ArmWorld:
             lo, hi = self.view_box()
             centre = 0.5 * (lo + hi)
             instants = self.instants()
-            self._scene_html(vis, mg, centre)
+            self._scene_html(vis, mg, centre, hi - lo)
             anim = Animation(default_framerate=1)  # keyframe times in seconds
             keys = self._animate(vis, anim, instants)
             vis.set_animation(anim, play=True, repetitions=1)
@@ -738,10 +940,11 @@ class ArmWorld:
         Path(out).write_text(page, encoding="utf-8")
         return {"frames": len(instants), "times": instants.tolist(), "duration": float(instants[-1]), "keys": keys}
 
-    def _scene_html(self, vis, mg, centre: np.ndarray) -> None:
+    def _scene_html(self, vis, mg, centre: np.ndarray, extent: np.ndarray) -> None:
         vis["/Grid"].set_property("visible", False)  # at z = 0 of the viewer: through the recentred scene
         vis["/Axes"].set_property("visible", False)
-        x, y, z = CAMERA
+        far = max(1.0, float(max(extent[:2])) / CAMERA_SPAN) if self.bases else 1.0  # bases: a wider floor
+        x, y, z = (far * c for c in CAMERA)
         vis["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])  # that node is y-up
         root = vis["plan"]
         root.set_transform(_translation(-centre))  # the camera orbits the scene's centre
@@ -758,21 +961,32 @@ class ArmWorld:
         for robot, body in self.bodies.items():
             for g in body.geometry.geometryObjects:
                 _geometry_object(root["robots"][robot][g.name]["shape"], mg, g, _hex(self.arm_colour[robot][0]))
+        for robot, solids in self.bases.items():  # its node moves (_animate); its solids hang on it
+            for k, sh in enumerate(solids):
+                node = root["robots"][robot][str(k)]
+                node.set_transform(shape_frame(sh))
+                _shape_object(node, mg, sh, _hex(self.arm_colour[robot][0]))
+            nose = self.base_heading(robot, (0.0, 0.0, 0.0), None).T.astype(np.float32)
+            root["robots"][robot]["heading"].set_object(
+                mg.Line(mg.PointsGeometry(nose), mg.LineBasicMaterial(color=_hex(self.arm_colour[robot][1]))))
         for i, _, eff, _, _ in self.steps:
             if isinstance(eff, Motion):
                 carried = self.before[i].held.get(self.robot_of(eff.entity))
                 colour = _hex(self.colour[carried]) if carried else _hex(self.arm_colour[self.robot_of(eff.entity)][1])
-                pts = self.ee_curve(i).T.astype(np.float32)
+                pts = self.trace(i).T.astype(np.float32)
                 root["paths"][str(i)].set_object(mg.Line(mg.PointsGeometry(pts), mg.LineBasicMaterial(color=colour)))
 
     def _animate(self, vis, anim, instants: np.ndarray) -> int:
-        """Keyframes of every moving geometry and object: their world poses at the instants, a
-        key dropped where the pose equals both neighbours' (it stands still there). Returns the
+        """Keyframes of every moving geometry, base and object: their world poses at the instants,
+        a key dropped where the pose equals both neighbours' (it stands still there). Returns the
         number of keys."""
         tracks: dict[str, list[np.ndarray]] = {}
         for t in instants:
             s = self.at(float(t))
             for robot, q in s.q.items():
+                if robot in self.bases:
+                    tracks.setdefault(f"plan/robots/{robot}", []).append(self.base_pose(q))
+                    continue
                 for g, M in zip(self.bodies[robot].geometry.geometryObjects, self.placements(robot, q)):
                     tracks.setdefault(f"plan/robots/{robot}/{g.name}", []).append(M)
             for name, T in s.objects.items():
@@ -804,7 +1018,7 @@ class ArmWorld:
     def _timeline_html(self) -> str:
         """The actions and their times, in a corner: the viewer's time slider is in seconds."""
         rows = []
-        several = len(self.bodies) > 1
+        several = self.several
         for i, step, eff, _, _ in self.steps:
             t0, t1 = self.span[i]
             what = html_text.escape(self.title(i, step, eff))
@@ -812,7 +1026,8 @@ class ArmWorld:
             who = f"<td>{self._arm_chip(robot)}</td>" if robot is not None else "<td></td>" if several else ""
             rows.append(f"<tr><td>{t0:.1f}\u2013{t1:.1f} s</td>{who}<td>{what}</td></tr>")
         clock = "the plan's schedule" if self.timed else "one action after the other"
-        arms = ("; arms " + ", ".join(self._arm_chip(r) for r in self.bodies)) if several else ""
+        who = "robots" if self.bases else "arms"
+        arms = (f"; {who} " + ", ".join(self._arm_chip(r.name) for r in self.scene.robots)) if several else ""
         return ('<details id="asymov-plan" style="position:fixed;left:8px;bottom:8px;max-height:40vh;overflow:auto;'
                 'background:rgba(255,255,255,0.85);font:11px sans-serif;padding:4px 6px;border-radius:3px">'
                 f"<summary><b>{html_text.escape(self.scene_name())}</b>: {len(self.steps)} actions, "
@@ -838,6 +1053,18 @@ def _along(path: np.ndarray, k: int) -> list[np.ndarray]:
     if len(path) == 1:
         return [path[0]]
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+    idx = np.searchsorted(s, np.linspace(0.0, s[-1], k)).clip(0, len(path) - 1)
+    return [path[i] for i in sorted(set(idx.tolist()))]
+
+
+def _along_xy(path: np.ndarray, k: int) -> list[np.ndarray]:
+    """k (x, y, yaw) states evenly spaced by the reference point's arc length, both ends included
+    (by the turn when it does not move)."""
+    if len(path) == 1:
+        return [path[0]]
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path[:, :2], axis=0).T))])
+    if s[-1] <= 1e-9:
+        return _along(path, k)
     idx = np.searchsorted(s, np.linspace(0.0, s[-1], k)).clip(0, len(path) - 1)
     return [path[i] for i in sorted(set(idx.tolist()))]
 
