@@ -542,7 +542,7 @@ class _Replay:
         self.checked += len(qs)
         others = [o + (None,) for o in self.others(x, p1, p2)]
         first = self.first_hit(parts, qs, others)
-        hit3 = arm3d.prism_first_hit(self.prism_parts(x, qs), self.arm_solids(x, self.exempt_sites(x, p1, p2)[0]))
+        hit3 = arm3d.prism_first_hit(self.prism_parts(x, qs), self.arm_others(x, self.exempt_sites(x, p1, p2)[0]))
         if hit3 is not None and (first is None or hit3[0] < first[0]):
             k, label, other, _ = hit3
             self.fail("collision", f"{label} hits {other} at t={ts[k]:.3f} {fmt(qs[k])}", float(ts[k]),
@@ -561,20 +561,9 @@ class _Replay:
         return arm3d.prisms([(label, p, not label.endswith(" body")) for label, p in self.parts(e)], qs,
                             exempt_load, present)
 
-    def arm_solids(self, x: str, taken: str | None) -> list[arm3d.Placed]:
-        """Every arm where it stands (all its links and what it holds), as obstacles of mobile base
-        `x`; an arm's load exempt for x's load when the two were just taken from two levels of one
-        column (`taken`: the site x's load was just taken from)."""
-        out = []
-        for e, q in self.config.items():
-            robot = self.robot_of(e)[0]
-            if e != x and robot.arm is not None:
-                out += self.arm_model(robot).placed(q[None], self.arm_load(e), self.apart(taken, e))
-        return out
-
     def base_prisms(self, x: str, taken: str | None) -> list[arm3d.Placed]:
         """Every mobile base where it stands (body and load), as prisms in the way of arm `x`; a
-        base's load exempt for x's load as in `arm_solids`."""
+        base's load exempt for x's load as in `arm_others`."""
         out = []
         for e, q in self.config.items():
             if e != x and self.robot_of(e)[0].arm is None:
@@ -584,7 +573,7 @@ class _Replay:
     def check_base_clear(self, e: str, q: np.ndarray, taken: str | None) -> None:
         """A mobile base's take or put: `e` (the composition, body and load) at its grasp q clear of
         every arm (rule 7); `taken`: the site its load was just taken from, if so."""
-        solids = self.arm_solids(e, taken)
+        solids = self.arm_others(e, taken)
         if not solids:
             return
         self.checked += 1
@@ -719,8 +708,8 @@ class _Replay:
         return self.arm_model(robot).carried(obj.shapes, self.hold[e], f"object {obj.name} carried by robot {robot.name}")
 
     def arm_others(self, x: str, taken: str | None) -> list[arm3d.Placed]:
-        """The other arms where they stand, as obstacles of arm `x` (checker/arm.py, rule 5): all
-        their geometry and what they carry; a load exempt for x's own load only when the two were
+        """The arms other than `x` where they stand, as obstacles of robot `x` (an arm: checker/arm.py,
+        rule 5; a mobile base: rule 7): all their geometry and what they carry; a load exempt for x's own load only when the two were
         just taken from two levels of one column (`taken`: the site x's load was just taken from)."""
         out = []
         for e, q in self.config.items():
