@@ -1,7 +1,7 @@
 """An arm and a mobile base in one scene (domains/fetch): to an arm, a mobile base and what it
 carries are vertical prisms of their footprints; to a mobile base, an arm is the floor's shadow of
 its geometry (each link's bounding sphere as a disc: conservative). The scene's premises, the two
-views of each other, and a plan found and validated.
+views of each other, and a plan found, scheduled with both robots at once, and validated.
 """
 import json
 
@@ -70,7 +70,7 @@ def test_to_the_mobile_base_an_arm_is_the_shadow_of_its_geometry(rm):
     assert any(checker.part_hits(np.array([q]), entries(reaching))["body"] for q in f_at_handover)
 
 
-def test_fetch_is_planned_with_both_robots_and_validated(tmp_path):
+def test_fetch_is_planned_with_both_robots_at_once_and_validated(tmp_path):
     out = tmp_path / "plan.json"
     r = asymov("plan", DOMAIN, PROBLEM, SCENE, "--seed", "1", "--json", out, "--quiet")
     assert r.returncode == 0, r.stdout + r.stderr
@@ -78,9 +78,10 @@ def test_fetch_is_planned_with_both_robots_and_validated(tmp_path):
     assert {s["robot"] for s in doc["plan"] if s.get("motion")} == {"F", "P"}
     dims = {s["robot"]: len(s["motion"]["path"][0]) for s in doc["plan"] if s.get("motion")}
     assert dims == {"F": 3, "P": 7}
-    # an arm's and a base's actions are never at the same time
+    # the base and the arm act at the same time where what they sweep is apart (validated in time)
+    assert doc["schedule"]["parallel"] and doc["schedule"]["makespan"] < doc["schedule"]["sequential"]
     steps = [s for s in doc["plan"] if s.get("robot")]
-    assert not any(a["robot"] != b["robot"] and a["t_start"] < b["t_end"] and b["t_start"] < a["t_end"]
-                   for a in steps for b in steps)
+    assert any(a["robot"] != b["robot"] and a["t_start"] < b["t_end"] and b["t_start"] < a["t_end"]
+               for a in steps for b in steps)
     v = asymov("validate", DOMAIN, PROBLEM, SCENE, out)
     assert v.returncode == 0 and v.stdout.startswith("valid"), v.stdout + v.stderr

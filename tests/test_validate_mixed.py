@@ -5,7 +5,8 @@ The planner's plan of domains/fetch (planned once for the module, seed 1): F bri
 site (actions 0-3), P puts it on shelf-2 (4-7), F brings D1 (8-11), P puts it on shelf-1 (12-15).
 F stands at its grasp of the handover site, 2.5 cm from P's hand, while P takes from there. Tampered
 with: F drives into P's hand, P reaches into F, F puts a disk into P's hand, and schedules where F and
-P move at once, or F drives into P's hand at an instant the plan's order never shows.
+P move at once (apart, or meeting), or F drives into P's hand at an instant the plan's order never
+shows.
 """
 from __future__ import annotations
 
@@ -170,18 +171,38 @@ def test_the_base_putting_into_the_arms_hand_is_a_collision(fetch):
     assert re.search(rf": object D2 carried by robot F hits {LINK_OF_P} at the grasp \(x=", v.message), v.message
 
 
-def test_the_base_and_the_arm_moving_at_once_are_refused(fetch):
-    """F's transit to far-1 (8) starts with P's transfer of D2 to shelf-2 (6)."""
+def test_the_base_and_the_arm_moving_at_once_apart_is_valid(fetch):
+    """F's transit to far-1 (8) starts with P's take of D2 on the handover site (5), and P's transfer
+    of D2 to shelf-2 (6) starts at the take's end, while F is still on its way: the two motions
+    overlap for two seconds, F driving away from P, and are checked against each other in time."""
     _, doc, inputs = fetch
     seq = timed(doc, inputs)
-    both = timed(doc, inputs, starts={8: seq["plan"][6]["t_start"]})
-    assert both["plan"][8]["t_start"] < both["plan"][6]["t_end"]
-    v = first(validate_plan(both, inputs))
-    assert (v.index, v.kind) == (6, "schedule"), v
-    assert v.message.startswith("action 6 (TRANSFER P-D2 P-P-D2-TA-TI-HANDOVER-1 P-P-D2-TA-TI-SHELF-2-1 "), v.message
-    assert " and action 8 (TRANSIT F P-F-TI-TA-D2-HANDOVER-1 P-F-TI-TA-D1-FAR-1-1) of robot F " in v.message
-    assert v.message.endswith("run at once: a mobile base may not act while an arm moves"), v.message
-    assert v.details["other"] == 8
+    order = [0, 1, 2, 3, 4, 5, 8, 6, 7] + list(range(9, len(doc["plan"])))
+    d = timed(doc, inputs, order, starts={8: seq["plan"][5]["t_start"], 6: seq["plan"][5]["t_end"]})
+    transit, transfer = d["plan"][8], d["plan"][6]
+    assert transfer["t_start"] + 1 < transit["t_end"] and transit["t_start"] < transfer["t_start"]  # both move
+    report = validate_plan(d, inputs)
+    assert report.valid, report.violations
+
+
+def test_the_base_and_the_arm_meeting_while_both_move_is_a_collision(fetch):
+    """F's transit with the drive towards the handover site (8) starts 0.4 s before P's transit to its
+    grasp of D2 there (4) ends: F's body meets P's arm coming in, both moving, at an instant of the
+    union of both motions' instants. Valid in the plan's order (P at shelf-2 then)."""
+    _, doc, inputs = fetch
+    doc = into_the_hand(doc)
+    seq = timed(doc, inputs)
+    order = [0, 1, 2, 3, 4, 8, 5, 6, 7] + list(range(9, len(doc["plan"])))
+    d = timed(doc, inputs, order, starts={8: seq["plan"][4]["t_end"] - 0.4})
+    assert validate_plan(d, inputs, schedule=False).valid
+    v = first(validate_plan(d, inputs))
+    assert (v.index, v.kind) == (8, "collision"), v
+    assert v.message.startswith("action 8 (TRANSIT F P-F-TI-TA-D2-HANDOVER-1 P-F-TI-TA-D1-FAR-1-1) and action 4 "
+                                "(TRANSIT P P-P-TI-START P-P-TI-TA-D2-HANDOVER-1): "), v.message
+    assert re.search(rf": robot F body hits {LINK_OF_P} at t=\d+\.\d{{3}} s, F at \(x=", v.message), v.message
+    assert v.details["other_action"] == 4
+    both = max(d["plan"][8]["t_start"], d["plan"][4]["t_start"]), min(d["plan"][8]["t_end"], d["plan"][4]["t_end"])
+    assert both[0] < v.details["t"] < both[1]  # both moving
 
 
 def test_the_base_driving_into_the_arms_hand_in_time_is_a_collision(fetch):

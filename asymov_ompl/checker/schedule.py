@@ -27,21 +27,28 @@ validator's own planar geometry and collision rule (the replay's helpers):
 
 Arms (robots with `arm`, checked in 3D by the sequential replay, checker/arm.py): a motion's path
 steps are timed in joint space (`speed`: rad/s of the joint-space path, the Euclidean length of
-each step's change of q), q linear in time between two path states. While an arm moves, no mobile
-base may act (a 'schedule' violation otherwise: an arm and a base are checked against each other
-with one of them standing still, checker/arm.py rule 7); other arms may. An arm's motion `a` is replayed in time when another robot's motion, take or put runs
-out of the plan's order with it: overlaps it, or comes before it in the plan and ends after it
-starts, or after it and starts before it ends. Otherwise every other robot and every object is,
+each step's change of q), q linear in time between two path states. An arm's motion `a` is
+replayed in time when another robot's motion, take or put runs out of the plan's order with it:
+overlaps it, or comes before it in the plan and ends after it starts, or after it and starts
+before it ends. Otherwise every other robot and every object is,
 all along `a`, where the sequential replay had it when `a` came, and that check is the check in
 time. Replayed, the arm (links that move, and its load) is checked (checker/arm.py, rules 4 and 5,
 coal with no margin) against every other arm at that instant (all its links, and its load when it
 holds one: linear in q on its own clock while it moves, at its configuration otherwise) and every
 object standing on its site at that instant (where the arm that put it left it), under the
 collision rule per holder, and every mobile base (body and load, as prisms: checker/arm.py rule 7)
-where it stands then (no base moves meanwhile); the obstacles are where the sequential replay
-checked them. A mobile base's motion, replayed in time as in 4., is also checked against every arm
-(all its links and its load, in 3D) where it stands at each instant (no arm moves meanwhile; what
-it holds changes only at a take's or a put's start or end, which are instants).
+where it is at that instant (linear on its clock while it moves, as in 4.); the obstacles are where
+the sequential replay checked them. A mobile base's motion, replayed in time as in 4., is also
+checked against every arm (all its links and its load, in 3D) where it is at each instant (linear
+in q on its clock while it moves, at its configuration otherwise); its instants are the union of
+4.'s and those of every arm's motion running meanwhile. Between two consecutive ones no point of
+the base or its load moves more than the resolution in the plane (4.'s pieces), so no point of
+its prisms does (a prism is its outline at every height), and no point of any arm or its load
+more than the resolution (the arm's pieces below); a base and an arm therefore meet, if at all, at
+a checked instant or within twice the resolution of one, as two mobile robots do in 4. What a
+robot holds changes only at a take's or a put's start or end, which are instants. So a base's
+motion, take or put may run while an arm moves: a base's take or put stands still, and the arm's
+motion replayed in time meets it at the arm's instants.
 The instants, and why they suffice (dense checking, no margin: the guarantee of the sequential
 replay, checker/arm.py "Sampling bound"): each arm motion's own instants cut each path step into
 m = ceil(sum_i R_i |dq_i| / resolution) equal pieces of time, R_i the arm's (and load's) sweep
@@ -422,9 +429,6 @@ def _replay_in_time(replay, timed: list[_Timed]) -> None:
     events = np.array(sorted({s.t0 for s in timed} | {s.t1 for s in timed}))
     motions = [s for s in timed if s.done.kind == "motion"]
     arms = {r.name for r in replay.scene.robots if r.arm is not None}
-    for a in motions:
-        if a.robot in arms:
-            _check_no_base(replay, a, timed, arms)
     best = None  # (t, -index, violation arguments)
     for a in motions:
         if a.robot in arms:
@@ -443,8 +447,8 @@ def _replay_in_time(replay, timed: list[_Timed]) -> None:
             continue
         lo, hi = a.times[0], a.times[-1]
         ts = [a.instants, events[(events >= lo) & (events <= hi)]]
-        for b in motions:
-            if b.robot != a.robot and b.robot not in arms and b.times[0] <= hi and b.times[-1] >= lo:
+        for b in motions:  # every other robot's: the other bases' and the arms' (checked against it in 3D)
+            if b.robot != a.robot and b.times[0] <= hi and b.times[-1] >= lo:
                 ts.append(b.instants[(b.instants >= lo) & (b.instants <= hi)])
         ts = np.unique(np.concatenate(ts))
         replay.checked += len(ts)
@@ -453,18 +457,6 @@ def _replay_in_time(replay, timed: list[_Timed]) -> None:
             best = (found[0], -a.done.i, found[1], found[2])
     if best is not None:
         replay.fail_at(*best[2], **best[3])
-
-
-def _check_no_base(replay, a: _Timed, timed: list[_Timed], arms: set) -> None:
-    """No mobile base acts while an arm moves (an arm and a base are checked against each other with
-    one of them standing still)."""
-    for s in timed:
-        if s.robot is not None and s.robot != a.robot and s.robot not in arms \
-                and s.t0 < a.t1 - ORDER_TOL and a.t0 < s.t1 - ORDER_TOL:
-            _fail(replay, a.done, "schedule",
-                  f"robot {a.robot}'s arm motion (t={a.t0:.3f}-{a.t1:.3f} s) and action {s.done.i} {s.done.text} of "
-                  f"robot {s.robot} (t={s.t0:.3f}-{s.t1:.3f} s) run at once: a mobile base may not act while an "
-                  "arm moves", other=s.done.i)
 
 
 def _out_of_order(a: _Timed, timed: list[_Timed]) -> bool:

@@ -15,14 +15,13 @@ the instants of both motions' samples (`_clear`); otherwise it waits.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..geometry.collision import ContextChecker, Footprint
-from ..scene.model import Pose, Scene, Timing, wrap_angle
+from ..scene.model import Pose, Scene, Shape, Timing, wrap_angle
 from ..symbolic.effects import Compose, Decompose, Motion
 from ..symbolic.numeric import fluents_of
 from ..symbolic.task import SymbolicTask
@@ -49,7 +48,6 @@ class _Step:
     spheres: np.ndarray | None = None  # an arm's motion among arms: (samples, G, 4), see _ArmSweep
     sweep: _ArmSweep | None = None
     held: str | None = None  # the object the arm carries (scene name)
-    kind: str | None = None  # "arm" or "base": who performs it (None: no robot)
 
     def at(self, t: np.ndarray) -> np.ndarray:
         """(len(t), 3) configurations at times t from the motion's start (linear between states;
@@ -113,6 +111,10 @@ def _orders(steps: list[_Step]) -> tuple[list[list[int]], list[list[int]]]:
             elif a.spheres is not None and b.spheres is not None and _spheres_meet(a.spheres, b.spheres):
                 first = next(k for k in range(i + 1, j + 1) if steps[k].robot == b.robot and steps[k].spheres is not None)
                 (s if first == j else h).append(i)
+            elif a.spheres is not None and b.footprint is not None and _prism_meets_spheres(b, a.spheres):
+                h.append(i)  # an arm's and a mobile base's motions: one after the other where they meet
+            elif a.footprint is not None and b.spheres is not None and _prism_meets_spheres(a, b.spheres):
+                h.append(i)
             elif a.footprint is not None and b.footprint is not None and _meet(a, b):
                 first = next(k for k in range(i + 1, j + 1) if steps[k].robot == b.robot and steps[k].footprint)
                 (s if first == j else h).append(i)
@@ -230,6 +232,20 @@ class _ArmSweep:
         return np.vstack(qs), np.concatenate(ts)
 
 
+def _prism_meets_spheres(base: _Step, spheres: np.ndarray) -> bool:
+    """Whether a mobile base's motion (its footprint grown by half the sampling step, at its
+    samples), a prism at every height to an arm, meets an arm's swept spheres: in the plane, the
+    footprint against the spheres' discs."""
+    discs = spheres.reshape(-1, 4)
+    rb = base.footprint.bounding_radius()
+    lo, hi = base.configs[:, :2].min(0) - rb, base.configs[:, :2].max(0) + rb
+    discs = discs[((discs[:, :2] + discs[:, 3:] >= lo) & (discs[:, :2] - discs[:, 3:] <= hi)).all(1)]
+    if not len(discs):
+        return False
+    shapes = [Shape("cylinder", radius=float(r), at=Pose(float(x), float(y), 0.0)) for x, y, _, r in discs.tolist()]
+    return ContextChecker(base.footprint).any_hit(base.configs, [("arm", shapes, Pose(0.0, 0.0, 0.0))])
+
+
 def _spheres_meet(a: np.ndarray, b: np.ndarray) -> bool:
     """Whether any sphere of `a` (..., 4) meets any of `b`, in blocks (memory stays small)."""
     a, b = a.reshape(-1, 4), b.reshape(-1, 4)
@@ -259,8 +275,7 @@ def _describe(step: dict, eff, task: SymbolicTask, scene: Scene, arms: dict) -> 
         reads |= fluents_of(value)
     robot = _robot_of(action, eff, task, scene)
     timing = scene.robot(robot).timing if robot else Timing()
-    kind = None if robot is None else ("arm" if scene.robot(robot).arm is not None else "base")
-    return dataclasses.replace(_step_of(step, eff, task, scene, arms, robot, reads, writes, timing), kind=kind)
+    return _step_of(step, eff, task, scene, arms, robot, reads, writes, timing)
 
 
 def _step_of(step: dict, eff, task: SymbolicTask, scene: Scene, arms: dict, robot, reads, writes, timing) -> _Step:
@@ -336,11 +351,8 @@ def _samples(path: np.ndarray, times: np.ndarray, reach: float) -> tuple[np.ndar
 
 def _ordered(a: _Step, b: _Step) -> bool:
     """Whether two actions must keep their order whatever the geometry: they interfere
-    symbolically, one robot performs both, or an arm and a mobile base do (what an arm sweeps and
-    a base's prisms are not compared in time: one waits for the other)."""
+    symbolically, or one robot performs both."""
     if a.writes & (b.reads | b.writes) or b.writes & a.reads:
-        return True
-    if a.kind is not None and b.kind is not None and a.kind != b.kind:
         return True
     return a.robot is not None and a.robot == b.robot
 
