@@ -45,3 +45,15 @@ def arm_relay_json(tmp_path_factory) -> Path:
                root / "arm-relay" / "scene.yaml", "--seed", 1, "--json", out, "--quiet", timeout=900)
     assert r.returncode == 0, r.stdout + r.stderr
     return out
+
+
+@pytest.fixture(scope="session")
+def fetch_json(tmp_path_factory) -> Path:
+    """The JSON plan of `asymov plan` on domains/fetch (a Panda and a mobile base), seed 1; the
+    roadmaps and grasps cached beside the scene."""
+    root = DOMAIN.parent.parent
+    out = tmp_path_factory.mktemp("fetch") / "plan.json"
+    r = asymov("plan", root / "relay" / "domain.pddl", root / "fetch" / "problem.pddl", root / "fetch" / "scene.yaml",
+               "--seed", 1, "--json", out, "--quiet", timeout=900)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return out

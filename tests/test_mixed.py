@@ -70,10 +70,8 @@ def test_to_the_mobile_base_an_arm_is_the_shadow_of_its_geometry(rm):
     assert any(checker.part_hits(np.array([q]), entries(reaching))["body"] for q in f_at_handover)
 
 
-def test_fetch_is_planned_with_both_robots_at_once_and_validated(tmp_path):
-    out = tmp_path / "plan.json"
-    r = asymov("plan", DOMAIN, PROBLEM, SCENE, "--seed", "1", "--json", out, "--quiet")
-    assert r.returncode == 0, r.stdout + r.stderr
+def test_fetch_is_planned_with_both_robots_at_once_and_validated(fetch_json):
+    out = fetch_json
     doc = json.loads(out.read_text())
     assert {s["robot"] for s in doc["plan"] if s.get("motion")} == {"F", "P"}
     dims = {s["robot"]: len(s["motion"]["path"][0]) for s in doc["plan"] if s.get("motion")}

@@ -29,7 +29,7 @@ from asymov_ompl.plan.schedule import motion_times
 from asymov_ompl.scene.loader import load_scene
 from asymov_ompl.symbolic.task import load_task
 
-from support import ROOT, asymov
+from support import ROOT
 
 FETCH = ROOT / "domains" / "fetch"
 DOMAIN = ROOT / "domains" / "relay" / "domain.pddl"
@@ -37,12 +37,9 @@ ARM, BASE = "P", "F"
 
 
 @pytest.fixture(scope="module")
-def fetch(tmp_path_factory):
+def fetch(fetch_json):
     """(doc, scene, task, plan.json): `asymov plan` on domains/fetch, seed 1 (format 2)."""
-    out = tmp_path_factory.mktemp("fetch") / "plan.json"
-    r = asymov("plan", DOMAIN, FETCH / "problem.pddl", FETCH / "scene.yaml", "--seed", 1, "--json", out, "--quiet",
-               timeout=900)
-    assert r.returncode == 0, r.stdout + r.stderr
+    out = fetch_json
     doc = json.loads(out.read_text())
     scene = load_scene(FETCH / "scene.yaml")
     task = load_task(DOMAIN, FETCH / "problem.pddl", scene)

@@ -32,13 +32,10 @@ LINK_OF_P = r"link panda_\w+ of robot P"
 
 
 @pytest.fixture(scope="module")
-def fetch(tmp_path_factory):
+def fetch(fetch_json):
     """(the plan JSON's path, its document, inputs): `asymov plan` on domains/fetch, seed 1 (the
     roadmaps cached beside the scene, as a user's second run has them)."""
-    out = tmp_path_factory.mktemp("fetch") / "plan.json"
-    r = asymov("plan", DOMAIN, FETCH / "problem.pddl", FETCH / "scene.yaml", "--seed", 1, "--json", out, "--quiet",
-               timeout=900)
-    assert r.returncode == 0, r.stdout + r.stderr
+    out = fetch_json
     doc = json.loads(out.read_text())
     names = [(s["action"], s["args"][0]) for s in doc["plan"]]
     assert names == PLAN, names
