@@ -468,6 +468,35 @@ def _out_of_order(a: _Timed, timed: list[_Timed]) -> bool:
                for s in timed)
 
 
+def _culprit(d: Done, act, late):
+    """The action a collision message names beside `d`'s: the next action of the body hit when
+    the plan has it before d (it is late), else the one that brought the body where it is."""
+    return late if late is not None and (late < d.i or act is None) else act
+
+
+def _arms_at(replay, d: Done, ts: np.ndarray, robots, starts, nexts, skip: str | None = None) -> list:
+    """(arm3d.Placed, action to name) of every arm but `skip` at instants ts, each at its
+    configuration then (on its clock while it moves, where it rests otherwise), with its load."""
+    out = []
+    for name, states in robots.items():
+        other = replay.scene.robot(name)
+        if name == skip or other.arm is None:
+            continue
+        body = replay.arm_model(other)
+        idx = np.searchsorted(starts[name], ts, side="right") - 1
+        qb = np.empty((len(ts), len(other.arm.joints)))
+        for e in np.unique(idx):
+            st, rows = states[e], idx == e
+            qb[rows] = _at_q(st.move, ts[rows]) if st.move is not None else st.q
+        poses = body.link_poses(qb)
+        for e in np.unique(idx):
+            st = states[e]
+            act = st.act if st.move is not None else _culprit(d, st.act, nexts[name][e])
+            for item in body.placed(qb, st.load3, replay.held_apart(d.taken, st.held), idx == e, poses):
+                out.append((item, act))
+    return out
+
+
 def _first_arm_collision(replay, a: _Timed, ts: np.ndarray, robots, starts, objects, object_starts, nexts):
     """The earliest collision of arm motion `a` at instants ts, in time (the module docstring):
     (t, fail_at arguments, details) or None. The other action a message names: the other arm's
@@ -479,7 +508,7 @@ def _first_arm_collision(replay, a: _Timed, ts: np.ndarray, robots, starts, obje
     load = replay.vocab.composed.get(d.entity, (None, None))[1]
 
     def culprit(act, late):
-        return late if late is not None and (late < d.i or act is None) else act
+        return _culprit(d, act, late)
 
     others, tags = [], []  # arm3d.Placed; (action or None, where)
     for o, states in objects.items():
@@ -497,23 +526,9 @@ def _first_arm_collision(replay, a: _Timed, ts: np.ndarray, robots, starts, obje
             for item in arm3d.placed_shapes(obj.shapes, pose, f"object {obj.name}", exempt, idx == e):
                 others.append(item)
                 tags.append((culprit(act, nexts[o][e]), f" on site {at.name}"))
-    for name, states in robots.items():
-        other = replay.scene.robot(name)
-        if name == a.robot or other.arm is None:
-            continue
-        body = replay.arm_model(other)
-        idx = np.searchsorted(starts[name], ts, side="right") - 1
-        qb = np.empty((len(ts), len(other.arm.joints)))
-        for e in np.unique(idx):
-            st, rows = states[e], idx == e
-            qb[rows] = _at_q(st.move, ts[rows]) if st.move is not None else st.q
-        poses = body.link_poses(qb)
-        for e in np.unique(idx):
-            st = states[e]
-            act = st.act if st.move is not None else culprit(st.act, nexts[name][e])
-            for item in body.placed(qb, st.load3, replay.held_apart(d.taken, st.held), idx == e, poses):
-                others.append(item)
-                tags.append((act, ""))
+    for item, act in _arms_at(replay, d, ts, robots, starts, nexts, skip=a.robot):
+        others.append(item)
+        tags.append((act, ""))
     bases, base_tags = [], []  # the mobile bases' prisms (checker/arm.py rule 7), where they stand
     for name, states in robots.items():
         if replay.scene.robot(name).arm is not None:
@@ -551,7 +566,7 @@ def _first_collision(replay, a: _Timed, ts: np.ndarray, robots, starts, objects,
     d = a.done
 
     def culprit(act, late):
-        return late if late is not None and (late < d.i or act is None) else act
+        return _culprit(d, act, late)
 
     qs = _at(a, ts)
     parts = replay.parts(d.entity)
@@ -584,24 +599,8 @@ def _first_collision(replay, a: _Timed, ts: np.ndarray, robots, starts, objects,
             for item in replay.entity_parts(st.entity, q, replay.held_apart(d.taken, st.held)):
                 others.append(item + (rows,))
                 tags.append((culprit(st.act, nexts[name][e]), ""))
-    solids, solid_tags = [], []  # the arms, in 3D (checker/arm.py rule 7), where they are
-    for name, states in robots.items():
-        other = replay.scene.robot(name)
-        if other.arm is None:
-            continue
-        body = replay.arm_model(other)
-        idx = np.searchsorted(starts[name], ts, side="right") - 1
-        qb = np.empty((len(ts), len(other.arm.joints)))
-        for e in np.unique(idx):
-            st, rows = states[e], idx == e
-            qb[rows] = _at_q(st.move, ts[rows]) if st.move is not None else st.q
-        poses = body.link_poses(qb)
-        for e in np.unique(idx):
-            st = states[e]
-            act = st.act if st.move is not None else culprit(st.act, nexts[name][e])
-            for item in body.placed(qb, st.load3, replay.held_apart(d.taken, st.held), idx == e, poses):
-                solids.append(item)
-                solid_tags.append(act)
+    arms = _arms_at(replay, d, ts, robots, starts, nexts)  # in 3D (checker/arm.py rule 7), where they are
+    solids, solid_tags = [item for item, _ in arms], [act for _, act in arms]
     first = replay.first_hit(parts, qs, others)
     hit3 = arm3d.prism_first_hit(replay.prism_parts(d.entity, qs), solids)
     if hit3 is not None and (first is None or hit3[0] < first[0]):
