@@ -23,8 +23,7 @@ from .oracle.layer import GeometricLayer
 from .search.heuristic import PlanLengthHeuristic
 from .search.planner import HybridSearch, SearchOptions
 from .search.stats import SearchStats
-from .symbolic.taskplanners import DEFAULT_BACKEND, RUN_OPTIONS, make_task_planner, platform_name
-from .symbolic.taskplanners.base import CachedTaskPlanner
+from .symbolic.taskplanners import DEFAULT_BACKEND, RUN_OPTIONS, open_task_planner, platform_name
 from .symbolic.task import load_task
 
 
@@ -65,11 +64,13 @@ def cache_dir_for(scene_path: Path, option: str | None) -> Path | None:
     return Path(option)
 
 
-def _inputs(domain, problem, scene_path, opt: PlanOptions, backend_options, backend, precompute, expansion) -> dict:
-    """The plan document's `inputs`: what a run is reproduced from."""
+def _inputs(domain, problem, scene_path, opt: PlanOptions, backend_options, planner, precompute, expansion) -> dict:
+    """The plan document's `inputs`: what a run is reproduced from (and which backend ran, why)."""
+    choice = planner.choice if planner.switched is None else f"{planner.choice}; switched: {planner.switched}"
     return {"domain": str(domain), "problem": str(problem), "scene": str(scene_path), "seed": opt.seed,
             "task_planner": opt.task_planner, "task_planner_options": backend_options,
-            "task_planner_runs": str(backend.binary), "platform": platform_name(), "precompute": precompute,
+            "task_planner_runs": f"{planner.name}: {planner.backend.binary}", "task_planner_choice": choice,
+            "platform": platform_name(), "precompute": precompute,
             "expansion": expansion, "reinstantiation": opt.reinstantiation, "postprocess": opt.postprocess}
 
 
@@ -84,11 +85,7 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
     expansion = scene.planner.expansion if opt.expansion is None else opt.expansion
     backend_options = RUN_OPTIONS.get(opt.task_planner, {}) if opt.task_planner_options is None \
         else opt.task_planner_options
-    backend = make_task_planner(opt.task_planner, **backend_options)
-    if task.numeric and not backend.numeric:
-        raise BackendError(f"{opt.task_planner} plans classical PDDL only, and {Path(domain).name} has numeric "
-                           f"fluents (:functions): use --task-planner kairos (the default) or metric-ff")
-    planner = CachedTaskPlanner(backend)
+    planner = open_task_planner(opt.task_planner, task, **backend_options)
     try:
         stats = SearchStats()
         roadmaps = RoadmapSet(scene, task.vocabulary, opt.seed, cache_dir_for(scene_path, opt.roadmap_cache))
@@ -98,7 +95,7 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
         except TimeLimitReached as e:
             reason = f"time limit reached ({opt.time_limit_s:g} s) {e}"
             doc = plan_document(False, [], stats.as_dict(), _inputs(domain, problem, scene_path, opt, backend_options,
-                                                                    backend, precompute, expansion),
+                                                                    planner, precompute, expansion),
                                 {"reason": reason, "failures": []})
             return PlanRun(False, doc, scene, task, reason)
         stats.roadmap_time_s = roadmaps.build_time_s
@@ -113,19 +110,19 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
                                             on_improve=opt.on_improve), rng, stats, knowledge)
         result = search.run()
     finally:
-        backend.close()
+        planner.close()
     stats.heuristic_calls = planner.calls
     stats.heuristic_evaluations = heuristic.evaluations
     stats.heuristic_repairs = heuristic.repairs
     stats.heuristic_time_s = heuristic.time_s
     stats.heuristic_cpu_s = heuristic.cpu_s
-    stats.task_planner_time_s = planner.time_s
+    stats.task_planner_time_s = planner.time_s + planner.prepare_s
     stats.roadmap_nodes = roadmaps.sizes()
     steps = plan_steps(result, task) if result.solved else []
     st = stats.as_dict()
     st["total_time_s"] = time.perf_counter() - t_start
     st["roadmaps_from_cache"] = sorted(roadmaps.loaded_from_cache)
-    inputs = _inputs(domain, problem, scene_path, opt, backend_options, backend, precompute, expansion)
+    inputs = _inputs(domain, problem, scene_path, opt, backend_options, planner, precompute, expansion)
     extra = {}
     if not result.solved:
         extra = {"reason": result.reason, "failures": result.failures}

@@ -37,23 +37,27 @@ def ghtp3_two_json(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def arm_relay_json(tmp_path_factory) -> Path:
-    """The JSON plan of `asymov plan` on domains/arm-relay (two Panda arms), seed 1; the roadmaps
-    (and grasps) cached beside the scene, as a user's second run has them."""
+    """The JSON plan of `asymov plan` on domains/arm-relay (two Panda arms), seed 1, with Kairos
+    (the validator's and the renderer's tests edit this plan at known steps; the default
+    backend's plan is tested in test_two_arms.py); the roadmaps (and grasps) cached beside the
+    scene, as a user's second run has them."""
     root = DOMAIN.parent.parent
     out = tmp_path_factory.mktemp("arm-relay") / "plan.json"
     r = asymov("plan", root / "relay" / "domain.pddl", root / "arm-relay" / "problem.pddl",
-               root / "arm-relay" / "scene.yaml", "--seed", 1, "--json", out, "--quiet", timeout=900)
+               root / "arm-relay" / "scene.yaml", "--seed", 1, "--task-planner", "kairos", "--json", out,
+               "--quiet", timeout=900)
     assert r.returncode == 0, r.stdout + r.stderr
     return out
 
 
 @pytest.fixture(scope="session")
 def fetch_json(tmp_path_factory) -> Path:
-    """The JSON plan of `asymov plan` on domains/fetch (a Panda and a mobile base), seed 1; the
-    roadmaps and grasps cached beside the scene."""
+    """The JSON plan of `asymov plan` on domains/fetch (a Panda and a mobile base), seed 1, with
+    Kairos (the validator's tests edit this plan at known steps; the default backend's plan is
+    tested in test_mixed.py); the roadmaps and grasps cached beside the scene."""
     root = DOMAIN.parent.parent
     out = tmp_path_factory.mktemp("fetch") / "plan.json"
     r = asymov("plan", root / "relay" / "domain.pddl", root / "fetch" / "problem.pddl", root / "fetch" / "scene.yaml",
-               "--seed", 1, "--json", out, "--quiet", timeout=900)
+               "--seed", 1, "--task-planner", "kairos", "--json", out, "--quiet", timeout=900)
     assert r.returncode == 0, r.stdout + r.stderr
     return out

@@ -408,7 +408,7 @@ for opt, value, words in [
     ("--time-limit", "0", "Invalid value for '--time-limit': expected a finite number of seconds > 0, got 0"),
     ("--improve", "-1", "Invalid value for '--improve': expected a finite number of seconds >= 0, got -1"),
     ("--max-steps", "-3", "Invalid value for '--max-steps': -3 is not in the range x>=1"),
-    ("--task-planner", "nope", "Invalid value for '--task-planner': 'nope' is not one of 'kairos', 'fast-downward', 'metric-ff'"),
+    ("--task-planner", "nope", "Invalid value for '--task-planner': 'nope' is not one of 'auto', 'state-space', 'kairos', 'fast-downward', 'metric-ff'"),
 ]:
     case(f"plan-option{opt}-{value}", PLAN + [opt, value], words=(words,))
 for id, opt, path, words in [

@@ -150,8 +150,8 @@ def test_check_lists_positions_and_facts():
     r = asymov("check", DOMAIN, PROBLEM, SCENE1)
     assert r.returncode == 0, r.stderr
     assert "1836 ground actions, 82 symbolic positions, 3 composed robots" in r.stdout
-    assert f"task planner: kairos on Linux {platform.machine()}" in r.stdout
-    assert "kairos-planner 1.0.6 (in process)" in r.stdout
+    assert (f"task planner: auto on Linux {platform.machine()}, Python {platform.python_version()}: "
+            "state-space (a classical task of 813 reachable states)") in r.stdout
     assert "P-R-TI-TA-S-STACK-1-3" in r.stdout
     assert "(connection P-R-S-TA-TI-STACK-1-3 P-S-PL-STACK-1-3)" in r.stdout
 
@@ -170,7 +170,10 @@ def test_version_lists_the_platform_and_the_backends(tmp_path):
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     assert lines[0].startswith("asymov 0.1.0 on Linux " + platform.machine())
-    assert "  kairos (default): kairos-planner 1.0.6 (in process)" in lines
+    assert "  auto (default): state-space for a classical task of at most 200,000 reachable states, " \
+           "kairos for a numeric or larger one" in lines
+    assert "  kairos: kairos-planner 1.0.6 (in process)" in lines
+    assert any(l.startswith("  state-space: ") for l in lines)
     assert any(l.startswith("  metric-ff: not usable: metric-ff: METRIC_FF=") for l in lines)
     assert any(l.startswith("  fast-downward: ") for l in lines)
 
@@ -178,8 +181,9 @@ def test_version_lists_the_platform_and_the_backends(tmp_path):
 def test_the_plan_records_the_backend_and_the_platform(instance1):
     r, out = instance1
     inputs = json.loads(out.read_text())["inputs"]
-    assert inputs["task_planner"] == "kairos"
-    assert inputs["task_planner_runs"] == "kairos-planner 1.0.6 (in process)"
+    assert inputs["task_planner"] == "auto"
+    assert inputs["task_planner_runs"].startswith("state-space: ")
+    assert inputs["task_planner_choice"] == "auto: a classical task"
     assert inputs["platform"].startswith(f"Linux {platform.machine()}, Python ")
     st = json.loads(out.read_text())["stats"]
     assert st["heuristic_calls"] >= 1 and 0 < st["task_planner_time_s"] <= st["heuristic_time_s"]

@@ -70,9 +70,16 @@ def test_to_the_mobile_base_an_arm_is_the_shadow_of_its_geometry(rm):
     assert any(checker.part_hits(np.array([q]), entries(reaching))["body"] for q in f_at_handover)
 
 
-def test_fetch_is_planned_with_both_robots_at_once_and_validated(fetch_json):
-    out = fetch_json
+@pytest.mark.parametrize("backend", ["auto", "kairos"])
+def test_fetch_is_planned_with_both_robots_at_once_and_validated(fetch_json, backend, tmp_path):
+    if backend == "kairos":
+        out = fetch_json
+    else:  # the default
+        out = tmp_path / "plan.json"
+        r = asymov("plan", DOMAIN, PROBLEM, SCENE, "--seed", 1, "--json", out, "--quiet", timeout=900)
+        assert r.returncode == 0, r.stdout + r.stderr
     doc = json.loads(out.read_text())
+    assert doc["inputs"]["task_planner_runs"].startswith("state-space" if backend == "auto" else "kairos")
     assert {s["robot"] for s in doc["plan"] if s.get("motion")} == {"F", "P"}
     dims = {s["robot"]: len(s["motion"]["path"][0]) for s in doc["plan"] if s.get("motion")}
     assert dims == {"F": 3, "P": 7}

@@ -288,11 +288,14 @@ def test_fd_search_failure_and_timeout_are_errors():
 # --- choosing a backend ------------------------------------------------------------------------
 
 def test_the_default_backend_resolves_on_this_platform():
-    assert DEFAULT_BACKEND == "kairos"
+    # auto: state-space (pure Python) or Kairos by the task (tests/test_state_space.py); both here
+    assert DEFAULT_BACKEND == "auto"
     assert isinstance(make_task_planner(), KairosPlanner)
-    assert DEFAULT_BACKEND in available_backends()
-    ok, what = backend_report()[DEFAULT_BACKEND]
+    assert {"auto", "state-space", "kairos"} <= set(available_backends())
+    ok, what = backend_report()["kairos"]
     assert ok and "kairos-planner 1.0.6" in what
+    with pytest.raises(BackendError, match="by the task"):
+        make_task_planner("auto")
 
 
 def test_a_missing_backend_is_reported_with_the_fix(monkeypatch):
@@ -313,7 +316,7 @@ def test_a_missing_backend_is_reported_with_the_fix(monkeypatch):
 
 
 def test_unknown_backend_and_option():
-    with pytest.raises(BackendError, match="choose one of kairos, fast-downward, metric-ff"):
+    with pytest.raises(BackendError, match="choose one of auto, state-space, kairos, fast-downward, metric-ff"):
         make_task_planner("lama")
     with pytest.raises(BackendError, match="options: search, timeout_s"):
         make_task_planner("kairos", serach="ff")

@@ -94,10 +94,16 @@ def test_arms_touching_at_their_starts_are_refused(tmp_path):
     assert info.value.key == "robots.A.start" and "robot(s) B" in info.value.message
 
 
-def test_arm_relay_is_planned_with_both_arms_and_validated(arm_relay_json):
-    out = arm_relay_json
+@pytest.mark.parametrize("backend", ["auto", "kairos"])
+def test_arm_relay_is_planned_with_both_arms_and_validated(arm_relay_json, backend, tmp_path):
+    if backend == "kairos":
+        out = arm_relay_json
+    else:  # the default
+        out = tmp_path / "plan.json"
+        r = asymov("plan", DOMAIN, PROBLEM, SCENE, "--seed", 1, "--json", out, "--quiet", timeout=900)
+        assert r.returncode == 0, r.stdout + r.stderr
     doc = json.loads(out.read_text())
-    assert doc["solved"]
+    assert doc["solved"] and doc["inputs"]["task_planner_runs"].startswith("state-space" if backend == "auto" else "kairos")
     movers = {s["robot"] for s in doc["plan"] if s.get("motion")}
     assert movers == {"A", "B"}
     # the arms move at the same time where what they sweep is apart (and the validator replayed it)

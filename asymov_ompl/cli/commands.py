@@ -96,7 +96,8 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, impr
         if not quiet:
             click.echo(f"; plan length {st['plan_length']}, {st['steps']} steps, "
                        f"{st['connectivities_explored']} connectivities explored, "
-                       f"{st['heuristic_calls']} task-planner calls, {st['expansions']} roadmap expansions, "
+                       f"{st['heuristic_calls']} task-planner calls ({doc['inputs']['task_planner_runs'].split(':')[0]}, "
+                       f"{st['task_planner_time_s']:.2f} s), {st['expansions']} roadmap expansions, "
                        f"{st['reinstantiations']} re-instantiations")
             click.echo(f"; search {st['cpu_time_s']:.3f} s CPU, roadmaps {st['roadmap_time_s']:.2f} s "
                        f"({'cache' if st['roadmaps_from_cache'] else 'built'}), total {st['total_time_s']:.2f} s; "
@@ -167,7 +168,7 @@ def check(domain, problem, scene, as_json, task_planner):
     """Lint the three files together; list the derived symbolic positions and facts."""
     from ..scene.loader import load_scene
     from ..symbolic.task import load_task
-    from ..symbolic.taskplanners import backend_report, platform_name
+    from ..symbolic.taskplanners import AUTO, auto_choice, backend_report, platform_name
 
     try:
         sc = load_scene(scene)
@@ -182,6 +183,10 @@ def check(domain, problem, scene, as_json, task_planner):
     usable, what = backend_report()[task_planner]
     backend = {"name": task_planner, "usable": usable, ("runs" if usable else "problem"): what,
                "platform": platform_name()}
+    if task_planner == AUTO:
+        chosen, why = auto_choice(task)
+        backend["chooses"] = {"name": chosen, "because": why}
+        what = f"{chosen} ({why}); auto: {what}"
     if as_json:
         click.echo(json.dumps({
             "positions": {p.upper(): {"kind": pos.kind, "owner": show(pos.owner), "roadmap": pos.roadmap.upper(),

@@ -215,6 +215,11 @@ class GeometricKnowledge:
         b = self.blocked.get(key)
         return key not in self.apart and not (b and b & state.atoms)
 
+    def restricted(self) -> set[tuple[str, str, str]]:
+        """The motions (entity, p1, p2) that `allows` refuses in some state; it allows the rest
+        everywhere."""
+        return set(self.blocked) | set(self.apart)
+
     def proven_impossible(self, motion: Motion, state: SymbolicState) -> bool:
         """Whether the motion cannot be valid: its ends are apart in roadmaps that will not grow,
         or an object where it stands in `state` provably separates them (no roadmap growth can
@@ -333,6 +338,9 @@ class ProvenView:
         key = (motion.entity, motion.start, motion.goal)
         b = self.k.proven.get(key)
         return key not in self.k.apart and not (b and b & state.atoms)
+
+    def restricted(self) -> set[tuple[str, str, str]]:
+        return set(self.k.proven) | set(self.k.apart)
 
     def separated_here(self, motion: Motion, geo) -> bool:
         return self.k.separated_here(motion, geo)

@@ -1,7 +1,12 @@
 """The heuristic of paper section 4.1: the task planner's plan length from a state, increased for
 each motion of that plan whose positions the roadmaps do not connect yet.
 
-A call to the task planner costs tens of milliseconds or more, so plans are kept: a plan found from
+A grounded task planner (state-space: the task's states explored once, symbolic/taskplanners/
+state_space.py) answers a state in about 0.1 ms with a shortest plan, so every state asks it and
+nothing below applies; it gets the knowledge as a rule (`Knowledge.allows` for the motions
+`Knowledge.restricted` names), not as PDDL text.
+
+A call to a searching task planner costs tens of milliseconds or more, so plans are kept: a plan found from
 state s gives the remaining length to every state along it, and a successor s' of a state with a
 known plan gets the plan repaired by at most one leading action (the common case: a detour
 transit). The task planner also knows the motions that geometry has shown impossible in their
@@ -34,6 +39,7 @@ from ..symbolic.vocabulary import GEOMETRIC_FUNCTIONS
 from ..symbolic.state import SymbolicState
 from ..symbolic.task import SymbolicTask
 from ..symbolic.taskplanners.base import CachedTaskPlanner, DeadlineReached
+from ..symbolic.taskplanners.state_space import StateSpaceTooLarge
 from .oracle import GeometryOracle, Knowledge
 from .stats import process_cpu_s
 
@@ -68,18 +74,43 @@ class PlanLengthHeuristic:
                         if functions_of(e.value) & set(GEOMETRIC_FUNCTIONS)}
         self._by_view: dict[SymbolicState, tuple[GroundAction, ...]] = {}
         self._refresh_estimates()
-        self.prepare()
+        self._prepared = False  # prepared at the first value asked for: the search's time counts it
 
     def prepare(self) -> None:
+        t0, c0 = time.perf_counter(), process_cpu_s()
+        try:
+            self._prepare()
+        finally:
+            self.time_s += time.perf_counter() - t0
+            self.cpu_s += process_cpu_s() - c0
+
+    def _prepare(self) -> None:
+        self._prepared = True
         k = self.knowledge
         facts = k.facts if k else frozenset()
+        self._facts = facts
+        if self.planner.grounded:  # the knowledge's own rule, for the motions it restricts
+            keys = k.restricted() if k and facts else set()
+            restricted = [a for a in self.task.actions if self._motion_key(a) in keys] if keys else []
+            try:
+                self.planner.prepare_task(self.task, self._allows if restricted else None, restricted)
+                return
+            except StateSpaceTooLarge as e:
+                if not self.planner.switch(str(e)):
+                    raise
         measured = self._constants()
         if k and facts:
             domain = self.task.domain_text(k.constraints(), k.predicates(), measured=measured)
         else:
             domain = self.task.domain_text(measured=measured)
         self.planner.prepare(domain, self.task.problem_text(extra=facts))
-        self._facts = facts
+
+    def _motion_key(self, action: GroundAction):
+        m = self.task.effect(action)
+        return (m.entity, m.start, m.goal) if isinstance(m, Motion) else None
+
+    def _allows(self, action: GroundAction, state: State) -> bool:
+        return self.knowledge.allows(self.task.effect(action), state)
 
     # --- measured quantities ---------------------------------------------------------------------
     def _constants(self) -> dict:
@@ -91,8 +122,10 @@ class PlanLengthHeuristic:
     def knowledge_changed(self) -> None:
         """Prepare the task planner again and drop the kept plans that are no longer allowed."""
         self.prepare()
-        # more knowledge only removes plans: a state proven unsolvable stays so
-        self.plans = {s: p for s, p in self.plans.items() if p is None or self._valid(s, p)}
+        # more knowledge only removes plans: a state proven unsolvable stays so (a grounded
+        # backend gives any other state its new shortest plan at once: no kept plan to check)
+        self.plans = {s: p for s, p in self.plans.items()
+                      if p is None or (not self.planner.grounded and self._valid(s, p))}
         self._by_view.clear()
         self.recent.clear()
         self._along = None
@@ -119,10 +152,15 @@ class PlanLengthHeuristic:
     def value(self, state: State, parent: State | None = None) -> float:
         """Plan length plus connectivity penalty; inf if the task planner proves no plan."""
         self.evaluations += 1
+        if not self._prepared:
+            self.prepare()
         plan = self.plans.get(state, ())
         if state not in self.plans:
             t0, c0 = time.perf_counter(), process_cpu_s()
             try:
+                if self.planner.grounded:  # a call costs microseconds and its plan is a shortest one
+                    plan = self.plans[state] = self._call(state)
+                    return math.inf if plan is None else len(plan) + self.penalty(state, plan)
                 sources = [self.plans.get(parent)] if parent is not None else []
                 if self._unseen:
                     sources.insert(0, self._by_view.get(self._view(state)))
@@ -170,7 +208,10 @@ class PlanLengthHeuristic:
         left = None if self.deadline is None else self.deadline - time.perf_counter()
         if left is not None and left <= 0:
             raise DeadlineReached()
-        raw = self.planner.solve(SymbolicState(self.task.static | state.atoms | self._facts, state.values), left)
+        if self.planner.grounded:
+            raw = self.planner.solve(state, left)
+        else:
+            raw = self.planner.solve(SymbolicState(self.task.static | state.atoms | self._facts, state.values), left)
         if raw is None:
             return None
         plan = []

@@ -99,6 +99,9 @@ class Knowledge(Protocol):
 
     def allows(self, motion: Motion, state: SymbolicState) -> bool: ...
 
+    def restricted(self) -> set[tuple[str, str, str]]:
+        """The motions (entity, p1, p2) that `allows` refuses in some state."""
+
     def constraints(self) -> dict[str, list[str]]:
         """Preconditions (PDDL text) to add to the motion schemas of the task planner's domain."""
 

@@ -1,9 +1,12 @@
 """Classical and numeric task planners the search calls for its heuristic, chosen by name.
 
-There is no fallback from one backend to another: a missing backend is a BackendError saying how
-to get it, so a run never silently uses a different heuristic than the one asked for. The default
-is the same on every platform (Kairos: binary wheels for Linux x86_64 and aarch64), so a seed gives
-the same search wherever it runs.
+The default, `auto`, chooses by the task: `state-space` (exact plans from the task's explored
+state space, pure Python: the same everywhere) for a classical task of at most MAX_STATES
+reachable states, Kairos (binary wheels for Linux x86_64 and aarch64, numeric fluents) for a
+numeric task or a larger one. The choice and its reason are printed and written in the plan's
+JSON (`inputs.task_planner_runs`, `inputs.task_planner_choice`). A backend asked for by name is
+that backend or an error: a missing or unsuitable one is a BackendError saying how to get it, so
+a run never silently uses a different heuristic than the one asked for.
 """
 from __future__ import annotations
 
@@ -14,16 +17,21 @@ from ...errors import BackendError
 from .base import (Action, Atom, CachedTaskPlanner, Plan,
                                                     TaskPlanner, init_atoms, problem_with_init)
 from .kairos_backend import KairosPlanner
+from .state_space import MAX_STATES, StateSpacePlanner, StateSpaceTooLarge
 
-DEFAULT_BACKEND = "kairos"
-BACKEND_NAMES = ("kairos", "fast-downward", "metric-ff")
+AUTO = "auto"
+DEFAULT_BACKEND = AUTO
+BACKEND_NAMES = (AUTO, "state-space", "kairos", "fast-downward", "metric-ff")
+AUTO_TEXT = (f"state-space for a classical task of at most {MAX_STATES:,} reachable states, "
+             "kairos for a numeric or larger one")
 # The options a run passes to a backend by default. Fast Downward: weighted A* (w=2) on FF finds
 # the 28-action GHTP-3 plan where lazy greedy best-first finds 32: plan length is the heuristic,
 # so the task planner's own plan quality matters.
 RUN_OPTIONS = {"fast-downward": {"search": "eager_wastar([ff()], w=2)"}}
 
 __all__ = ["Action", "Atom", "BACKEND_NAMES", "CachedTaskPlanner", "DEFAULT_BACKEND",
-           "KairosPlanner", "Plan", "RUN_OPTIONS", "TaskPlanner", "available_backends",
+           "KairosPlanner", "MAX_STATES", "Plan", "RUN_OPTIONS", "StateSpacePlanner",
+           "StateSpaceTooLarge", "auto_choice", "open_task_planner", "TaskPlanner", "available_backends",
            "backend_class", "backend_report", "init_atoms", "make_task_planner",
            "platform_name", "problem_with_init"]
 
@@ -33,6 +41,8 @@ def backend_class(name: str) -> type[TaskPlanner]:
     Downward's translator is an optional dependency)."""
     if name == "kairos":
         return KairosPlanner
+    if name == "state-space":
+        return StateSpacePlanner
     if name == "fast-downward":
         try:
             from .fast_downward import FastDownwardPlanner
@@ -47,8 +57,11 @@ def backend_class(name: str) -> type[TaskPlanner]:
     raise BackendError(f"unknown task planner {name!r}: choose one of {', '.join(BACKEND_NAMES)}")
 
 
-def make_task_planner(name: str = DEFAULT_BACKEND, **options) -> TaskPlanner:
-    """An unprepared backend; BackendError if the name is unknown or the backend unusable."""
+def make_task_planner(name: str = "kairos", **options) -> TaskPlanner:
+    """An unprepared backend; BackendError if the name is unknown or the backend unusable
+    (`auto` depends on the task: open_task_planner)."""
+    if name == AUTO:
+        raise BackendError("auto chooses its backend by the task: open_task_planner(task)")
     cls = backend_class(name)
     try:
         inspect.signature(cls).bind(**options)
@@ -58,6 +71,38 @@ def make_task_planner(name: str = DEFAULT_BACKEND, **options) -> TaskPlanner:
     return cls(**options)
 
 
+def open_task_planner(name: str, task, **options) -> CachedTaskPlanner:
+    """The run's task planner for `task`; its `choice` says why it is that one (the JSON and the
+    summary). `auto`: state-space for a classical task (switched to Kairos if the task's state
+    space turns out larger than state-space's bound: CachedTaskPlanner.switch), Kairos for a
+    numeric task."""
+    if name != AUTO:
+        backend = make_task_planner(name, **options)
+        if task.numeric and not backend.numeric:
+            raise BackendError(f"{name} plans classical PDDL only, and the domain has numeric fluents "
+                               "(:functions): use --task-planner auto (the default), kairos or metric-ff")
+        return CachedTaskPlanner(backend, choice="asked for")
+    if options:
+        raise BackendError(f"auto takes no options (it chooses the backend): {', '.join(options)}")
+    if task.numeric:
+        return CachedTaskPlanner(make_task_planner("kairos"), choice="auto: the task has numeric fluents")
+    return CachedTaskPlanner(StateSpacePlanner(), alternative=lambda: make_task_planner("kairos"),
+                             choice="auto: a classical task")
+
+
+def auto_choice(task) -> tuple[str, str]:
+    """What `auto` runs on `task` and why, found as a run finds it (by exploring the state space;
+    for `asymov check`)."""
+    if task.numeric:
+        return "kairos", "the task has numeric fluents"
+    planner = StateSpacePlanner()
+    try:
+        planner.prepare_task(task)
+    except StateSpaceTooLarge:
+        return "kairos", f"the task has more than {MAX_STATES:,} reachable states"
+    return "state-space", f"a classical task of {planner.states:,} reachable states"
+
+
 def available_backends() -> dict[str, str]:
     """Usable backends with what each runs; ask make_task_planner why one is missing."""
     return {name: found for name, (ok, found) in backend_report().items() if ok}
@@ -65,8 +110,8 @@ def available_backends() -> dict[str, str]:
 
 def backend_report() -> dict[str, tuple[bool, str]]:
     """name -> (usable, what it runs or why it cannot), for `asymov --version` and `check`."""
-    report = {}
-    for name in BACKEND_NAMES:
+    report = {AUTO: (True, AUTO_TEXT)}
+    for name in BACKEND_NAMES[1:]:
         try:
             report[name] = (True, str(make_task_planner(name).binary))
         except BackendError as e:

@@ -35,6 +35,9 @@ class TaskPlanner(abc.ABC):
 
     name: str = "?"
     numeric: bool = False  # plans with numeric fluents (PDDL 2.1 level 2)
+    # a grounded backend is prepared from the grounded task and the knowledge's rule
+    # (`prepare_task(task, allows, restricted)`, see state_space.py), not from PDDL text
+    grounded: bool = False
 
     @abc.abstractmethod
     def prepare(self, domain_text: str, problem_text: str) -> None:
@@ -59,18 +62,48 @@ class TaskPlanner(abc.ABC):
 class CachedTaskPlanner(TaskPlanner):
     """Memoises `solve` by state: the search revisits states, and a backend call costs a process."""
 
-    def __init__(self, backend: TaskPlanner):
+    def __init__(self, backend: TaskPlanner, alternative=None, choice: str = ""):
+        """`alternative`: makes the text backend a run may switch to when `backend` (grounded)
+        refuses the task as too large (`auto`); None: no switch, the refusal stands."""
         self.backend = backend
+        self.alternative = alternative
+        self.choice = choice  # why this backend (open_task_planner)
+        self.switched: str | None = None  # why the run switched to the alternative
         self.name = backend.name
         self.numeric = backend.numeric
+        self.grounded = getattr(backend, "grounded", False)
         self.calls = 0  # real backend calls
         self.cache_hits = 0
         self.time_s = 0.0  # wall time spent in backend calls
+        self.prepare_s = 0.0  # wall time a grounded backend spent preparing (its state space)
         self._cache: dict[SymbolicState, tuple[Action, ...] | None] = {}
 
     def prepare(self, domain_text: str, problem_text: str) -> None:
         self._cache.clear()
-        self.backend.prepare(domain_text, problem_text)
+        start = time.perf_counter()
+        try:
+            self.backend.prepare(domain_text, problem_text)
+        finally:
+            self.prepare_s += time.perf_counter() - start
+
+    def prepare_task(self, task, allows=None, restricted=()) -> None:
+        self._cache.clear()
+        start = time.perf_counter()
+        try:
+            self.backend.prepare_task(task, allows, restricted)
+        finally:
+            self.prepare_s += time.perf_counter() - start
+
+    def switch(self, reason: str) -> bool:
+        """Replace the backend by the alternative (once); whether there was one."""
+        if self.alternative is None or self.switched is not None:
+            return False
+        self.backend.close()
+        self.backend = self.alternative()
+        self.name, self.numeric, self.grounded = self.backend.name, self.backend.numeric, self.backend.grounded
+        self.switched = reason
+        self._cache.clear()
+        return True
 
     def solve(self, state: SymbolicState, timeout_s: float | None = None) -> Plan | None:
         key = as_state(state)

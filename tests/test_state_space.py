@@ -1,0 +1,150 @@
+"""The state-space backend (symbolic/taskplanners/state_space.py): its distances and plans are
+those of a breadth-first search written here over the task's own successor function (not the
+backend's bit sets), with and without a knowledge rule; the bound; the default's choice."""
+from __future__ import annotations
+
+import dataclasses
+from collections import deque
+from pathlib import Path
+
+import pytest
+
+from asymov_ompl.errors import BackendError
+from asymov_ompl.scene.loader import load_scene
+from asymov_ompl.search.heuristic import PlanLengthHeuristic
+from asymov_ompl.symbolic.task import load_task
+from asymov_ompl.symbolic.taskplanners import (AUTO, DEFAULT_BACKEND, CachedTaskPlanner, StateSpacePlanner,
+                                               StateSpaceTooLarge, make_task_planner, open_task_planner)
+
+DOMAINS = Path(__file__).parent.parent / "domains"
+
+
+@pytest.fixture(scope="module")
+def task():
+    g = DOMAINS / "ghtp3"
+    return load_task(g / "domain.pddl", g / "problem.pddl", load_scene(g / "scene-1.yaml"))
+
+
+def reference_distances(task, allowed=lambda a, s: True) -> dict:
+    """Every reachable state's distance to the goal: forward enumeration by task.applicable and
+    apply, then a backward sweep, one state at a time."""
+    seen, queue, edges = {task.init}, deque([task.init]), []
+    while queue:
+        s = queue.popleft()
+        for a in task.applicable(s):
+            t = a.apply(s)
+            if allowed(a, s):
+                edges.append((s, t))
+            if t not in seen:
+                seen.add(t)
+                queue.append(t)
+    into: dict = {}
+    for s, t in edges:
+        into.setdefault(t, []).append(s)
+    dist = {s: 0 for s in seen if task.is_goal(s)}
+    queue = deque(dist)
+    while queue:
+        t = queue.popleft()
+        for s in into.get(t, ()):
+            if s not in dist:
+                dist[s] = dist[t] + 1
+                queue.append(s)
+    return {s: dist.get(s) for s in seen}
+
+
+def replay(task, state, plan, allowed=lambda a, s: True):
+    for name, *args in plan:
+        a = task.action(name, tuple(args))
+        assert a is not None and a.applicable(state) and allowed(a, state), (name, args)
+        state = a.apply(state)
+    return state
+
+
+def test_every_state_gets_its_shortest_plan(task):
+    planner = StateSpacePlanner()
+    planner.prepare_task(task)
+    reference = reference_distances(task)
+    assert planner.states == len(reference) == 813
+    for state, d in reference.items():
+        assert planner.distance(state) == d
+    plan = planner.solve(task.init)
+    assert len(plan) == 28  # 7 Hanoi moves of 4 actions (docs: the shortest GHTP-3 plan)
+    assert task.is_goal(replay(task, task.init, plan))
+    assert planner.solve(task.init) == plan  # deterministic
+
+
+def test_plans_obey_the_knowledge_rule_and_a_rule_that_cuts_every_path_proves_none(task):
+    # forbid every motion into a position of stack 2 while disk S stands on stack 1's base
+    # (a rule of the knowledge's shape: a set of motions, refused in the states where an atom holds)
+    restricted = [a for a in task.actions if a.args and "stack-2" in a.args[-1] and a.name == "transit"]
+    assert restricted
+    on_s = next(x for x in task.init.atoms if x[0] == "on" and x[1] == "s")
+
+    def allows(a, s):
+        return on_s not in s.atoms
+
+    rule = set(restricted)
+    reference = reference_distances(task, lambda a, s: a not in rule or allows(a, s))
+    planner = StateSpacePlanner()
+    planner.prepare_task(task, allows, restricted)
+    for state, d in reference.items():
+        assert planner.distance(state) == d
+    plan = planner.solve(task.init)
+    assert len(plan) == reference[task.init]
+    assert task.is_goal(replay(task, task.init, plan, lambda a, s: a not in rule or allows(a, s)))
+
+    every = [a for a in task.actions if a.name == "transit"]
+    planner.prepare_task(task, lambda a, s: False, every)
+    assert planner.solve(task.init) is None and planner.distance(task.init) is None
+    planner.prepare_task(task)  # knowledge dropped: the plan is back
+    assert len(planner.solve(task.init)) == 28
+
+
+def test_a_state_the_initial_one_does_not_reach_is_explored_then(task):
+    planner = StateSpacePlanner()
+    planner.prepare_task(task)
+    before = planner.states
+    # not reachable from the initial state: stack 2 at two heights at once
+    odd = task.init.with_atoms(task.init.atoms | {("height", "stack-2", "h1")})
+    expected = reference_distances(dataclasses.replace(task, init=odd))[odd]
+    assert planner.distance(odd) == expected
+    assert planner.states > before
+    plan = planner.solve(odd)
+    assert (plan is None) == (expected is None)
+    if plan is not None:
+        assert len(plan) == expected and task.is_goal(replay(task, odd, plan))
+
+
+def test_a_task_beyond_the_bound_is_refused_with_the_alternative_named(task):
+    with pytest.raises(StateSpaceTooLarge, match=r"more than 100 reachable states.*--task-planner kairos"):
+        StateSpacePlanner(max_states=100).prepare_task(task)
+    with pytest.raises(BackendError, match="positive integer"):
+        StateSpacePlanner(max_states=0)
+
+
+def test_auto_switches_to_kairos_on_a_task_beyond_the_bound(task):
+    planner = CachedTaskPlanner(StateSpacePlanner(max_states=100), alternative=lambda: make_task_planner("kairos"),
+                                choice="auto: a classical task")
+    h = PlanLengthHeuristic(task, planner)
+    assert h.value(task.init) == 28
+    assert planner.name == "kairos" and not planner.grounded
+    assert "more than 100" in planner.switched
+    # asked for by name, the refusal stands
+    named = CachedTaskPlanner(StateSpacePlanner(max_states=100))
+    with pytest.raises(StateSpaceTooLarge):
+        PlanLengthHeuristic(task, named).value(task.init)
+
+
+def test_the_default_chooses_by_the_task(task):
+    assert DEFAULT_BACKEND == AUTO
+    classical = open_task_planner(AUTO, task)
+    assert classical.name == "state-space" and classical.grounded and "classical" in classical.choice
+    b = DOMAINS / "battery"
+    numeric_task = load_task(b / "domain.pddl", b / "problem.pddl", load_scene(b / "scene.yaml"))
+    numeric = open_task_planner(AUTO, numeric_task)
+    assert numeric.name == "kairos" and "numeric" in numeric.choice
+    with pytest.raises(BackendError, match="numeric fluents"):
+        open_task_planner("state-space", numeric_task)
+    with pytest.raises(BackendError, match="no options"):
+        open_task_planner(AUTO, task, search="ff")
+    assert open_task_planner("kairos", task).choice == "asked for"
