@@ -11,7 +11,6 @@ from pathlib import Path
 from typing import Callable
 
 from .checker.validate import load_inputs, validate_plan
-from .errors import BackendError
 from .plan.plan_io import annotate_numeric, plan_document, plan_steps
 from .plan.schedule import schedule_plan
 from .roadmaps.roadmap import set_seed

@@ -7,7 +7,7 @@ load the same ones), so the configurations see the same geometry and differ only
 heuristic.
 
     python benchmarks/taskplanners.py --seeds 10 --configs kairos:novelty,kairos:ff,fast-downward
-    python benchmarks/taskplanners.py --seeds 3 --instances ghtp4 --time-limit 300
+    python benchmarks/taskplanners.py --seeds 3 --instances ghtp4,two-3 --time-limit 300
 """
 from __future__ import annotations
 
@@ -28,9 +28,13 @@ GHTP = ROOT / "domains" / "ghtp3"
 
 
 def instance_files(inst: str) -> tuple[Path, Path, Path]:
-    """'1'..'4': GHTP-3 scene-N; 'ghtp4': domains/ghtp4 (GHTP-3's domain)."""
+    """'1'..'4': GHTP-3 scene-N; 'ghtp4': domains/ghtp4 (GHTP-3's domain); 'two-3': two fork-lifts
+    on instance (3) (domains/ghtp3-two/scene-3.yaml)."""
     if inst == "ghtp4":
         return GHTP / "domain.pddl", ROOT / "domains" / "ghtp4" / "problem.pddl", ROOT / "domains" / "ghtp4" / "scene.yaml"
+    if inst == "two-3":
+        two = ROOT / "domains" / "ghtp3-two"
+        return GHTP / "domain.pddl", two / "problem.pddl", two / "scene-3.yaml"
     return GHTP / "domain.pddl", GHTP / "problem.pddl", GHTP / f"scene-{inst}.yaml"
 
 
@@ -74,7 +78,7 @@ def main() -> None:
         return _one(args.one)
     print(f"# {platform.machine()}, {platform.python_version()}, seeds 0-{args.seeds - 1}")
     print(f"{'config':22} {'inst':>5} {'solved':>7} {'length':>8} {'steps':>6} {'calls':>6} "
-          f"{'ms/call':>8} {'tp CPU share':>12} {'search CPU':>10}")
+          f"{'ms/call':>8} {'tp CPU share':>12} {'search CPU':>10} {'tp s/run':>8}")
     with tempfile.TemporaryDirectory() as td:
         cache = args.cache or td
         for inst in args.instances.split(","):

@@ -21,7 +21,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geometry.shapes import Solids, compose, shape_radius
 from ..scene.collision_rule import held_above, held_apart
 from ..scene.model import Pose
 from .roadmap_set import RoadmapSet
@@ -132,20 +131,21 @@ def config_validity(rm: RoadmapSet, key: str, static, bodies: list[Avoided]):
             return not hits["body"] and not (hits.get("held", set()) & set(held_counts))
 
         return valid_arm
-    parts = [(sh.at.x, sh.at.y, shape_radius(sh)) for _, sh in rm.checked[key].shapes()]
-    discs = []  # every body's shapes by their bounding discs (an arm's geometries by their shadows)
-    for b in bodies:
-        discs += b.shapes.discs() if isinstance(b.shapes, Solids) else \
-            [(*compose(b.pose.xyyaw(), sh.at.xyyaw())[:2], shape_radius(sh)) for sh in b.shapes]
-    pairs = [(ax, ay, cx, cy, (r + rc) ** 2) for ax, ay, r in parts for cx, cy, rc in discs]
+    # every part against every body's shapes by their bounding discs (an arm's geometries by the
+    # discs of their shadows), coal only where the discs meet: blockers() for one configuration
+    table = checker.pair_table([(i, b.shapes, b.pose) for i, b in enumerate(bodies)]) if bodies else []
+    touches = checker.touches
 
     def valid(x, y, yaw):
         if not static.is_valid(x, y, yaw):
             return False
         c, s = math.cos(yaw), math.sin(yaw)
-        if all((x + c * ax - s * ay - cx) ** 2 + (y + s * ax + c * ay - cy) ** 2 >= r2
-               for ax, ay, cx, cy, r2 in pairs):
-            return True
-        return not blockers(checker, np.array([[x, y, yaw]]), bodies)
+        hit = set()
+        for k, part, ax, ay, ayaw, cx, cy, r2, i, geom, tf in table:
+            wx, wy = x + c * ax - s * ay, y + s * ax + c * ay
+            if (wx - cx) ** 2 + (wy - cy) ** 2 < r2 and (part, i) not in hit and \
+                    touches(k, wx, wy, yaw + ayaw, geom, tf):
+                hit.add((part, i))
+        return not any(b.blocks(("body", i) in hit, ("held", i) in hit) for i, b in enumerate(bodies))
 
     return valid

@@ -13,23 +13,32 @@ import logging
 import math
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import coal
 import numpy as np
 
 from ..errors import InputError
-from ..geometry.arm_body import (ArmChecks, Solids, approach, arm_solids, holding, is_top_grasp, joint_reach,
-                                 load_arm, pose_matrix, solid, top_grasps)
-from ..geometry.articulated import ArticulatedBody
 from ..geometry.collision import ContextChecker, Footprint, StaticChecker
-from ..geometry.shapes import Extruded
+from ..geometry.shapes import Extruded, Solids
 from ..scene.model import MovableObject, Pose, Robot, RoadmapSettings, Scene, wrap_angle
 from ..symbolic.vocabulary import Vocabulary
 from . import cache
 from .roadmap import Roadmap, restart_seeds
 from .spaces import make_space
 
+if TYPE_CHECKING:  # imported for real by _arm(), when a scene has an arm
+    from ..geometry.arm_body import ArmChecks
+    from ..geometry.articulated import ArticulatedBody
+
 log = logging.getLogger(__name__)
+
+
+def _arm():
+    """geometry.arm_body, imported when a scene has an arm: pinocchio takes 30 ms to import, which
+    a planar scene need not pay."""
+    from ..geometry import arm_body
+    return arm_body
 
 GRASP_TOL = 1e-6
 GRASP_IK_VERSION = 1  # bump when the inverse kinematics changes what it returns
@@ -121,20 +130,20 @@ class RoadmapSet:
         and the joint-space check step that moves no point more than the resolution
         (geometry/arm_body.py says why that covers the motion)."""
         if robot.name not in self._arm_bodies:
-            self._arm_bodies[robot.name] = load_arm(self.scene, robot)
+            self._arm_bodies[robot.name] = _arm().load_arm(self.scene, robot)
         body = self._arm_bodies[robot.name]
         if obj is not None:
             try:
-                body = holding(body, obj, self.scene.grasp(robot.name, obj.name))
+                body = _arm().holding(body, obj, self.scene.grasp(robot.name, obj.name))
             except InputError as e:
                 raise InputError(e.message, file=self.scene.path, key=f"objects.{obj.name}",
                                  line=self.scene.lines.get(f"objects.{obj.name}")) from None
-        world = [solid(sh, pose_matrix(o.pose)) for o in self.scene.obstacles for sh in o.shapes]
+        world = [_arm().solid(sh, _arm().pose_matrix(o.pose)) for o in self.scene.obstacles for sh in o.shapes]
         margin = 0.5 * settings.resolution
         self._arms[key] = body
-        self._static[key] = self._checkers[key] = ArmChecks(body, world, margin)
-        self._exact[key] = ArmChecks(body, world, 0.0)
-        self.settings[key] = dataclasses.replace(settings, resolution=settings.resolution / joint_reach(body))
+        self._static[key] = self._checkers[key] = _arm().ArmChecks(body, world, margin)
+        self._exact[key] = _arm().ArmChecks(body, world, 0.0)
+        self.settings[key] = dataclasses.replace(settings, resolution=settings.resolution / _arm().joint_reach(body))
         self._robot_of[key] = robot.name
         self._extra[key] = []
         a = robot.arm
@@ -166,9 +175,9 @@ class RoadmapSet:
         else:
             grasps, approaches = [], []
             for site in sites:
-                qs = top_grasps(body, site, grasp, rng, both, seed=robot.start_q)
+                qs = _arm().top_grasps(body, site, grasp, rng, both, seed=robot.start_q)
                 grasps.append(qs)
-                approaches.append([approach(body, q, APPROACH_LIFT, rng, both) for q in qs])
+                approaches.append([_arm().approach(body, q, APPROACH_LIFT, rng, both) for q in qs])
             if key is not None:
                 try:
                     cache.save_grasps(self.cache_dir, name, key, names, grasps, approaches, rng.bit_generator.state)
@@ -444,15 +453,15 @@ class RoadmapSet:
         req.security_margin = margin
         for k, (o, p) in enumerate(placed):
             where = dict(file=scene.path, key=f"objects.{o.name}.initial", line=scene.lines.get(f"objects.{o.name}"))
-            mine = [solid(sh, pose_matrix(p.pose)) for sh in o.shapes]
-            for name, world_part in [(ob.name, solid(sh, pose_matrix(ob.pose))) for ob in scene.obstacles
+            mine = [_arm().solid(sh, _arm().pose_matrix(p.pose)) for sh in o.shapes]
+            for name, world_part in [(ob.name, _arm().solid(sh, _arm().pose_matrix(ob.pose))) for ob in scene.obstacles
                                      for sh in ob.shapes]:
                 if any(_touch(a, world_part, req) for a in mine):
                     raise InputError(f"object {o.name} at {p.name} is closer than {margin:g} m (half the transfer "
                                      f"resolution, the planner's margin) to the obstacle {name}: a carried object "
                                      f"could not be put there", **where)
             for o2, p2 in placed[k + 1:]:
-                if p2.column != p.column and any(_touch(a, solid(sh, pose_matrix(p2.pose)), coal.CollisionRequest())
+                if p2.column != p.column and any(_touch(a, _arm().solid(sh, _arm().pose_matrix(p2.pose)), coal.CollisionRequest())
                                                  for a in mine for sh in o2.shapes):
                     raise InputError(f"object {o.name} at {p.name} overlaps object {o2.name} at {p2.name}", **where)
 
@@ -485,7 +494,7 @@ class RoadmapSet:
         """An arm of roadmap `key` at configuration q as the others see it (its exact geometry, no
         margin: the mover's checks carry it): all of it, or its `part` ("body" or "held")."""
         q = tuple(float(v) for v in q)
-        return arm_solids(self._arms[key], q, ("arm", key, q, part), part)
+        return _arm().arm_solids(self._arms[key], q, ("arm", key, q, part), part)
 
     def is_arm(self, key: str) -> bool:
         """Whether the roadmap is an arm's (joint space, 3D checks)."""
@@ -508,7 +517,7 @@ class RoadmapSet:
         if grasp is None:
             return False
         if robot.arm is not None:
-            return is_top_grasp(self._arm_bodies[robot.name], q, self.scene.placement(site), grasp)
+            return _arm().is_top_grasp(self._arm_bodies[robot.name], q, self.scene.placement(site), grasp)
         p = self.scene.placement(site).pose
         hx, hy = q[0] + grasp.reach * math.cos(q[2]), q[1] + grasp.reach * math.sin(q[2])
         return math.hypot(hx - p.x, hy - p.y) < GRASP_TOL

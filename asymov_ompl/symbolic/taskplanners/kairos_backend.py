@@ -12,8 +12,6 @@ plan", so a state is pruned only on a proof.
 """
 from __future__ import annotations
 
-import importlib.metadata
-
 from ...errors import BackendError
 from ..state import SymbolicState
 from .base import DeadlineReached, Plan, ProblemTemplate, TaskPlanner, capped
@@ -33,6 +31,8 @@ def _kairos():
 
 
 def kairos_version() -> str:
+    import importlib.metadata  # here: 25 ms of start-up that a run on another backend need not pay
+
     _kairos()
     return importlib.metadata.version("kairos-planner")
 

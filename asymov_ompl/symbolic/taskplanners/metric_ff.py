@@ -13,7 +13,7 @@ import tempfile
 from pathlib import Path
 
 from ...errors import BackendError
-from .base import Atom, DeadlineReached, Plan, ProblemTemplate, TaskPlanner, capped
+from .base import DeadlineReached, Plan, ProblemTemplate, TaskPlanner, capped
 
 _FOUND = "found legal plan as follows"
 _EMPTY_PLAN = "goal can be simplified to true"
