@@ -78,6 +78,15 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
     set_seed(opt.seed + 1)  # OMPL ignores a seed of 0; must precede every OMPL sampler
     rng = random.Random(opt.seed)
     scene_path = Path(scene_path)
+    phases: dict[str, float] = {}  # wall seconds per phase of the run (stats.phases_s)
+    clock = time.perf_counter()
+
+    def lap(name: str) -> None:
+        nonlocal clock
+        now = time.perf_counter()
+        phases[name] = phases.get(name, 0.0) + now - clock
+        clock = now
+
     scene = load_scene(scene_path)
     task = load_task(domain, problem, scene)
     precompute = scene.planner.precompute if opt.precompute is None else opt.precompute
@@ -85,6 +94,7 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
     backend_options = RUN_OPTIONS.get(opt.task_planner, {}) if opt.task_planner_options is None \
         else opt.task_planner_options
     planner = open_task_planner(opt.task_planner, task, **backend_options)
+    lap("inputs")
     try:
         stats = SearchStats()
         roadmaps = RoadmapSet(scene, task.vocabulary, opt.seed, cache_dir_for(scene_path, opt.roadmap_cache))
@@ -98,6 +108,7 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
                                 {"reason": reason, "failures": []})
             return PlanRun(False, doc, scene, task, reason)
         stats.roadmap_time_s = roadmaps.build_time_s
+        lap("roadmaps")
         ctx = ObjectContacts(roadmaps, scene)
         geometry = GeometricLayer(scene, task, roadmaps, ctx)
         knowledge = GeometricKnowledge(task, roadmaps, fixed_roadmaps=not expansion)
@@ -110,6 +121,7 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
         result = search.run()
     finally:
         planner.close()
+    lap("search")
     stats.heuristic_calls = planner.calls
     stats.heuristic_evaluations = heuristic.evaluations
     stats.heuristic_repairs = heuristic.repairs
@@ -128,15 +140,17 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
     doc = plan_document(result.solved, steps, st, inputs, extra)
     # the independent validator reads the input files itself (parsed and lifted, not grounded)
     check = load_inputs(domain, problem, scene) if result.solved and (opt.postprocess or opt.validate) else None
+    lap("validator_inputs")
     if result.solved and opt.postprocess:
         from .plan.postprocess import postprocess
 
         doc, pp = postprocess(doc, task, scene, roadmaps, check)
         doc["stats"].update({k: pp[k] for k in ("plan_length_before", "path_length_before", "path_length_after")})
-        doc["stats"]["total_time_s"] = time.perf_counter() - t_start
+        lap("postprocess")
     if result.solved:
         annotate_numeric(doc, task, joints=any(r.arm is not None for r in scene.robots))
         schedule_plan(doc, task, scene)
+        lap("schedule")
     run = PlanRun(result.solved, doc, scene, task, result.reason, result.failures)
     if result.solved and opt.validate:
         run.validation = validate_plan(doc, check)
@@ -146,4 +160,7 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
             schedule_plan(doc, task, scene, parallel=False)
             doc["schedule"]["note"] = f"the parallel schedule failed validation: {why}"
             run.validation = validate_plan(doc, check)
+        lap("validation")
+    doc["stats"]["phases_s"] = {k: round(v, 6) for k, v in phases.items()}
+    doc["stats"]["total_time_s"] = time.perf_counter() - t_start
     return run

@@ -188,6 +188,10 @@ def test_the_plan_records_the_backend_and_the_platform(instance1):
     st = json.loads(out.read_text())["stats"]
     assert st["heuristic_calls"] >= 1 and 0 < st["task_planner_time_s"] <= st["heuristic_time_s"]
     assert 0 < st["heuristic_cpu_s"] <= st["cpu_time_s"]
+    phases = st["phases_s"]  # where the run's time went, every phase of it
+    assert list(phases) == ["inputs", "roadmaps", "search", "validator_inputs", "postprocess", "schedule", "validation"]
+    assert all(v > 0 for v in phases.values()) and sum(phases.values()) <= st["total_time_s"]
+    assert phases["search"] >= st["wall_time_s"] * 0.99
 
 
 def test_check_of_a_missing_backend_exits_3(tmp_path):

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import heapq
 import logging
+import math
 import time
 from collections.abc import Callable, Iterable, Sequence
 
@@ -316,29 +317,37 @@ class Roadmap:
         return ok
 
     def _astar(self, start: int, goals: set[int], h: list[float], blocked: set[tuple[int, int]]):
-        edge_key = self.space.edge_key
-        g = {start: 0.0}
-        parent = {start: -1}
-        done: set[int] = set()
+        """A* from start to the nearest goal, skipping the blocked edges (named by edge_key).
+        Per-node lists and the blocked edges in both directions: the search's innermost loop."""
+        cut = set(blocked)
+        if self.space.symmetric:
+            cut.update((b, a) for a, b in blocked)
+        adj = self._adj
+        n = len(adj)
+        g = [math.inf] * n
+        parent = [-1] * n
+        done = [False] * n
+        g[start] = 0.0
         heap = [(h[start], start)]
+        push, pop = heapq.heappush, heapq.heappop
         while heap:
-            _, u = heapq.heappop(heap)
-            if u in done:
+            _, u = pop(heap)
+            if done[u]:
                 continue
             if u in goals:
                 path = [u]
                 while parent[path[-1]] >= 0:
                     path.append(parent[path[-1]])
                 return path[::-1]
-            done.add(u)
+            done[u] = True
             gu = g[u]
-            for v, w in self._adj[u].items():
-                if v in done or edge_key(u, v) in blocked:
+            for v, w in adj[u].items():
+                if done[v]:
                     continue
                 gv = gu + w
-                if gv < g.get(v, float("inf")):
+                if gv < g[v] and not (cut and (u, v) in cut):
                     g[v], parent[v] = gv, u
-                    heapq.heappush(heap, (gv + h[v], v))
+                    push(heap, (gv + h[v], v))
         return None
 
     # ------------------------------------------------------------ persistence

@@ -64,7 +64,7 @@ class StateSpacePlanner(TaskPlanner):
         if task is not self._task:
             self._build(task)
         self._restrict(allows, set(restricted))
-        self._sweep()
+        self._swept = False  # swept when a plan is asked for: the knowledge may change again first
 
     def _build(self, task) -> None:
         self._task = task
@@ -93,6 +93,7 @@ class StateSpacePlanner(TaskPlanner):
             else:
                 self._free.append(i)
         self._index: dict[int, int] = {}  # state bits -> state number
+        self._symbolic: dict[int, SymbolicState] = {}  # state number -> state, for `allows`
         self._states: list[int] = []
         self._src: list[int] = []
         self._act: list[int] = []
@@ -117,9 +118,10 @@ class StateSpacePlanner(TaskPlanner):
         """Add every state reachable from `starts` (and its transitions) to the graph."""
         t0 = time.perf_counter()
         index, states = self._index, self._states
-        src, act, dst = self._src, self._act, self._dst
+        src_append, act_append, dst_append = self._src.append, self._act.append, self._dst.append
         pre, neg, keep, add = self._pre, self._neg, self._keep, self._add
-        by_bit, free = self._by_bit, self._free
+        by_low = {1 << b: found for b, found in self._by_bit.items()}  # bit -> the actions listed under it
+        free = self._free
         queue = []
         for s in starts:
             if s not in index:
@@ -135,7 +137,7 @@ class StateSpacePlanner(TaskPlanner):
             x = s
             while x:
                 low = x & -x
-                found = by_bit.get(low.bit_length() - 1)
+                found = by_low.get(low)
                 if found:
                     candidates += found
                 x ^= low
@@ -154,27 +156,27 @@ class StateSpacePlanner(TaskPlanner):
                     m = index[t] = len(states)
                     states.append(t)
                     queue.append(t)
-                src.append(n)
-                act.append(i)
-                dst.append(m)
+                src_append(n)
+                act_append(i)
+                dst_append(m)
         self.explore_s += time.perf_counter() - t0
         self._arrays()
 
     def _arrays(self) -> None:
         """The transitions as arrays: sorted by source (forward walks) and by target (sweeps)."""
-        src, act, dst = (np.asarray(v, dtype=np.int64) for v in (self._src, self._act, self._dst))
-        order = np.lexsort((act, src))  # by source, then action order
-        self._f_src, self._f_act, self._f_dst = src[order], act[order], dst[order]
+        # already by source (states are expanded in the order they are numbered), then by action
+        self._f_src, self._f_act, self._f_dst = (np.asarray(v, dtype=np.int64) for v in (self._src, self._act, self._dst))
         n = len(self._states)
         self._f_ptr = np.searchsorted(self._f_src, np.arange(n + 1))
         back = np.argsort(self._f_dst, kind="stable")
         self._b_edge = back  # forward transition numbers, grouped by target
+        self._b_src = self._f_src[back]  # their sources, in that order
         self._b_ptr = np.searchsorted(self._f_dst[back], np.arange(n + 1))
         goal = np.array([(s & self._goal_pos) == self._goal_pos and not (s & self._goal_neg)
                          for s in self._states], dtype=bool)
         self._goals = np.flatnonzero(goal)
-        self._allowed = np.ones(len(src), dtype=bool)
-        self._f_list = (self._f_act.tolist(), self._f_dst.tolist(), self._f_ptr.tolist())
+        self._allowed = np.ones(len(self._f_src), dtype=bool)
+        self._f_ptr_list = self._f_ptr.tolist()
 
     def _restrict(self, allows, restricted: set) -> None:
         self._allowed_fn, self._restricted = allows, restricted
@@ -183,16 +185,16 @@ class StateSpacePlanner(TaskPlanner):
             return
         ids = [i for i, a in enumerate(self._actions) if a in restricted]
         edges = np.flatnonzero(np.isin(self._f_act, ids))
-        states: dict[int, SymbolicState] = {}
-        for e in edges.tolist():
-            n = int(self._f_src[e])
+        states, actions = self._symbolic, self._actions
+        for e, n, i in zip(edges.tolist(), self._f_src[edges].tolist(), self._f_act[edges].tolist()):
             s = states.get(n)
             if s is None:
                 s = states[n] = self._state(n)
-            if not allows(self._actions[int(self._f_act[e])], s):
+            if not allows(actions[i], s):
                 self._allowed[e] = False
 
     def _state(self, n: int) -> SymbolicState:
+        """State number n as a SymbolicState (what `allows` reads); kept in `_symbolic`."""
         x, atoms = self._states[n], []
         while x:
             low = x & -x
@@ -209,7 +211,8 @@ class StateSpacePlanner(TaskPlanner):
         front = self._goals
         dist[front] = 0
         level = 0
-        ptr, edge = self._b_ptr, self._b_edge
+        ptr = self._b_ptr
+        allowed_b = self._allowed[self._b_edge]
         while front.size:
             starts, ends = ptr[front], ptr[front + 1]
             sizes = ends - starts
@@ -217,16 +220,14 @@ class StateSpacePlanner(TaskPlanner):
             if total == 0:
                 break
             offsets = np.repeat(starts - np.cumsum(sizes) + sizes, sizes) + np.arange(total)
-            e = edge[offsets]
-            e = e[self._allowed[e]]
-            prev = self._f_src[e]
-            prev = np.unique(prev[dist[prev] < 0])
+            prev = self._b_src[offsets[allowed_b[offsets]]]
+            prev = prev[dist[prev] < 0]
             level += 1
-            dist[prev] = level
-            front = prev
+            dist[prev] = level  # (a state met twice is set twice, to the same level)
+            front = np.flatnonzero(dist == level) if prev.size else prev
         self._dist = dist
         self._dist_list = dist.tolist()
-        self._allowed_list = self._allowed.tolist()
+        self._next: dict[int, int] = {}  # state number -> the transition its plans take (this sweep's)
         self.sweep_s += time.perf_counter() - t0
 
     # --- plans -----------------------------------------------------------------------------------
@@ -248,8 +249,11 @@ class StateSpacePlanner(TaskPlanner):
         if n is None:  # not reachable from the initial state: explore from it too
             self._explore([s])
             self._restrict(self._allowed_fn, self._restricted)
-            self._sweep()
+            self._swept = False
             n = self._index[s]
+        if not self._swept:
+            self._sweep()
+            self._swept = True
         return n
 
     def solve(self, state: SymbolicState, timeout_s: float | None = None) -> Plan | None:
@@ -257,15 +261,18 @@ class StateSpacePlanner(TaskPlanner):
         dist = self._dist_list
         if dist[n] < 0:
             return None
-        acts, dsts, ptr = self._f_list
-        allowed, actions = self._allowed_list, self._actions
-        plan = []
+        plan, actions = [], self._actions
         while dist[n] > 0:
-            want = dist[n] - 1
-            for e in range(ptr[n], ptr[n + 1]):  # the first allowed step down, in action order
-                if allowed[e] and dist[dsts[e]] == want:
-                    a = actions[acts[e]]
-                    plan.append((a.name, *a.args))
-                    n = dsts[e]
-                    break
+            e = self._next.get(n)
+            if e is None:
+                e = self._next[n] = self._step(n)
+            a = actions[int(self._f_act[e])]
+            plan.append((a.name, *a.args))
+            n = int(self._f_dst[e])
         return plan
+
+    def _step(self, n: int) -> int:
+        """The first allowed transition from state n, in action order, one step nearer the goal."""
+        lo, hi = self._f_ptr_list[n], self._f_ptr_list[n + 1]
+        ok = self._allowed[lo:hi] & (self._dist[self._f_dst[lo:hi]] == self._dist_list[n] - 1)
+        return lo + int(np.argmax(ok))
