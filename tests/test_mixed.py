@@ -3,7 +3,6 @@ carries are vertical prisms of their footprints; to a mobile base, an arm is the
 its geometry (each link's bounding sphere as a disc: conservative). The scene's premises, the two
 views of each other, and a plan found, scheduled with both robots at once, and validated.
 """
-import json
 
 import numpy as np
 import pytest
@@ -12,7 +11,7 @@ from asymov_ompl.roadmaps.avoidance import Other, avoided
 from asymov_ompl.roadmaps.roadmap_set import RoadmapSet
 from asymov_ompl.scene.loader import load_scene
 from asymov_ompl.symbolic.task import load_task
-from support import ROOT, asymov
+from support import ROOT, asymov, plan_by_backend
 
 FETCH = ROOT / "domains" / "fetch"
 DOMAIN, PROBLEM, SCENE = ROOT / "domains" / "relay" / "domain.pddl", FETCH / "problem.pddl", FETCH / "scene.yaml"
@@ -72,14 +71,7 @@ def test_to_the_mobile_base_an_arm_is_the_shadow_of_its_geometry(rm):
 
 @pytest.mark.parametrize("backend", ["auto", "kairos"])
 def test_fetch_is_planned_with_both_robots_at_once_and_validated(fetch_json, backend, tmp_path):
-    if backend == "kairos":
-        out = fetch_json
-    else:  # the default
-        out = tmp_path / "plan.json"
-        r = asymov("plan", DOMAIN, PROBLEM, SCENE, "--seed", 1, "--json", out, "--quiet", timeout=900)
-        assert r.returncode == 0, r.stdout + r.stderr
-    doc = json.loads(out.read_text())
-    assert doc["inputs"]["task_planner_runs"].startswith("state-space" if backend == "auto" else "kairos")
+    out, doc = plan_by_backend(backend, fetch_json, tmp_path, DOMAIN, PROBLEM, SCENE)
     assert {s["robot"] for s in doc["plan"] if s.get("motion")} == {"F", "P"}
     dims = {s["robot"]: len(s["motion"]["path"][0]) for s in doc["plan"] if s.get("motion")}
     assert dims == {"F": 3, "P": 7}

@@ -2,7 +2,6 @@
 body placed by its kinematics, roadmaps/avoidance.py), starts that touch are refused, and a plan
 of domains/arm-relay (two Pandas hand two disks over a counter) is found and validated.
 """
-import json
 
 import numpy as np
 import pinocchio as pin
@@ -13,7 +12,7 @@ from asymov_ompl.roadmaps.avoidance import Other, avoided
 from asymov_ompl.roadmaps.roadmap_set import RoadmapSet
 from asymov_ompl.scene.loader import load_scene
 from asymov_ompl.symbolic.task import load_task
-from support import ROOT, asymov
+from support import ROOT, asymov, plan_by_backend
 
 RELAY = ROOT / "domains" / "arm-relay"
 DOMAIN, PROBLEM, SCENE = ROOT / "domains" / "relay" / "domain.pddl", RELAY / "problem.pddl", RELAY / "scene.yaml"
@@ -96,14 +95,7 @@ def test_arms_touching_at_their_starts_are_refused(tmp_path):
 
 @pytest.mark.parametrize("backend", ["auto", "kairos"])
 def test_arm_relay_is_planned_with_both_arms_and_validated(arm_relay_json, backend, tmp_path):
-    if backend == "kairos":
-        out = arm_relay_json
-    else:  # the default
-        out = tmp_path / "plan.json"
-        r = asymov("plan", DOMAIN, PROBLEM, SCENE, "--seed", 1, "--json", out, "--quiet", timeout=900)
-        assert r.returncode == 0, r.stdout + r.stderr
-    doc = json.loads(out.read_text())
-    assert doc["solved"] and doc["inputs"]["task_planner_runs"].startswith("state-space" if backend == "auto" else "kairos")
+    out, doc = plan_by_backend(backend, arm_relay_json, tmp_path, DOMAIN, PROBLEM, SCENE)
     movers = {s["robot"] for s in doc["plan"] if s.get("motion")}
     assert movers == {"A", "B"}
     # the arms move at the same time where what they sweep is apart (and the validator replayed it)
