@@ -148,3 +148,18 @@ def test_the_default_chooses_by_the_task(task):
     with pytest.raises(BackendError, match="no options"):
         open_task_planner(AUTO, task, search="ff")
     assert open_task_planner("kairos", task).choice == "asked for"
+
+
+def test_check_says_what_auto_would_run():
+    import json
+
+    from support import asymov
+
+    g, b = DOMAINS / "ghtp3", DOMAINS / "battery"
+    r = asymov("check", g / "domain.pddl", g / "problem.pddl", g / "scene-1.yaml", "--json")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["task_planner"]["chooses"] == {
+        "name": "state-space", "because": "a classical task of 813 reachable states"}
+    r = asymov("check", b / "domain.pddl", b / "problem.pddl", b / "scene.yaml")
+    assert r.returncode == 0, r.stderr
+    assert "kairos (the task has numeric fluents)" in r.stdout
