@@ -111,7 +111,7 @@ def test_the_grasps_inverse_kinematics_is_cached_with_the_roadmaps(tmp_path, mon
     """A second RoadmapSet on the same cache finds every grasp, approach and the random
     generator's state as the first computed them, without running the inverse kinematics; a
     change of what it reads (the seed) computes them again."""
-    import asymov_ompl.roadmaps.roadmap_set as roadmap_set
+    import asymov_ompl.geometry.arm_body as arm_body  # what roadmap_set calls for an arm
 
     scene = load_scene(SCENE)
     vocab = load_task(DOMAIN, PROBLEM, scene).vocabulary
@@ -120,8 +120,8 @@ def test_the_grasps_inverse_kinematics_is_cached_with_the_roadmaps(tmp_path, mon
     def no_ik(*args, **kwargs):
         raise AssertionError("inverse kinematics run despite the cache")
 
-    monkeypatch.setattr(roadmap_set, "top_grasps", no_ik)
-    monkeypatch.setattr(roadmap_set, "approach", no_ik)
+    monkeypatch.setattr(arm_body, "top_grasps", no_ik)
+    monkeypatch.setattr(arm_body, "approach", no_ik)
     second = RoadmapSet(scene, vocab, 1, tmp_path)
     assert second._grasps == first._grasps and second._extra == first._extra
     assert any(second._grasps.values())
