@@ -208,10 +208,9 @@ class PlanLengthHeuristic:
         left = None if self.deadline is None else self.deadline - time.perf_counter()
         if left is not None and left <= 0:
             raise DeadlineReached()
-        if self.planner.grounded:
-            raw = self.planner.solve(state, left)
-        else:
-            raw = self.planner.solve(SymbolicState(self.task.static | state.atoms | self._facts, state.values), left)
+        if self.planner.grounded:  # the task's own actions, shortest under the knowledge's own rule
+            return self.planner.solve_grounded(state)  # (tests/test_state_space.py checks them)
+        raw = self.planner.solve(SymbolicState(self.task.static | state.atoms | self._facts, state.values), left)
         if raw is None:
             return None
         plan = []

@@ -94,6 +94,16 @@ class CachedTaskPlanner(TaskPlanner):
         finally:
             self.prepare_s += time.perf_counter() - start
 
+    def solve_grounded(self, state: SymbolicState):
+        """A grounded backend's plan as ground actions (counted as a call; not memoised: the
+        heuristic keeps what it needs)."""
+        start = time.perf_counter()
+        try:
+            return self.backend.solve_grounded(state)
+        finally:
+            self.calls += 1
+            self.time_s += time.perf_counter() - start
+
     def switch(self, reason: str) -> bool:
         """Replace the backend by the alternative (once); whether there was one."""
         if self.alternative is None or self.switched is not None:

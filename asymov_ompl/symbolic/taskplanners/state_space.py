@@ -257,6 +257,11 @@ class StateSpacePlanner(TaskPlanner):
         return n
 
     def solve(self, state: SymbolicState, timeout_s: float | None = None) -> Plan | None:
+        plan = self.solve_grounded(state)
+        return None if plan is None else [(a.name, *a.args) for a in plan]
+
+    def solve_grounded(self, state: SymbolicState) -> tuple[GroundAction, ...] | None:
+        """The plan as the task's own ground actions (what the heuristic keeps), None if none."""
         n = self._number(state)
         dist = self._dist_list
         if dist[n] < 0:
@@ -266,10 +271,9 @@ class StateSpacePlanner(TaskPlanner):
             e = self._next.get(n)
             if e is None:
                 e = self._next[n] = self._step(n)
-            a = actions[int(self._f_act[e])]
-            plan.append((a.name, *a.args))
+            plan.append(actions[int(self._f_act[e])])
             n = int(self._f_dst[e])
-        return plan
+        return tuple(plan)
 
     def _step(self, n: int) -> int:
         """The first allowed transition from state n, in action order, one step nearer the goal."""
