@@ -157,7 +157,8 @@ def test_the_improvement_record_is_consistent(runs):
 
 def test_bounded_by_steps_the_improvement_gives_the_same_plan(runs):
     (a, ra, _), (b, rb, _) = runs["on"], runs["again"]
-    assert a["stats"]["improve"]["stopped_by"] == "steps"
+    # a bound of the search, not the clock (with state-space's bound instance (1) is exhausted)
+    assert a["stats"]["improve"]["stopped_by"] in ("steps", "exhausted")
     def plan_lines(out):
         return [line for line in out.splitlines() if not line.startswith(";")]  # not the summary's times
 

@@ -29,7 +29,7 @@ from .common import EXIT_REJECTED, MAX_SEED, Seconds, fail as _fail
                    "best (each better length on stderr); 0 = off. --time-limit and --max-steps still bound it. "
                    "A seconds bound makes the result depend on the machine's speed: for the same plan from "
                    "the same seed on any machine, give --improve and --time-limit values large enough that "
-                   "--max-steps stops the search (the JSON's stats.improve.stopped_by is then 'steps').")
+                   "--max-steps stops the search, or it runs out of states that could lead to a shorter plan (the JSON's stats.improve.stopped_by is then 'steps' or 'exhausted').")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False), help="Write the plan and statistics as JSON.")
 @click.option("--roadmap-cache", default="auto", show_default=True,
               help="Folder for cached roadmaps; 'auto' = .asymov-cache beside the scene; 'off' = none.")

@@ -203,6 +203,16 @@ class PlanLengthHeuristic:
         self.value(state)
         return self.plans.get(state)
 
+    def lower_bound(self, state: State) -> float:
+        """A length that no plan from `state` undercuts, under the knowledge the heuristic holds
+        (sound only while that knowledge is proven: the search asks during its improvement phase):
+        a grounded backend's plan is a shortest one of the relaxed problem, so its length (inf when
+        there is none); 0 for a backend whose plans are not the shortest."""
+        if not self.planner.grounded:
+            return 0.0
+        plan = self.plan(state)
+        return math.inf if plan is None else float(len(plan))
+
     # --- plans -----------------------------------------------------------------------------------
     def _call(self, state: State) -> tuple[GroundAction, ...] | None:
         left = None if self.deadline is None else self.deadline - time.perf_counter()

@@ -99,6 +99,7 @@ class HybridSearch:
         self.heuristic.deadline = end  # a task-planner call stops there too
         self._front: list[Node] = []
         self._best: Node | None = None  # the shortest plan's goal state so far (anytime improvement)
+        self._proven = False  # the heuristic knows only proven separations (its lengths bound plans)
         goal, reason = None, ""
         try:
             goal, reason = self._search(t0, end)
@@ -153,8 +154,8 @@ class HybridSearch:
             node = self._pick(front)
             self.stats.steps += 1
             for child in self._extend(node, front):
-                if improving and goal is not None and child.g + 1 >= goal.g \
-                        and not (child.g < goal.g and self.task.is_goal(child.sym)):
+                if improving and goal is not None and not (child.g < goal.g and self.task.is_goal(child.sym)) \
+                        and (child.g + 1 >= goal.g or child.g + self._bound(child) >= goal.g):
                     continue  # cannot lead to a shorter plan (anytime improvement)
                 met = seen.setdefault((child.sym.atoms, child.geo), [])
                 if not any(old.g <= child.g and self.task.dominates(old.sym, child.sym) for old in met):
@@ -180,8 +181,9 @@ class HybridSearch:
     def _improved(self, goal: Node, t0: float, end: float) -> None:
         """A plan shorter than any before (or the first): record it and bound the front by it.
         Every action costs 1 and a state that is not a goal needs at least one more action, so a
-        state with g + 1 >= the best length cannot lead to a shorter plan and leaves the front
-        (h, the task planner's plan length, is not a lower bound: it is not used to prune)."""
+        state with g + 1 >= the best length cannot lead to a shorter plan and leaves the front; so
+        does one whose g plus its shortest relaxed plan reaches it (_bound: a grounded backend,
+        proven knowledge only; a searching backend's plan length is no bound)."""
         t = time.perf_counter() - t0
         imp = self.stats.improve
         if self._best is None:
@@ -195,7 +197,13 @@ class HybridSearch:
         imp.update(final_length=goal.g, final_time_s=t)
         imp["lengths"].append([goal.g, t])
         self._best = goal
-        self._front[:] = [n for n in self._front if n.g + 1 < goal.g]
+        self._front[:] = [n for n in self._front if n.g + 1 < goal.g and n.g + self._bound(n) < goal.g]
+
+    def _bound(self, node: Node) -> float:
+        """A lower bound on the actions `node` still needs, from the heuristic once it knows only
+        proven separations (a plan that geometry allows avoids every proven-impossible motion, so
+        no plan is shorter than the shortest relaxed one); 0 before that."""
+        return self.heuristic.lower_bound(node.sym) if self._proven else 0.0
 
     def _drop_guesses(self) -> None:
         """From the first plan on, the heuristic knows only the separations that are proven: a
@@ -204,11 +212,16 @@ class HybridSearch:
         hides every plan through that passage; the improvement phase takes the bet back, so
         such plans score as short as they are and their motions get the roadmap expansions."""
         k = self.knowledge
-        if k is None or self.heuristic.knowledge is not k or not hasattr(k, "proven_only"):
+        if k is None:
+            self._proven = True  # nothing learned, nothing guessed
+            return
+        if self.heuristic.knowledge is not k or not hasattr(k, "proven_only"):
             return
         view = k.proven_only()
-        if view.facts == k.facts:
-            return  # nothing was admitted without proof
+        self._proven = True
+        if view.facts == k.facts:  # nothing admitted without proof yet; none will reach the heuristic
+            self.heuristic.knowledge = view
+            return
         self.heuristic.knowledge = view
         self.heuristic.plans.clear()  # kept plans avoid the passages: no longer the shortest known
         self.heuristic.knowledge_changed()  # new epoch: each front state is scored again when picked
