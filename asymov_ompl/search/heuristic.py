@@ -210,7 +210,9 @@ class PlanLengthHeuristic:
         there is none); 0 for a backend whose plans are not the shortest."""
         if not self.planner.grounded:
             return 0.0
-        plan = self.plan(state)
+        if state not in self.plans:  # (children were scored already: no second evaluation counted)
+            self.value(state)
+        plan = self.plans.get(state)
         return math.inf if plan is None else float(len(plan))
 
     # --- plans -----------------------------------------------------------------------------------
