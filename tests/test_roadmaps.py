@@ -231,6 +231,11 @@ def test_cache_round_trip_and_digest(tmp_path, caplog):
     np.savez(path, digest=np.array(key), name=np.array("R-transit"), format=np.array(cache.FORMAT), **arrays)
     assert cache.load(tmp_path, "R-transit", key, space, chk.is_valid, SETTINGS) is None
     assert caplog.text.count("ignoring roadmap cache") == 3
+    arrays = rm.to_arrays()
+    arrays["states"][-1] = arrays["states"][len(arrays["states"]) // 2]  # right key, one node twice
+    np.savez(path, digest=np.array(key), name=np.array("R-transit"), format=np.array(cache.FORMAT), **arrays)
+    assert cache.load(tmp_path, "R-transit", key, space, chk.is_valid, SETTINGS) is None
+    assert "duplicate states" in caplog.text
 
 
 @pytest.mark.parametrize("kind", ["dubins", "se2"])

@@ -55,8 +55,8 @@ poses:
 """
 
 
-def write(tmp_path: Path, text: str) -> Path:
-    p = tmp_path / "scene.yaml"
+def write(tmp_path: Path, text: str, name: str = "scene.yaml") -> Path:
+    p = tmp_path / name
     p.write_text(text)
     return p
 
@@ -336,3 +336,39 @@ def test_docs_example_loads(tmp_path):
     shipped = load_scene(ROOT / "domains/ghtp3/scene-1.yaml")
     assert (docs.robots, docs.objects, docs.placements, docs.grasps, docs.planner) == \
         (shipped.robots, shipped.objects, shipped.placements, shipped.grasps, shipped.planner)
+
+
+# --- the user's cache of validated scenes ---------------------------------------------------------
+
+def test_a_scene_that_passed_the_schema_is_not_checked_again(tmp_path, monkeypatch):
+    """Data that passed the schema once is remembered in the user's cache ($ASYMOV_CACHE) and not
+    checked again; data that failed is never remembered (the same error every time); an edit is
+    checked again; `off` keeps nothing."""
+    from asymov_ompl.scene import loader
+
+    monkeypatch.setenv("ASYMOV_CACHE", str(tmp_path / "cache"))
+    good = write(tmp_path, BASE)
+    calls = []
+    real = loader._validator
+
+    def counted():
+        calls.append(1)
+        return real()
+
+    monkeypatch.setattr(loader, "_validator", counted)
+    load_scene(good)
+    assert len(calls) == 1 and len(list((tmp_path / "cache" / loader.VALIDATED).iterdir())) == 1
+    load_scene(good)
+    assert len(calls) == 1  # remembered
+    bad = write(tmp_path, BASE.replace("turning_radius: 0.8", "turning_radius: fast"), "bad.yaml")
+    for _ in range(2):
+        with pytest.raises(InputError, match="turning_radius"):
+            load_scene(bad)
+    assert len(calls) == 3 and len(list((tmp_path / "cache" / loader.VALIDATED).iterdir())) == 1
+    load_scene(write(tmp_path, BASE.replace("turning_radius: 0.8", "turning_radius: 0.9"), "edited.yaml"))
+    assert len(calls) == 4
+    monkeypatch.setenv("ASYMOV_CACHE", "off")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    load_scene(good)
+    load_scene(good)
+    assert len(calls) == 6 and not (tmp_path / "xdg").exists()

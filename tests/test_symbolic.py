@@ -257,14 +257,16 @@ def test_two_values_of_one_fluent_are_reported_at_the_second(tmp_path):
 
 
 def test_the_parser_tables_are_cached_and_a_broken_cache_file_is_rebuilt(tmp_path, monkeypatch):
-    """The parsers' LALR tables are kept between processes (ASYMOV_PARSER_CACHE); a file there that
-    cannot be read is rebuilt, and "off" keeps nothing: the cache is never an error."""
+    """The parsers' LALR tables are kept between processes (the user's cache, ASYMOV_CACHE or its
+    former name ASYMOV_PARSER_CACHE); a file there that cannot be read is rebuilt, and "off" keeps
+    nothing: the cache is never an error."""
     from pddl.parser.domain import DomainParser
 
     from asymov_ompl.symbolic import pddl_io
 
     text = (GHTP / "domain.pddl").read_text()
-    monkeypatch.setenv(pddl_io.PARSER_CACHE_ENV, str(tmp_path / "tables"))
+    monkeypatch.delenv("ASYMOV_CACHE", raising=False)
+    monkeypatch.setenv("ASYMOV_PARSER_CACHE", str(tmp_path / "tables"))
     _, parser = pddl_io._lark(DomainParser)
     (cached,) = (tmp_path / "tables").iterdir()
     expected = str(parser.parse(text))
@@ -274,7 +276,7 @@ def test_the_parser_tables_are_cached_and_a_broken_cache_file_is_rebuilt(tmp_pat
     assert cached.read_bytes().startswith(b"not a pickle") is False  # written again, whole
     _, parser = pddl_io._lark(DomainParser)  # and loaded from it
     assert str(parser.parse(text)) == expected
-    monkeypatch.setenv(pddl_io.PARSER_CACHE_ENV, "off")
+    monkeypatch.setenv("ASYMOV_CACHE", "off")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     pddl_io._lark(DomainParser)
     assert not (tmp_path / "xdg").exists()

@@ -163,14 +163,15 @@ class ContextChecker:
         return any(self._scan(configs, others, first_only=True).values())
 
     def pair_table(self, others: Sequence[tuple[str, Sequence[Shape], Pose]]) -> list[tuple]:
-        """Every (part, shape of another) pair, for checking one configuration at a time in plain
-        Python (numpy's overhead dominates for one): (part index, part name, part offset x, y,
-        yaw, the shape's disc centre x, y, (part radius + disc radius) squared, the other's name,
-        its coal geometry and transform); `touches` then asks coal about a pair."""
+        """Every part with the shapes of the others, for checking one configuration at a time in
+        plain Python (numpy's overhead dominates for one): per part (its index, name, offset x, y,
+        yaw, and per shape of another: its disc centre x, y, (part radius + disc radius) squared,
+        the other's name, its coal geometry and transform); `touches` then asks coal about a pair."""
         names, geoms, tfs, centres, radii = self._context(others)
-        return [(k, self._part[k], ax, ay, ayaw, float(centres[m, 0]), float(centres[m, 1]),
-                 (self._radius[k] + float(radii[m])) ** 2, names[m], geoms[m], tfs[m])
-                for k, (ax, ay, ayaw) in enumerate(self._local) for m in range(len(names))]
+        return [(k, self._part[k], ax, ay, ayaw,
+                 [(float(centres[m, 0]), float(centres[m, 1]), (self._radius[k] + float(radii[m])) ** 2,
+                   names[m], geoms[m], tfs[m]) for m in range(len(names))])
+                for k, (ax, ay, ayaw) in enumerate(self._local)]
 
     def touches(self, k: int, x: float, y: float, yaw: float, geom, tf) -> bool:
         """Whether part k, its reference at (x, y, yaw), touches `geom` at `tf` (a pair_table entry)."""

@@ -10,8 +10,6 @@ import re
 from functools import lru_cache
 from pathlib import Path
 
-import jsonschema
-
 from ..errors import InputError
 from .files import atomic_path, write_text
 
@@ -22,14 +20,18 @@ CSV_COLUMNS = ["action_index", "action", "robot", "roadmap", "t", "x", "y", "yaw
 
 
 @lru_cache(maxsize=1)
-def _validator() -> jsonschema.Draft202012Validator:
+def _validator():
+    import jsonschema  # 65 ms of imports: only where a document is read
+
     return jsonschema.Draft202012Validator(json.loads(SCHEMA_PATH.read_text(encoding="utf-8")))
 
 
 def validate_document(doc, source: str | Path | None = None) -> None:
     """Raise an InputError naming the first offending key (e.g. `plan[3].motion.roadmap`) unless
     `doc` is a plan document (format asymov-plan/1 or /2)."""
-    err = jsonschema.exceptions.best_match(_validator().iter_errors(doc))
+    from jsonschema.exceptions import best_match
+
+    err = best_match(_validator().iter_errors(doc))
     if err is None:
         dims: dict = {}  # per robot (format 2 names it; format 1: the document's), the first state's length
         for i, step in enumerate(doc["plan"]):

@@ -140,12 +140,16 @@ def config_validity(rm: RoadmapSet, key: str, static, bodies: list[Avoided]):
         if not static.is_valid(x, y, yaw):
             return False
         c, s = math.cos(yaw), math.sin(yaw)
-        hit = set()
-        for k, part, ax, ay, ayaw, cx, cy, r2, i, geom, tf in table:
+        hit = None
+        for k, part, ax, ay, ayaw, shapes in table:
             wx, wy = x + c * ax - s * ay, y + s * ax + c * ay
-            if (wx - cx) ** 2 + (wy - cy) ** 2 < r2 and (part, i) not in hit and \
-                    touches(k, wx, wy, yaw + ayaw, geom, tf):
-                hit.add((part, i))
-        return not any(b.blocks(("body", i) in hit, ("held", i) in hit) for i, b in enumerate(bodies))
+            for cx, cy, r2, i, geom, tf in shapes:
+                if (wx - cx) ** 2 + (wy - cy) ** 2 < r2 and (hit is None or (part, i) not in hit) and \
+                        touches(k, wx, wy, yaw + ayaw, geom, tf):
+                    if hit is None:
+                        hit = set()
+                    hit.add((part, i))
+        return hit is None or \
+            not any(b.blocks(("body", i) in hit, ("held", i) in hit) for i, b in enumerate(bodies))
 
     return valid

@@ -115,7 +115,8 @@ def _check(states: np.ndarray, edges: np.ndarray, lengths: np.ndarray, dim: int)
     n = len(states)
     if states.ndim != 2 or states.shape[1] != dim or not np.isfinite(states).all():
         raise ValueError("bad states")
-    if len(np.unique(states, axis=0)) != n:
+    ordered = states[np.lexsort(states.T[::-1])] if n else states  # equal rows end up side by side
+    if n > 1 and (ordered[1:] == ordered[:-1]).all(axis=1).any():
         raise ValueError("duplicate states")
     if edges.ndim != 2 or edges.shape[1] != 2 or edges.dtype.kind not in "iu":
         raise ValueError("bad edges")

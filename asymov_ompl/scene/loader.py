@@ -16,8 +16,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-import jsonschema
-
+from .. import user_cache
 from ..errors import InputError
 from ..input_files import check_regular
 from ..yaml_input import MAX_YAML_NODES, non_finite as _non_finite, join as _join, read_yaml, value_at as _at
@@ -59,31 +58,47 @@ def _position(positions: dict[str, tuple[int, int]], key: str) -> tuple[int, int
 # --- schema ------------------------------------------------------------------------------------
 
 @lru_cache(maxsize=1)
-def _validator() -> jsonschema.Draft202012Validator:
+def _validator():
+    import jsonschema  # 65 ms of imports, not needed for a scene validated before
+
     schema = json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
     return jsonschema.Draft202012Validator(schema)
 
 
+VALIDATED = "scenes-valid"  # user_cache kind: digests of (schema, scene data) that passed
+
+
 def _validate(data: Any, positions: dict[str, tuple[int, int]], path: Path) -> None:
-    """Raise the schema error that comes first in the file: the one a reader meets first."""
+    """Raise the schema error that comes first in the file: the one a reader meets first. Data
+    that passed this schema in an earlier run (the digest of both in the user's cache) is not
+    checked again; only data that passed is remembered."""
     bad = sorted(_non_finite(data), key=lambda k: _position(positions, k))
     if bad:
         raise InputError(f"expected a finite number, got {_show(_at(data, bad[0]))}", file=path, key=bad[0],
                          line=_position(positions, bad[0])[0])
+    try:
+        key = user_cache.digest(SCHEMA_PATH.read_text(encoding="utf-8"),
+                                json.dumps(data, sort_keys=True, default=repr))
+    except (TypeError, ValueError):  # keys of several types (not a scene): the schema says why
+        key = None
+    if key is not None and user_cache.marked(VALIDATED, key):
+        return
     located = []
     for err in _validator().iter_errors(data):
-        key, message = _explain(err)
-        located.append((_position(positions, key), key, message))
+        where, message = _explain(err)
+        located.append((_position(positions, where), where, message))
     if located:
-        (line, _), key, message = min(located, key=lambda t: t[0])  # min is stable
-        raise InputError(message, file=path, key=key or None, line=line)
+        (line, _), where, message = min(located, key=lambda t: t[0])  # min is stable
+        raise InputError(message, file=path, key=where or None, line=line)
+    if key is not None:
+        user_cache.mark(VALIDATED, key)
 
 
 _TYPE_NAMES = {"number": "a number", "integer": "an integer", "string": "a string",
                "boolean": "true or false", "array": "a list", "object": "a mapping"}
 
 
-def _explain(err: jsonschema.ValidationError) -> tuple[str, str]:
+def _explain(err) -> tuple[str, str]:
     """(key path, human message) for one schema error."""
     key = ""
     for part in err.absolute_path:

@@ -10,50 +10,31 @@ sets they print sorted (they would be in no order: PYTHONHASHSEED).
 from __future__ import annotations
 
 import functools
-import os
 import re
 from pathlib import Path
 
 import lark
 from pddl.core import Domain, Problem
 
+from .. import user_cache
 from ..errors import InputError
 from ..input_files import check_regular
 from .constructs import check_domain, check_domain_declarations, check_problem, check_problem_declarations
 
 
-PARSER_CACHE_ENV = "ASYMOV_PARSER_CACHE"  # a directory for the parser tables, or "off"
-
-
-def _tables_dir() -> Path | None:
-    """Where the parsers' LALR tables are kept between processes: $ASYMOV_PARSER_CACHE, else
-    $XDG_CACHE_HOME/asymov-ompl, else ~/.cache/asymov-ompl; None when "off"."""
-    chosen = os.environ.get(PARSER_CACHE_ENV)
-    if chosen == "off":
-        return None
-    if chosen:
-        return Path(chosen)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "asymov-ompl"
-
-
 def _lark(parser_cls):
     """The package's Lark parser for `parser_cls` (its grammar, start symbol and transformer),
-    with Lark's own cache of the LALR tables in `_tables_dir()` (building them costs ~170 ms a
-    parser, loading them a few ms). Lark checks the file against the grammar and options, and
-    rebuilds it when it cannot be read (absent, truncated, another version); one it cannot write
-    is skipped. Both are silent: the cache is never an error."""
+    with Lark's own cache of the LALR tables in the user's cache directory (user_cache.py;
+    building them costs ~170 ms a parser, loading them a few ms). Lark checks the file against
+    the grammar and options, and rebuilds it when it cannot be read (absent, truncated, another
+    version); one it cannot write is skipped. Both are silent: the cache is never an error."""
     from pddl.parser import GRAMMAR_FILE, PARSERS_DIRECTORY
 
     transformer = parser_cls.transformer_cls()  # one per parser, as the package's own classes do
-    folder = _tables_dir()
+    folder = user_cache.subdir()
     cache: str | bool = False
     if folder is not None:
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-            cache = str(folder / f"pddl-{parser_cls.start_symbol}-lark{lark.__version__}.cache")
-        except OSError:
-            pass
+        cache = str(folder / f"pddl-{parser_cls.start_symbol}-lark{lark.__version__}.cache")
     parser = lark.Lark(GRAMMAR_FILE.read_text(), parser="lalr", import_paths=[PARSERS_DIRECTORY],
                        start=parser_cls.start_symbol, transformer=transformer, cache=cache)
     return transformer, parser
@@ -176,14 +157,31 @@ def _parse_supported(path: Path, text: str, make_parser, check, declarations):
     return ast
 
 
+_PARSED: dict[tuple[str, str], object] = {}  # (kind, text) -> AST of a text read without error
+_MAX_PARSED = 16
+
+
+def _parsed(kind: str, path: Path, text: str, make_parser, check, declarations):
+    """The AST of a text, parsed once per process: the planner and the independent validator
+    read the same files (the package's ASTs are not changed by their readers); a text that fails
+    is parsed, and fails, every time."""
+    ast = _PARSED.get((kind, text))
+    if ast is None:
+        ast = _parse_supported(path, text, make_parser, check, declarations)
+        if len(_PARSED) >= _MAX_PARSED:
+            _PARSED.clear()
+        _PARSED[(kind, text)] = ast
+    return ast
+
+
 def parse_domain(path: str | Path) -> tuple[Domain, str]:
     """Parse a domain file; returns the AST and the text (kept for locating later errors)."""
     path = Path(path)
     text = _read(path)
-    return _parse_supported(path, text, _domain_parser, check_domain, check_domain_declarations), text
+    return _parsed("domain", path, text, _domain_parser, check_domain, check_domain_declarations), text
 
 
 def parse_problem(path: str | Path) -> tuple[Problem, str]:
     path = Path(path)
     text = _read(path)
-    return _parse_supported(path, text, _problem_parser, check_problem, check_problem_declarations), text
+    return _parsed("problem", path, text, _problem_parser, check_problem, check_problem_declarations), text
