@@ -1,4 +1,5 @@
 """Shared fixtures: the GHTP-3 files and one planner run of instance (1), made once per session."""
+import gzip
 import json
 from pathlib import Path
 
@@ -61,3 +62,26 @@ def fetch_json(tmp_path_factory) -> Path:
                "--seed", 1, "--task-planner", "kairos", "--json", out, "--quiet", timeout=900)
     assert r.returncode == 0, r.stdout + r.stderr
     return out
+
+
+PLANS = Path(__file__).parent / "data" / "plans"
+
+
+def _kept_plan(tmp_path_factory, name: str) -> Path:
+    """A plan document as the planner once made it (tests/data/plans/README.md), unpacked."""
+    out = tmp_path_factory.mktemp(name) / "plan.json"
+    out.write_bytes(gzip.decompress((PLANS / f"{name}.json.gz").read_bytes()))
+    return out
+
+
+@pytest.fixture(scope="session")
+def fetch_kept_json(tmp_path_factory) -> Path:
+    """domains/fetch, seed 1, Kairos, as planned at 6d50deb: the validator's tests edit it at known
+    steps, whatever the search gives today."""
+    return _kept_plan(tmp_path_factory, "fetch-seed1-kairos")
+
+
+@pytest.fixture(scope="session")
+def arm_relay_kept_json(tmp_path_factory) -> Path:
+    """domains/arm-relay, seed 1, Kairos, as planned at 6d50deb (as fetch_kept_json)."""
+    return _kept_plan(tmp_path_factory, "arm-relay-seed1-kairos")

@@ -56,10 +56,15 @@ class Stubborn(FakeOracle):
         super().__init__(task, blocked)
 
 
+WARM = {"temperature": 0.3, "epsilon": 0.05, "state_epsilon": 0.05}  # a choice that takes detours often
+
+
 def search(task, seed, **options):
+    """The search on the stubborn geometry, with a warmer choice than the default (which waits
+    for the expansion here and never takes the detour): first plans with detours to improve."""
     oracle = Stubborn(task)
     heuristic = PlanLengthHeuristic(task, CachedTaskPlanner(make_task_planner()), oracle)
-    opts = SearchOptions(**{"max_steps": 400, "time_limit_s": 600, "expansion": True, **options})
+    opts = SearchOptions(**{"max_steps": 400, "time_limit_s": 600, "expansion": True, **WARM, **options})
     return HybridSearch(task, oracle, heuristic, opts, random.Random(seed), SearchStats()).run()
 
 

@@ -13,7 +13,7 @@ from ompl import base as ob
 
 from asymov_ompl.geometry.collision import Footprint, StaticChecker
 from asymov_ompl.roadmaps import cache
-from asymov_ompl.roadmaps.roadmap import Roadmap
+from asymov_ompl.roadmaps.roadmap import Roadmap, restart_seeds
 from asymov_ompl.roadmaps.spaces import make_space
 from asymov_ompl.scene.model import Obstacle, Pose, RoadmapSettings, Robot, Shape, Workspace
 
@@ -292,7 +292,7 @@ def test_reeds_shepp_ties_are_found_and_the_curve_driven_is_checked():
     tie), the curve the robot will drive is checked against the static world before it is used."""
     import numpy as np
 
-    from asymov_ompl.roadmaps.roadmap import Roadmap
+    from asymov_ompl.roadmaps.roadmap import Roadmap, restart_seeds
     from asymov_ompl.roadmaps.spaces import SE2Space
     from asymov_ompl.scene.model import RoadmapSettings, Workspace
 
@@ -339,3 +339,40 @@ def test_every_edge_of_a_shipped_scenes_roadmaps_is_free_in_the_direction_it_is_
             assert all(valid(*q) for q in fine.tolist()), (key, lo, hi)
             checked += 1
     assert checked > 5000
+
+
+def _ring(cx, cy, reach, phases, angles=16):
+    """Configurations facing (cx, cy) at `reach` from every angle, one set per phase: the grasps
+    of one site for several objects (each object's angles start at its own phase)."""
+    return [(cx - reach * math.cos(a), cy - reach * math.sin(a), wrap(a))
+            for ph in phases for a in (ph + 2 * math.pi * k / angles for k in range(angles))]
+
+
+@pytest.mark.parametrize("join", [True, False])
+def test_grasps_inserted_together_are_joined_to_the_roadmap_around_them(monkeypatch, join):
+    """The grasps of one site for five objects (16 angles each, 1.8 m from the site, where a disk
+    of radius 0.9 stands that the static roadmap does not see) are each other's nearest
+    neighbours: PRM joins some of them only to the ring and to nodes whose curves pass through
+    the disk, so that a robot at such a grasp could not leave while the disk is there
+    (join=False shows it, on one of three seeds). Each inserted node is also joined to its
+    nearest nodes of the roadmap as it was, by statically free edges: every grasp can leave."""
+    if not join:
+        monkeypatch.setattr(Roadmap, "_join_outward", lambda self, ids, before: None)
+    disk = StaticChecker(WS, [Obstacle("disk", (Shape("cylinder", radius=0.9, height=0.15),), Pose(6.0, 4.0))],
+                         Footprint({"body": forklift().footprint}))
+    stuck = 0
+    for seed in (1, 2, 3):
+        restart_seeds(seed)
+        rm, chk = make_roadmap()
+        rm.grow_to(600)
+        before = rm.num_nodes
+        ids = rm.add_configurations(_ring(6.0, 4.0, 1.8, (0.0, 0.07, 0.15, 0.23, 0.31)))
+        assert None not in ids and all(disk.is_valid(*rm.states[i]) for i in ids)  # free grasps
+        far = {j for j in range(before) if math.hypot(rm.states[j][0] - 6.0, rm.states[j][1] - 4.0) > 3.5}
+        free = lambda a, b: all(disk.is_valid(*q) for q in rm.edge_states(a, b).tolist())  # noqa: E731
+        stuck += sum(1 for i in ids if rm.shortest_path(i, far, free) is None)
+        for i in ids:  # every edge to the roadmap as it was is free of the static world
+            for j in rm.neighbors(i):
+                if j < before:
+                    assert all(chk.is_valid(*q) for q in rm.edge_states(i, j).tolist())
+    assert (stuck == 0) if join else (stuck > 0)

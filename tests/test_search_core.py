@@ -84,6 +84,9 @@ class FakeOracle:
     def connected(self, motion):
         return motion.goal not in self.unreached
 
+    def bridge(self, geo, motion):
+        return False  # no path sought in a context: expansions grow the roadmaps (below)
+
     def expand(self, motions):
         motions = list(motions)
         self.expanded.append([m.goal for m in motions])

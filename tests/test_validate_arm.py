@@ -298,16 +298,17 @@ def test_sequential_schedule_of_an_arm_is_valid_and_too_fast_is_not(world):
 
 RELAY = ROOT / "domains" / "arm-relay"
 RELAY_DOMAIN = ROOT / "domains" / "relay" / "domain.pddl"
-# the planner's plan, seed 1: A brings D2 to the counter and goes back to its start (0-4), B fetches it
+# the planner's plan, seed 1, kept in tests/data/plans (a change of the search does not move the steps
+# these tests edit): A brings D2 to the counter and goes back to its start (0-4), B fetches it
 # from there (5-7), then A brings D1 (8-12), B puts D2 down and fetches D1 (13-17)
 RELAY_PLAN = [("TRANSIT", "A"), ("TAKE", "A-D2"), ("TRANSFER", "A-D2"), ("PUT", "A-D2"), ("TRANSIT", "A"),
               ("TRANSIT", "B"), ("TAKE", "B-D2"), ("TRANSFER", "B-D2"), ("TRANSIT", "A")]
 
 
 @pytest.fixture(scope="module")
-def relay(arm_relay_json):
-    """(the plan JSON's path, its document, inputs): `asymov plan` on arm-relay, seed 1."""
-    out = arm_relay_json
+def relay(arm_relay_kept_json):
+    """(the plan JSON's path, its document, inputs): the kept plan of arm-relay, seed 1."""
+    out = arm_relay_kept_json
     doc = json.loads(out.read_text())
     names = [(s["action"], s["args"][0]) for s in doc["plan"]]
     assert names[:len(RELAY_PLAN)] == RELAY_PLAN, names
@@ -336,7 +337,9 @@ def timed(doc, inputs, starts=None):
     return doc
 
 
-def test_the_planners_two_arm_plan_is_valid(relay):
+def test_the_kept_two_arm_plan_is_valid(relay):
+    """The plan these tests tamper with is valid as it is (the planner's plan of today:
+    tests/test_two_arms.py)."""
     from support import asymov
 
     path, doc, inputs = relay

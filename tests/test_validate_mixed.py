@@ -1,7 +1,8 @@
 """The validator with a fixed arm and a mobile base in one scene (domains/fetch): to the arm, the base
 and its load are vertical prisms (checker/arm.py, rule 7); the arm is its links and its load in 3D.
 
-The planner's plan of domains/fetch (planned once for the module, seed 1): F brings D2 to the handover
+A plan of domains/fetch as the planner made it (seed 1; kept in tests/data/plans, so that a change
+of the search does not move the steps these tests edit): F brings D2 to the handover
 site (actions 0-3), P puts it on shelf-2 (4-7), F brings D1 (8-11), P puts it on shelf-1 (12-15).
 F stands at its grasp of the handover site, 2.5 cm from P's hand, while P takes from there. Tampered
 with: F drives into P's hand, P reaches into F, F puts a disk into P's hand, and schedules where F and
@@ -32,10 +33,9 @@ LINK_OF_P = r"link panda_\w+ of robot P"
 
 
 @pytest.fixture(scope="module")
-def fetch(fetch_json):
-    """(the plan JSON's path, its document, inputs): `asymov plan` on domains/fetch, seed 1 (the
-    roadmaps cached beside the scene, as a user's second run has them)."""
-    out = fetch_json
+def fetch(fetch_kept_json):
+    """(the plan JSON's path, its document, inputs): the kept plan of domains/fetch, seed 1."""
+    out = fetch_kept_json
     doc = json.loads(out.read_text())
     names = [(s["action"], s["args"][0]) for s in doc["plan"]]
     assert names == PLAN, names
@@ -99,7 +99,9 @@ def into_the_hand(doc):
     return doc
 
 
-def test_the_planners_mixed_plan_is_valid(fetch):
+def test_the_kept_mixed_plan_is_valid(fetch):
+    """The plan these tests tamper with is valid as it is, on the command line and one action at a
+    time (the planner's plan of today: tests/test_mixed.py)."""
     path, doc, inputs = fetch
     r = asymov("validate", DOMAIN, FETCH / "problem.pddl", FETCH / "scene.yaml", path, timeout=120)
     assert r.returncode == 0 and r.stdout.startswith("valid: "), r.stdout + r.stderr

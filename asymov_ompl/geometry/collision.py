@@ -122,6 +122,14 @@ def clearance(x: np.ndarray, y: np.ndarray, workspace: Workspace, obstacles: Seq
     """Exact planar distance from points to the border and the obstacles' footprints (0 inside)."""
     ws = workspace
     d = np.minimum(np.minimum(x - ws.xmin, ws.xmax - x), np.minimum(y - ws.ymin, ws.ymax - y))
+    return np.maximum(obstacle_distance(x, y, obstacles, d), 0.0)
+
+
+def obstacle_distance(x: np.ndarray, y: np.ndarray, obstacles: Sequence[Obstacle],
+                      d: np.ndarray | None = None) -> np.ndarray:
+    """Exact planar distance from points to the obstacles' footprints (0 inside; inf without
+    obstacles), or its minimum with `d`."""
+    d = np.full(np.shape(x), np.inf) if d is None else d
     for o in obstacles:
         for sh in o.shapes:
             cx, cy, yaw = compose(o.pose.xyyaw(), sh.at.xyyaw())
@@ -133,7 +141,7 @@ def clearance(x: np.ndarray, y: np.ndarray, workspace: Workspace, obstacles: Seq
             else:
                 di = np.maximum(np.hypot(x - cx, y - cy) - sh.radius, 0.0)
             d = np.minimum(d, di)
-    return np.maximum(d, 0.0)
+    return d
 
 
 class ContextChecker:

@@ -14,13 +14,14 @@ the validator's geometry).
 """
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable, Sequence
 
 import numpy as np
 
 from ..scene.model import Obstacle, Pose, Shape, Workspace
-from .collision import clearance
+from .collision import clearance, obstacle_distance
 from ..grid_components import components
 
 MAX_CELLS = 400_000  # the grid is coarsened beyond this many cells (a weaker, still sound, proof)
@@ -44,22 +45,34 @@ def disc_centres(configs: np.ndarray, disc: tuple[float, float, float]) -> np.nd
     return np.stack([configs[:, 0] + c * dx - s * dy, configs[:, 1] + s * dx + c * dy], axis=1)
 
 
-class SeparationGrid:
-    """The 8-connected components of possibly-free cells for a disc of `radius` among `obstacles`."""
+@functools.lru_cache(maxsize=8)
+def _cell_clearance(workspace: Workspace, obstacles: tuple[Obstacle, ...], h: float) -> tuple:
+    """(cell centres x, y, their clearance among `obstacles`) on the grid of side h: the fixed
+    world's part of every grid of a search, computed once."""
+    ws = workspace
+    nx = math.ceil((ws.xmax - ws.xmin) / h - 1e-9)
+    ny = math.ceil((ws.ymax - ws.ymin) / h - 1e-9)
+    gx, gy = np.meshgrid(ws.xmin + h * (np.arange(nx) + 0.5), ws.ymin + h * (np.arange(ny) + 0.5))
+    return gx, gy, clearance(gx, gy, ws, obstacles)
 
-    def __init__(self, workspace: Workspace, obstacles: Sequence[Obstacle], radius: float, h: float):
+
+class SeparationGrid:
+    """The 8-connected components of possibly-free cells for a disc of `radius` among `obstacles`
+    and the `placed` ones (movable objects where they stand: the obstacles' part is shared by
+    the grids of one world)."""
+
+    def __init__(self, workspace: Workspace, obstacles: Sequence[Obstacle], radius: float, h: float,
+                 placed: Sequence[Obstacle] = ()):
         ws = workspace
         area = (ws.xmax - ws.xmin) * (ws.ymax - ws.ymin)
         self.h = h = max(h, math.sqrt(area / MAX_CELLS))
         self.ws = ws
-        nx = math.ceil((ws.xmax - ws.xmin) / h - 1e-9)
-        ny = math.ceil((ws.ymax - ws.ymin) / h - 1e-9)
-        xs = ws.xmin + h * (np.arange(nx) + 0.5)
-        ys = ws.ymin + h * (np.arange(ny) + 0.5)
-        gx, gy = np.meshgrid(xs, ys)
+        gx, gy, clear = _cell_clearance(ws, tuple(obstacles), h)
+        if placed:
+            clear = obstacle_distance(gx, gy, placed, clear)
         r = radius - h * math.sqrt(2.0) / 2.0
-        # clearance() is the distance to the border and the obstacles: >= r means the shrunk disc fits
-        free = clearance(gx, gy, ws, obstacles) >= r - 1e-9 if r > 0 else np.ones_like(gx, dtype=bool)
+        # the clearance is the distance to the border and the obstacles: >= r means the shrunk disc fits
+        free = clear >= r - 1e-9 if r > 0 else np.ones_like(gx, dtype=bool)
         self.labels = components(free)
 
     def labels_at(self, points: np.ndarray) -> set[int]:

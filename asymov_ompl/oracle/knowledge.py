@@ -150,10 +150,9 @@ class GeometricKnowledge:
         gk = (radius, obj, site)
         if gk not in self._grids:
             scene = self.rset.scene
-            obstacles = list(scene.obstacles)
-            if obj is not None:
-                obstacles.append(as_obstacle(obj, self._shapes(obj), scene.placement(site).pose))
-            self._grids[gk] = SeparationGrid(scene.workspace, obstacles, radius, min(GRID_CELL, radius / 4))
+            placed = [as_obstacle(obj, self._shapes(obj), scene.placement(site).pose)] if obj is not None else []
+            self._grids[gk] = SeparationGrid(scene.workspace, scene.obstacles, radius, min(GRID_CELL, radius / 4),
+                                             placed)
         return self._grids[gk]
 
     def _position_labels(self, key: str, position: str, disc: tuple, obj: str | None, site: str | None) -> set[int]:

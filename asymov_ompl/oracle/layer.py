@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..roadmaps.avoidance import Avoided, Holding, Other, avoided
+from ..roadmaps.avoidance import Avoided, Holding, Other, avoided, config_validity
 from ..roadmaps.context import ObjectContacts
 from ..roadmaps.roadmap_set import RoadmapSet
 from ..scene.model import Scene
@@ -144,11 +144,31 @@ class GeometricLayer:
         keys = [self.rm.key_of(m.entity) for m in motions] or sorted(self.rm.roadmaps)
         self.rm.expand(list(dict.fromkeys(keys)))
 
+    def bridge(self, geo: Geo, m: Motion) -> bool:
+        """Expansion for the motion m from `geo`, where it failed: a path from the mover's node to
+        the nearest node of its target free in this context, sought in this context (the bodies
+        the motion avoids, by the one collision rule) and added to the mover's roadmap. Whether
+        one was found."""
+        g = dict(geo)
+        cur = g.get(m.entity)
+        if cur is None or cur[0] != "node":
+            return False
+        mc = self._setup(g, m)
+        goals, _ = self._free_nodes(mc, self.rm.position_nodes(m.goal))
+        if not goals:
+            return False
+        states, space = mc.roadmap.states, mc.roadmap.space
+        start = tuple(float(v) for v in states[cur[2]])
+        goal = min(goals, key=lambda n: (space.distance(start, states[n]), n))
+        valid = config_validity(self.rm, mc.key, self.rm.static_checker(mc.key), mc.bodies)
+        return self.rm.bridge(mc.key, valid, start, tuple(float(v) for v in states[goal]))
+
     def sites(self, geo: Geo) -> dict[str, str]:
         return {e: v[1] for e, v in geo if v[0] == "site"}
 
     def counters(self) -> dict[str, float]:
-        return {"connectivities_explored": len(self._questions),
+        return {"connectivities_explored": len(self._questions), "bridges": self.rm.bridges,
+                "bridges_found": self.rm.bridges_found,
                 "collision_checks": self.ctx.checks + self._lazy_checks,
                 "collision_time_s": self.ctx.time_s + self._lazy_time,
                 "roadmap_time_s": self.rm.build_time_s + self.rm.grow_time_s}
@@ -233,8 +253,9 @@ class GeometricLayer:
     def alternative_starts(self, geo: Geo, m: Motion) -> list[Config]:
         """The configurations of the other nodes of the motion's start position, free in this
         context, from which the motion would be valid here: the instances its start could have
-        been given instead. Only starts that reach a free goal node around the edges known to be
-        blocked are validated."""
+        been given instead, the nearest to the current one first. Only starts that reach a free
+        goal node around the edges known to be blocked are tried (each try is a motion
+        validated), and what a failed try finds blocked narrows the next."""
         g = dict(geo)
         cur = g.get(m.entity)
         if cur is None or cur[0] != "node":
@@ -243,13 +264,22 @@ class GeometricLayer:
         goals, _ = self._free_nodes(mc, self.rm.position_nodes(m.goal))
         if not goals:
             return []
-        region = mc.roadmap.reachable(goals, set(mc.avoid_by), reverse=True)
-        starts, _ = self._free_nodes(mc, (self.rm.position_nodes(m.start) - {cur[2]}) & region)
-        out = []
-        for n in sorted(starts):  # what the mover avoids does not depend on where it stands: one setup
+        states, space = mc.roadmap.states, mc.roadmap.space
+        here = states[cur[2]]
+        starts, _ = self._free_nodes(mc, self.rm.position_nodes(m.start) - {cur[2]})
+        order = sorted(starts, key=lambda n: (space.distance(here, states[n]), n))
+        out: list[Config] = []
+        region = None
+        for n in order:
+            if region is None:  # what the mover avoids does not depend on where it stands
+                region = mc.roadmap.reachable(goals, set(mc.avoid_by), reverse=True)
+            if n not in region:
+                continue
             g[m.entity] = ("node", mc.key, n)
             if self._motion(dict(g), m, mc=mc).ok:
-                out.append(tuple(float(v) for v in mc.roadmap.states[n]))
+                out.append(tuple(float(v) for v in states[n]))
+            else:  # the edges it found blocked are known now: fewer starts can reach a goal
+                mc, region = self._setup(g, m), None
         return out
 
     def _motion(self, g: dict, m: Motion, goal_nodes: frozenset[int] | None = None,

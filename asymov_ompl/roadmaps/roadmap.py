@@ -187,6 +187,7 @@ class Roadmap:
         the roadmap; returns their node ids, None for an invalid one. They stay nodes even when
         no edge reaches them yet (OMPL does not export isolated milestones)."""
         self._reinsert()
+        before = self.num_nodes
         out: list[int | None] = []
         new: list[Config] = []
         for q in configs:
@@ -198,7 +199,65 @@ class Roadmap:
                 new.append(q)
             out.append(self._node(q))
         self._insert(new)
+        self._join_outward([self._ids[q] for q in new], before)
         return out
+
+    def _join_outward(self, ids: Sequence[int], before: int) -> None:
+        """Join each of the nodes `ids` to its k nearest nodes of the roadmap as it was before
+        they came (ids < `before`), by edges checked here in the static world. PRM joins a new
+        milestone to its k nearest overall, and configurations inserted together are often each
+        other's nearest (the grasps of one site: every object, every angle), so that a cluster of
+        grasps would be joined only to itself, and leaving it through the stack's objects."""
+        if not ids or before == 0:
+            return
+        k = int(self.settings.max_neighbors)
+        old = self.states[:before]
+        for i in ids:
+            q = self._states[i]
+            near = np.argsort(self.space.lower_bound(old, np.asarray([q])), kind="stable")[:2 * k].tolist()
+            near.sort(key=lambda j: (self.space.distance(q, self._states[j]), j))
+            joined = 0
+            for j in near:
+                if joined >= k:
+                    break
+                if j in self._adj[i] or self._states[j] == q:
+                    joined += j in self._adj[i]
+                    continue
+                if self._free_edge(i, j):
+                    self._add_edge(i, j, self.space.distance(q, self._states[j]),
+                                   self.space.distance(self._states[j], q))
+                    joined += 1
+
+    def _free_edge(self, a: int, b: int) -> bool:
+        """Whether the edge a - b is free of the static world in the directions a path may use
+        it: a -> b, and b -> a where that is another curve (a one-way space: checked when used,
+        `_statically_ok`). Recorded as `_statically_ok` reads it."""
+        qa, qb = self._states[a], self._states[b]
+        ok = all(self._valid(*q) for q in self.space.interpolate_batch(qa, qb, self.resolution).tolist())
+        if ok and self.space.symmetric and not self.space.same_curve_both_ways(qa, qb):
+            ok = all(self._valid(*q) for q in self.space.interpolate_batch(qb, qa, self.resolution).tolist())
+        self._static_ok[self.space.edge_key(a, b)] = ok
+        return ok
+
+    def add_path(self, configs: Sequence[Sequence[float]]) -> list[int] | None:
+        """Insert a path found by another planner (consecutive configurations joined by the
+        space's local curves, each valid in the static world) into the graph: its new nodes, an
+        edge between each consecutive pair. They become PRM milestones when the roadmap next
+        grows (as a loaded graph's nodes do): nothing here waits for the PRM to connect them.
+        Returns the path's node ids, or None (nothing added) when a configuration is invalid."""
+        configs = [self.space.normalize(q) for q in configs]
+        if not all(self.space.satisfies_bounds(q) and self._valid(*q) for q in configs):
+            return None
+        fresh = [q for q in dict.fromkeys(configs) if q not in self._ids]
+        ids = [self._node(q) for q in configs]
+        self._pending += [self._ids[q] for q in fresh]
+        for a, b in zip(ids, ids[1:]):
+            if a != b and b not in self._adj[a]:
+                qa, qb = self._states[a], self._states[b]
+                self._add_edge(a, b, self.space.distance(qa, qb), self.space.distance(qb, qa))
+                if not self.space.symmetric:  # the planner checked a -> b (b -> a: when used)
+                    self._static_ok[(a, b)] = True
+        return ids
 
     def _insert(self, configs: Sequence[Config]) -> None:
         """Make `configs` PRM milestones: solve() adds every start state as a milestone (connected

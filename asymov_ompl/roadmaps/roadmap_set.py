@@ -43,6 +43,8 @@ def _arm():
 GRASP_TOL = 1e-6
 GRASP_IK_VERSION = 1  # bump when the inverse kinematics changes what it returns
 APPROACH_LIFT = 0.1  # m: an arm's approach node holds the end-effector this far above its grasp
+ROADMAP_VERSION = 2  # bump when building a roadmap from the same inputs gives another graph (cache keys)
+BRIDGE_ITERATIONS = 10  # per milestone of an expansion: the budget of a path sought for one motion (bridge.py)
 
 
 def scene_is_3d(scene: Scene) -> bool:
@@ -75,6 +77,7 @@ class RoadmapSet:
         self.version = 0  # bumped by every change of any roadmap (connectivity answers expire)
         self.deadline: float | None = None  # perf_counter time: the run's time limit (growth stops there)
         self.expansions = 0
+        self.bridges = self.bridges_found = 0  # paths sought in a motion's context, and found
         self.grow_time_s = 0.0
         self._pos_comps: dict[str, frozenset[int]] = {}
         self._arms: dict[str, ArticulatedBody] = {}  # roadmap key -> the arm (holding its object)
@@ -212,7 +215,7 @@ class RoadmapSet:
             body_sig = self._arm_sig[key] if key in self._arms else _footprint_sig(self.checked[key])
             digests[key] = cache.digest(space.signature(), body_sig, _world_sig(self.scene),
                                         _settings_sig(self.settings[key]), configs[key],
-                                        {"seed": self.seed, "precompute": precompute})
+                                        {"seed": self.seed, "precompute": precompute, "version": ROADMAP_VERSION})
             if self.cache_dir is not None:
                 arrays = cache.load_arrays(self.cache_dir, key, digests[key], space)
                 if arrays is not None:
@@ -285,6 +288,23 @@ class RoadmapSet:
         self._pos_comps = {}
         self.grow_time_s += time.perf_counter() - t0
         return added
+
+    def bridge(self, key: str, valid, start, goal) -> bool:
+        """Expansion for one motion (roadmaps/bridge.py): a path from `start` to `goal` on roadmap
+        `key` valid for `valid(*q)` (the mover in the motion's context), added to the roadmap.
+        The planner gets BRIDGE_ITERATIONS per milestone an expansion adds (`expand_milestones`)."""
+        from .bridge import bridge
+
+        t0 = time.perf_counter()
+        ids = bridge(self.roadmaps[key], valid, start, goal,
+                     BRIDGE_ITERATIONS * self.settings[key].expand_milestones)
+        self.bridges += 1
+        if ids is not None:
+            self.bridges_found += 1
+            self.version += 1
+            self._pos_comps = {}
+        self.grow_time_s += time.perf_counter() - t0
+        return ids is not None
 
     def position_components(self, position: str) -> frozenset[int]:
         """Connected components of the roadmap that hold a node of the position (this version)."""

@@ -67,6 +67,10 @@ class GeometryOracle(Protocol):
     def expand(self, motions: Iterable[Motion]) -> None:
         """Grow the roadmaps of these motions' movers."""
 
+    def bridge(self, geo: Geo, motion: Motion) -> bool:
+        """Expansion for one motion that failed in `geo`: seek a path for it in that context and
+        add it to the mover's roadmap; whether one was found."""
+
     def sites(self, geo: Geo) -> dict[str, str]:
         """Where each placed object stands in `geo`: {object: placement site}."""
 

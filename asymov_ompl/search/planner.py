@@ -40,9 +40,15 @@ class SearchOptions:
     max_steps: int = 5000
     time_limit_s: float = 60.0
     deadline: float | None = None  # perf_counter time to stop at (the run's limit); None: start + time_limit_s
-    temperature: float = 0.3  # softmax temperature over successor scores (plan-length units)
-    epsilon: float = 0.05  # share of the choice spread uniformly over all candidate actions
-    state_epsilon: float = 0.05  # chance of extending a random front state instead of the best
+    # the choice among a state's actions: softmax over their scores (plan-length units) mixed with
+    # a uniform share. A state has one candidate per position a robot can drive to (dozens on
+    # GHTP-3, more with every disk or robot), most of them one action worse than the best: at
+    # 0.3 their weights (e^-3.3 each) together outweighed the best one, and each such choice is
+    # a motion validated for nothing; at 0.1 (e^-10 each) the best is taken unless it ties, and
+    # the uniform share keeps every action possible (benchmarks/README.md, "Search that wastes little")
+    temperature: float = 0.1
+    epsilon: float = 0.01  # share of the choice spread uniformly over all candidate actions
+    state_epsilon: float = 0.02  # chance of extending a random front state instead of the best
     failure_penalty: float = 0.25  # added to a state's f per failed validation
     expansion: bool = True
     reinstantiation: bool = True  # re-instantiate an earlier target whose instance blocks a motion
@@ -415,16 +421,23 @@ class HybridSearch:
 
     def _expand(self, node: Node, front: list[Node]) -> None:
         """A roadmap-expansion action: grow the roadmaps the relaxed plan of this state relies on
-        (first those whose positions it needs are not connected, else those of the motions that
-        failed here), then give every state's failed actions another chance."""
+        where its positions are not connected; else seek a path for each motion that failed here,
+        in its context (a bridge), and grow the roadmaps of those without one; then give every
+        state's failed actions another chance."""
         plan = self.heuristic.plan(node.sym) or ()
         motions = [m for m in (self.task.effect(a) for a in plan) if isinstance(m, Motion)]
         grow = [m for m in motions if not self.geometry.connected(m)]
         if not grow:
             best = min(node.pending_scores, default=math.inf)
-            grow = [m for a, sc in zip(node.pending, node.pending_scores)
-                    if sc <= best + 1e-9 and isinstance(m := self.task.effect(a), Motion)]
-        self.geometry.expand(grow or motions)  # none at all: every roadmap
+            failed = list(dict.fromkeys(m for a, sc in zip(node.pending, node.pending_scores)
+                                        if sc <= best + 1e-9 and isinstance(m := self.task.effect(a), Motion)))
+            # where it pays first: a path for each failed motion, sought in its own context; the
+            # roadmaps of those not found grow everywhere
+            grow = [m for m in failed if not self.geometry.bridge(node.geo, m)]
+            if failed and not grow:
+                motions = None
+        if motions is not None:
+            self.geometry.expand(grow or motions)  # none at all: every roadmap
         self.stats.expansions += 1
         self.heuristic.roadmaps_changed()
         if self.knowledge is not None and self.knowledge.refresh():  # narrow passages may now count

@@ -27,6 +27,8 @@ class SearchStats:
     task_planner_time_s: float = 0.0  # wall time inside the task planner's calls
     heuristic_cpu_s: float = 0.0  # CPU time of the same, the task planner's included
     expansions: int = 0  # roadmap-expansion actions
+    bridges: int = 0  # ... of which paths sought for one failed motion in its context (roadmaps/bridge.py)
+    bridges_found: int = 0  # ... and found (added to the roadmap)
     validations: int = 0
     validations_failed: int = 0
     reinstantiations: int = 0  # failed motions made valid by another instance of an earlier target

@@ -6,6 +6,7 @@ plans print the way the files read.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from fractions import Fraction
 from pathlib import Path
 
 from pddl.core import Domain, Problem
@@ -95,7 +96,7 @@ class LiftedTask:
     domain_text: str
     problem_text: str
     functions: dict[str, tuple[tuple[str, str], ...]] = field(default_factory=dict)  # name -> params
-    init_values: dict[Fluent, "Fraction"] = field(default_factory=dict)  # (= (f ...) v) of :init
+    init_values: dict[Fluent, Fraction] = field(default_factory=dict)  # (= (f ...) v) of :init
     goal_num: tuple[Comparison, ...] = ()
     metric: tuple[str, Expr] | None = None  # ('minimize' | 'maximize', expression)
 
