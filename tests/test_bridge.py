@@ -1,6 +1,8 @@
 """Expansion where a failed motion needs it (roadmaps/bridge.py): a path sought in the motion's own
 context, added to the roadmap; found through a narrow gap, refused when the context closes it,
 the same for the same seed."""
+import json
+
 import numpy as np
 
 from asymov_ompl.geometry.collision import Footprint, StaticChecker
@@ -61,3 +63,18 @@ def test_a_bridge_is_the_same_for_the_same_seed():
         ids = bridge(rm, chk.is_valid, START, GOAL, 2000)
         found.append((ids, rm.states[ids].tolist()))
     assert found[0] == found[1]
+
+
+def test_instance_4_finds_the_chicane_by_a_bridge(tmp_path):
+    """GHTP-3 instance (4): the 28-action plan needs B carried through a gap that a car-like robot
+    reaches only by reversing (tests/test_geometric_claims.py proves the gap); the roadmaps grown
+    everywhere found it in none of 20 first plans (benchmarks/README.md); a path sought for the
+    failed carry in its own world does, here on seed 0, and the plan passes the validator."""
+    from support import DOMAIN, PROBLEM, asymov
+
+    out = tmp_path / "plan.json"
+    r = asymov("plan", DOMAIN, PROBLEM, DOMAIN.parent / "scene-4.yaml", "--seed", 0, "--json", out,
+               "--roadmap-cache", tmp_path / "cache", "--quiet", timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    stats = json.loads(out.read_text())["stats"]
+    assert stats["plan_length"] == 28 and stats["bridges_found"] >= 1 and stats["bridges"] >= stats["bridges_found"]
