@@ -11,7 +11,10 @@ and the motion actions the precondition "no object is where it blocks this motio
 (the heuristic) avoid motions that geometry forbids. A sparse roadmap never produces such a fact:
 an unproven blocker (a narrow passage not sampled yet, a body that cannot turn) stays the search's
 business, and the search itself never forbids an action (every applicable action keeps a chance
-to be tried: probabilistic completeness).
+to be tried: probabilistic completeness). Two kinds of fact are bets instead, told to the task
+planner but not to the improvement phase (ProvenView): a passage narrower than the roadmap's
+resolution that the roadmap failed to find for a while, and another robot's body that blocked one
+motion twice from the same position (a body differs from node to node: nothing is proven of it).
 """
 from __future__ import annotations
 
@@ -33,6 +36,7 @@ BLOCKED = "asymov-blocked"
 APART = "asymov-apart"  # (asymov-apart ENTITY P1 P2): no roadmap path the entity can be on joins them
 GRID_CELL = 0.025  # m: side of the proof's grid cells (a gap must be ~2 cells narrower than the disc)
 CONFIRM_GROWTH = 2  # expansions of its roadmap after which a passage narrower than the resolution counts
+BODY_FAILURES = 2  # failures of one motion with one robot's body in the way at one position: a bet
 
 
 @dataclass
@@ -62,6 +66,9 @@ class GeometricKnowledge:
         self._proven: dict[tuple[str, str, str], frozenset[Atom]] = {}  # separations proven
         self._narrow: dict[tuple[str, str, str], frozenset[Atom]] = {}  # ...once the disc is grown
         self._admitted: set[tuple[str, str, str]] = set()  # narrow ones the roadmap failed long enough
+        # another robot's body in the way, where it stands: (mover, p1, p2, robot, its position) -> failures
+        self._bodies: dict[tuple[str, str, str, str, str], int] = defaultdict(int)
+        self._bets: set[Atom] = set()  # ... the facts admitted for those that failed BODY_FAILURES times
         self._grids: dict[tuple, SeparationGrid] = {}
         self._labels: dict[tuple, set[int]] = {}
 
@@ -82,8 +89,10 @@ class GeometricKnowledge:
                 site = sites[obj]
             else:
                 pos = self.vocab.positions.get(at.get(obj, ""))
+                if pos is not None:  # a robot where it stands: a bet once it blocked this motion again
+                    self._bodies[(motion.entity, motion.start, motion.goal, obj, at[obj])] += 1
                 if obj not in self.vocab.composed or pos is None or pos.site is None or not self._round_load(obj):
-                    continue  # a robot's body in the way: not learned
+                    continue  # a robot's body in the way: no proof (it differs from node to node)
                 site, position = pos.site, at[obj]
             ck = (key, obj, site)
             if ck not in self.candidates:
@@ -105,6 +114,11 @@ class GeometricKnowledge:
         """Prove what the new candidates separate, admit the narrow passages whose roadmap has
         grown enough since, and recompute the facts. Returns whether the facts changed."""
         changed = False
+        for (ent, p1, p2, obj, pos), n in self._bodies.items():
+            bet = (BLOCKED, ent, p1, p2, obj, pos)
+            if n >= BODY_FAILURES and bet not in self._bets:
+                self._bets.add(bet)
+                changed = True
         for ck, c in self.candidates.items():
             if ck not in self._proven:
                 self._proven[ck] = frozenset(self._facts_for(c, 0.0))
@@ -119,7 +133,8 @@ class GeometricKnowledge:
         if not changed:
             return False
         proven = frozenset().union(*self._proven.values())
-        facts = proven.union(*(self._narrow[ck] for ck in self._admitted), ((APART,) + m for m in self.apart))
+        facts = proven.union(*(self._narrow[ck] for ck in self._admitted), self._bets,
+                             ((APART,) + m for m in self.apart))
         if facts == self.facts:
             return False
         self.facts = facts

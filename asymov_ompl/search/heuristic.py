@@ -60,6 +60,7 @@ class PlanLengthHeuristic:
         self._along: dict[State, tuple[GroundAction, ...]] | None = None
         self._penalty: dict[State, float] = {}
         self._penalty_version = -1
+        self._connected: dict = {}
         self.evaluations = 0
         self.repairs = 0
         self.time_s = 0.0
@@ -188,13 +189,17 @@ class PlanLengthHeuristic:
         if self.geometry is None:
             return 0.0
         if self._penalty_version != self.geometry.version:
-            self._penalty, self._penalty_version = {}, self.geometry.version
+            self._penalty, self._connected, self._penalty_version = {}, {}, self.geometry.version
         p = self._penalty.get(state)
         if p is None:
             p = 0.0
+            connected = self._connected  # per action, this version of the roadmaps
             for a in plan:
-                m = self.task.effect(a)
-                if isinstance(m, Motion) and not self.geometry.connected(m):
+                ok = connected.get(a)
+                if ok is None:
+                    m = self.task.effect(a)
+                    ok = connected[a] = not isinstance(m, Motion) or self.geometry.connected(m)
+                if not ok:
                     p += DISCONNECTED_PENALTY
             self._penalty[state] = p
         return p

@@ -121,7 +121,11 @@ class StateSpacePlanner(TaskPlanner):
         src_append, act_append, dst_append = self._src.append, self._act.append, self._dst.append
         pre, neg, keep, add = self._pre, self._neg, self._keep, self._add
         by_low = {1 << b: found for b, found in self._by_bit.items()}  # bit -> the actions listed under it
+        anchors = 0
+        for low in by_low:
+            anchors |= low
         free = self._free
+        lists: dict[int, list[int]] = {}  # the anchor bits a state holds -> its candidate actions, in order
         queue = []
         for s in starts:
             if s not in index:
@@ -133,15 +137,17 @@ class StateSpacePlanner(TaskPlanner):
             s = queue[head]
             head += 1
             n = index[s]
-            candidates = list(free)
-            x = s
-            while x:
-                low = x & -x
-                found = by_low.get(low)
-                if found:
-                    candidates += found
-                x ^= low
-            candidates.sort()  # transitions in the task's action order: plans are deterministic
+            held = s & anchors
+            candidates = lists.get(held)
+            if candidates is None:
+                candidates = list(free)
+                x = held
+                while x:
+                    low = x & -x
+                    candidates += by_low[low]
+                    x ^= low
+                candidates.sort()  # transitions in the task's action order: plans are deterministic
+                lists[held] = candidates
             for i in candidates:
                 p = pre[i]
                 if s & p != p or s & neg[i]:
