@@ -27,7 +27,7 @@ from ompl import util as ou
 
 from ..checker.validate import CheckInputs, load_inputs, validate_plan
 from ..errors import InputError
-from ..geometry.collision import Footprint, StaticChecker
+from ..geometry.collision import Footprint
 from ..roadmaps.avoidance import Holding, Other, avoided, config_validity
 from ..roadmaps.roadmap_set import RoadmapSet
 from ..roadmaps.spaces import make_space
@@ -229,8 +229,7 @@ def _smooth(steps: list[dict], task: SymbolicTask, scene: Scene, roadmaps: Roadm
             after = _holders_step(replay[i + 1:], eff.entity)
             key = roadmaps.key_of(eff.entity)
             if key not in statics:
-                statics[key] = roadmaps.static_checker(key) if roadmaps.is_arm(key) else \
-                    StaticChecker(scene.workspace, scene.obstacles, roadmaps.checked[key])
+                statics[key] = roadmaps.static_checker(key)  # the roadmap's own (built once)
             bodies = avoided(roadmaps, eff.entity, site, _others(eff, earlier, config, task, roadmaps),
                              _holding(eff, before, after, task))
             valid = config_validity(roadmaps, key, statics[key], bodies)

@@ -24,6 +24,7 @@ from ..geometry.shapes import Extruded, Solids
 from ..scene.model import MovableObject, Pose, Robot, RoadmapSettings, Scene, wrap_angle
 from ..symbolic.vocabulary import Vocabulary
 from . import cache
+from .bridge import bridge
 from .roadmap import Roadmap, restart_seeds
 from .spaces import make_space
 
@@ -293,8 +294,6 @@ class RoadmapSet:
         """Expansion for one motion (roadmaps/bridge.py): a path from `start` to `goal` on roadmap
         `key` valid for `valid(*q)` (the mover in the motion's context), added to the roadmap.
         The planner gets BRIDGE_ITERATIONS per milestone an expansion adds (`expand_milestones`)."""
-        from .bridge import bridge
-
         t0 = time.perf_counter()
         ids = bridge(self.roadmaps[key], valid, start, goal,
                      BRIDGE_ITERATIONS * self.settings[key].expand_milestones)
