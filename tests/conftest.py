@@ -85,3 +85,9 @@ def fetch_kept_json(tmp_path_factory) -> Path:
 def arm_relay_kept_json(tmp_path_factory) -> Path:
     """domains/arm-relay, seed 1, Kairos, as planned at 6d50deb (as fetch_kept_json)."""
     return _kept_plan(tmp_path_factory, "arm-relay-seed1-kairos")
+
+
+@pytest.fixture(scope="session")
+def passing_kept_json(tmp_path_factory) -> Path:
+    """domains/passing, seed 0, state-space, as planned at 7f60094 (as fetch_kept_json)."""
+    return _kept_plan(tmp_path_factory, "passing-seed0")

@@ -130,26 +130,25 @@ def test_another_robots_load_held_over_a_stack_is_learned_its_body_is_not(two_ro
     assert set(k.candidates) == before  # a robot's body: no candidate
 
 
-def test_another_robots_body_in_the_way_twice_is_a_bet_that_the_proven_view_leaves_out(two_robots):
-    """R's body at its start blocks R2's transit: no proof (a body differs from node to node), so
-    one failure teaches nothing; the second failure of that motion with R at that position is a
-    bet: the task planner is told, so its plans move R first (domains/ghtp3-two/scene-3.yaml found
-    no plan in 120 s without it); the improvement phase's view of proven facts leaves it out."""
+def test_another_robots_body_in_the_way_is_a_bet_that_the_proven_view_leaves_out(two_robots):
+    """R's body at its start blocks R2's transit: no proof (a body differs from node to node), but
+    a bet (the search makes it at once): the task planner is told, so its plans move R first (domains/ghtp3-two/scene-3.yaml
+    found no plan in 120 s without it); objects get no bet (their proofs are above); the
+    improvement phase's view of proven facts leaves it out, and the search may still try it."""
     k = GeometricKnowledge(two_robots.task, two_robots.rset)
-    here = SymbolicState({("on", "r", "p-r-ti-start"), ("on", "r2", "p-r2-ti-start")})
+    here = SymbolicState({("on", "r", "p-r-ti-start"), ("on", "r2", "p-r2-ti-start"),
+                          ("on", "s", "p-s-pl-stack-1-3")})
     away = SymbolicState({("on", "r", "p-r-ti-ta-s-stack-1-3"), ("on", "r2", "p-r2-ti-start")})
     move = Motion("r2", "p-r2-ti-start", "p-r2-ti-ta-b-stack-1-1", "ti")
     bet = (BLOCKED, "r2", "p-r2-ti-start", "p-r2-ti-ta-b-stack-1-1", "r", "p-r-ti-start")
     k.observe(move, ("r",), {}, here)
-    assert not k.refresh() and bet not in k.facts and k.allows(move, here)
-    k.observe(Motion("r2", "p-r2-ti-start", "p-r2-ti-ta-m-stack-1-2", "ti"), ("r",), {}, here)  # another motion
-    k.observe(move, ("r",), {}, away)  # R elsewhere: another position
-    assert not k.refresh() and bet not in k.facts
-    k.observe(move, ("r",), {}, here)
-    assert k.refresh() and bet in k.facts
+    assert not k.refresh() and bet not in k.facts and k.allows(move, here)  # observed: nothing
+    assert not k.bet(move, ("s",), here) and not k.facts  # an object: no bet
+    assert k.bet(move, ("r",), here) and bet in k.facts
+    assert not k.bet(move, ("r",), here)  # once
     assert not k.allows(move, here) and k.allows(move, away)
     assert bet not in k.proven_only().facts and k.proven_only().allows(move, here)
-    assert not k.proven_impossible(move, here)  # a bet: the search may still try it
+    assert not k.proven_impossible(move, here)
 
 
 def test_a_position_split_by_a_wall_is_reachable_only_on_the_robots_side():

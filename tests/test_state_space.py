@@ -73,6 +73,23 @@ def test_every_state_gets_its_shortest_plan(task):
     assert planner.solve(task.init) == plan  # deterministic
 
 
+def test_a_plan_does_not_depend_on_the_states_asked_before(task):
+    # plans share the tails of plans found earlier in the same sweep: asked in any order, every
+    # state gets the same shortest plan (the one a fresh planner gives it)
+    reference = [s for s, d in reference_distances(task).items() if d is not None]
+    forward, backward = StateSpacePlanner(), StateSpacePlanner()
+    forward.prepare_task(task)
+    backward.prepare_task(task)
+    plans = {s: forward.solve(s) for s in reference}
+    for s in reversed(reference):
+        assert backward.solve(s) == plans[s]
+    for s in reference[::97]:
+        fresh = StateSpacePlanner()
+        fresh.prepare_task(task)
+        assert fresh.solve(s) == plans[s]
+        assert len(plans[s]) == fresh.distance(s) and task.is_goal(replay(task, s, plans[s]))
+
+
 def test_plans_obey_the_knowledge_rule_and_a_rule_that_cuts_every_path_proves_none(task):
     # forbid every motion into a position of stack 2 while disk S stands on stack 1's base
     # (a rule of the knowledge's shape: a set of motions, refused in the states where an atom holds)

@@ -6,7 +6,7 @@ clocks (the scene's `timing`, defaults 0.5 m/s, 1 rad/s, 1 s an action), whateve
 planner gave them: one action after the other (the sequential schedule, always valid when the plan
 is), or each action after the ones listed for it. Two plans: domains/passing (planned once for the
 module: R2 carries the disk D out of R's doorway and through the door, then R drives through the
-door to the dock), and a hand-made one in the scene of tests/test_validate.py with a second robot
+door to the dock; kept as planned, tests/data/plans), and a hand-made one in the scene of tests/test_validate.py with a second robot
 R2, which takes B from beneath S while R holds S up.
 """
 from __future__ import annotations
@@ -82,14 +82,11 @@ def first(report):
 # --- domains/passing, planned once ---------------------------------------------------------------
 
 @pytest.fixture(scope="module")
-def passing(tmp_path_factory):
+def passing(passing_kept_json):
     """(the planner's document, inputs): TRANSIT R2, TAKE_FROM R2-D, TRANSFER R2-D, TRANSIT R, PARK R,
-    STACK_ON R2-D (domains/passing/README.md, seed 0)."""
-    out = tmp_path_factory.mktemp("passing") / "plan.json"
-    r = asymov("plan", DOORWAY_DOMAIN, PASSING / "problem.pddl", PASSING / "scene.yaml", "--seed", 0, "--json", out,
-               "--roadmap-cache", tmp_path_factory.getbasetemp() / "asymov-roadmaps", "--quiet", timeout=300)
-    assert r.returncode == 0, r.stdout + r.stderr
-    doc = json.loads(out.read_text())
+    STACK_ON R2-D (domains/passing, seed 0, as planned at 7f60094: these tests give its steps
+    known times, whatever the search plans today; tests/test_plan_order.py plans it fresh)."""
+    doc = json.loads(passing_kept_json.read_text())
     names = [(s["action"], s["args"][0]) for s in doc["plan"]]
     assert names == [("TRANSIT", "R2"), ("TAKE_FROM", "R2-D"), ("TRANSFER", "R2-D"), ("TRANSIT", "R"),
                      ("PARK", "R"), ("STACK_ON", "R2-D")], names

@@ -13,8 +13,8 @@ an unproven blocker (a narrow passage not sampled yet, a body that cannot turn) 
 business, and the search itself never forbids an action (every applicable action keeps a chance
 to be tried: probabilistic completeness). Two kinds of fact are bets instead, told to the task
 planner but not to the improvement phase (ProvenView): a passage narrower than the roadmap's
-resolution that the roadmap failed to find for a while, and another robot's body that blocked one
-motion twice from the same position (a body differs from node to node: nothing is proven of it).
+resolution that the roadmap failed to find for a while, and another robot's body that blocked a
+motion from where it stands (a body differs from node to node: nothing is proven of it).
 """
 from __future__ import annotations
 
@@ -36,7 +36,6 @@ BLOCKED = "asymov-blocked"
 APART = "asymov-apart"  # (asymov-apart ENTITY P1 P2): no roadmap path the entity can be on joins them
 GRID_CELL = 0.025  # m: side of the proof's grid cells (a gap must be ~2 cells narrower than the disc)
 CONFIRM_GROWTH = 2  # expansions of its roadmap after which a passage narrower than the resolution counts
-BODY_FAILURES = 2  # failures of one motion with one robot's body in the way at one position: a bet
 
 
 @dataclass
@@ -66,9 +65,8 @@ class GeometricKnowledge:
         self._proven: dict[tuple[str, str, str], frozenset[Atom]] = {}  # separations proven
         self._narrow: dict[tuple[str, str, str], frozenset[Atom]] = {}  # ...once the disc is grown
         self._admitted: set[tuple[str, str, str]] = set()  # narrow ones the roadmap failed long enough
-        # another robot's body in the way, where it stands: (mover, p1, p2, robot, its position) -> failures
-        self._bodies: dict[tuple[str, str, str, str, str], int] = defaultdict(int)
-        self._bets: set[Atom] = set()  # ... the facts admitted for those that failed BODY_FAILURES times
+        self._bets: set[Atom] = set()  # another robot's body in the way where it stands (`bet`)
+        self._new_bets = False
         self._grids: dict[tuple, SeparationGrid] = {}
         self._labels: dict[tuple, set[int]] = {}
 
@@ -89,8 +87,6 @@ class GeometricKnowledge:
                 site = sites[obj]
             else:
                 pos = self.vocab.positions.get(at.get(obj, ""))
-                if pos is not None:  # a robot where it stands: a bet once it blocked this motion again
-                    self._bodies[(motion.entity, motion.start, motion.goal, obj, at[obj])] += 1
                 if obj not in self.vocab.composed or pos is None or pos.site is None or not self._round_load(obj):
                     continue  # a robot's body in the way: no proof (it differs from node to node)
                 site, position = pos.site, at[obj]
@@ -110,15 +106,31 @@ class GeometricKnowledge:
         held = self.vocab.composed.get(obj, (None, obj))[1]
         return self.rset.scene.object(self.vocab.entity_of[held]).shapes
 
+    def bet(self, motion: Motion, blockers: tuple[str, ...], state: SymbolicState) -> bool:
+        """The motion failed with other robots in the way: bet that it stays blocked while each
+        of them stands at its position in `state` (a body differs from node to node: nothing is
+        proven; re-instantiation may yet give the robot a node that lets the motion pass). The
+        bet is told to the task planner, so that its plans move those robots first; the
+        improvement phase leaves it out (ProvenView) and the search never skips the motion for
+        it. Returns whether the facts changed. (Betting only once re-instantiation had failed, or
+        only at a second failure, was slower on two fork-lifts in GHTP-3 (3): 22-98 s and 66-90 s
+        against 22-36 s over seeds 0-4.)"""
+        if self.rset.is_arm(self.rset.key_of(motion.entity)):
+            return False  # as observe: the facts are planar
+        robots = set(self.vocab.composed) | {r.pddl_name.lower() for r in self.rset.scene.robots}
+        at = {a[1]: a[2] for a in state.atoms if a[0] == "on"}
+        new = {(BLOCKED, motion.entity, motion.start, motion.goal, obj, at[obj])
+               for obj in blockers if obj in robots and obj in at} - self._bets
+        if not new:
+            return False
+        self._bets |= new
+        self._new_bets = True
+        return self.refresh()
+
     def refresh(self) -> bool:
         """Prove what the new candidates separate, admit the narrow passages whose roadmap has
         grown enough since, and recompute the facts. Returns whether the facts changed."""
-        changed = False
-        for (ent, p1, p2, obj, pos), n in self._bodies.items():
-            bet = (BLOCKED, ent, p1, p2, obj, pos)
-            if n >= BODY_FAILURES and bet not in self._bets:
-                self._bets.add(bet)
-                changed = True
+        changed, self._new_bets = self._new_bets, False
         for ck, c in self.candidates.items():
             if ck not in self._proven:
                 self._proven[ck] = frozenset(self._facts_for(c, 0.0))

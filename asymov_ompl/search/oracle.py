@@ -91,6 +91,10 @@ class Knowledge(Protocol):
         """A motion failed with these objects (at these sites) or robots (where `state` has them)
         in the way."""
 
+    def bet(self, motion: Motion, blockers: tuple[str, ...], state: SymbolicState) -> bool:
+        """The motion failed with these robots in the way: tell the task planner it stays blocked
+        while they stand where `state` has them (not proven); whether the facts changed."""
+
     def refresh(self) -> bool:
         """Prove what the new observations separate; whether the facts changed."""
 

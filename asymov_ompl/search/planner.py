@@ -309,7 +309,9 @@ class HybridSearch:
             self.failure_reasons[(a.text(self.task.show), outcome.reason)] += 1
             if outcome.blocking and self.knowledge is not None and isinstance(effect, Motion):
                 self.knowledge.observe(effect, outcome.blocking, self.geometry.sites(node.geo), node.sym)
-                if self.knowledge.refresh():  # a proven separation: the heuristic's plans change
+                changed = self.knowledge.refresh()  # a proven separation: the heuristic's plans change
+                # ... or a bet that the robots in the way block it where they stand
+                if self.knowledge.bet(effect, outcome.blocking, node.sym) or changed:
                     self.heuristic.knowledge_changed()
             if self.opt.reinstantiation and isinstance(effect, Motion):
                 return self._reinstantiate(node, a, effect, outcome, score)

@@ -233,7 +233,7 @@ class StateSpacePlanner(TaskPlanner):
             front = np.flatnonzero(dist == level) if prev.size else prev
         self._dist = dist
         self._dist_list = dist.tolist()
-        self._next: dict[int, int] = {}  # state number -> the transition its plans take (this sweep's)
+        self._suffix: dict[int, tuple[tuple, int]] = {}  # state number -> (a plan, where its own starts)
         self.sweep_s += time.perf_counter() - t0
 
     # --- plans -----------------------------------------------------------------------------------
@@ -272,14 +272,19 @@ class StateSpacePlanner(TaskPlanner):
         dist = self._dist_list
         if dist[n] < 0:
             return None
-        plan, actions = [], self._actions
-        while dist[n] > 0:
-            e = self._next.get(n)
-            if e is None:
-                e = self._next[n] = self._step(n)
-            plan.append(actions[int(self._f_act[e])])
+        # walk down the distances to a state whose plan is known (this sweep's), then share its tail
+        known, actions = self._suffix, self._actions
+        head, walked = [], []
+        while dist[n] > 0 and n not in known:
+            e = self._step(n)
+            walked.append(n)
+            head.append(actions[int(self._f_act[e])])
             n = int(self._f_dst[e])
-        return tuple(plan)
+        tail = known.get(n)
+        plan = tuple(head) + (tail[0][tail[1]:] if tail else ())
+        for i, m in enumerate(walked):
+            known[m] = (plan, i)  # the plan from m is plan[i:]
+        return plan
 
     def _step(self, n: int) -> int:
         """The first allowed transition from state n, in action order, one step nearer the goal."""
