@@ -11,7 +11,7 @@ import pytest
 from asymov_ompl.symbolic import grounding as G
 from asymov_ompl.symbolic.numeric import exact, number_text, quantize
 from asymov_ompl.symbolic.pddl_io import parse_domain, parse_problem
-from asymov_ompl.symbolic.schema import Comparison, NumericEffect, lift
+from asymov_ompl.symbolic.schema import Comparison, lift
 from asymov_ompl.symbolic.state import SymbolicState
 from asymov_ompl.symbolic.taskplanners import make_task_planner
 from asymov_ompl.symbolic.taskplanners.base import ProblemTemplate

@@ -138,6 +138,39 @@ def test_shortest_path_and_lazy_edge_rejection():
     assert rm.same_component(a, b)
 
 
+def test_a_node_that_fails_blocks_its_edges_and_the_shortest_valid_path_is_kept():
+    """A candidate path's inner nodes are checked first (one configuration each): a node that
+    fails closes all of its edges at once, none of them is checked, and the path found is as short
+    as the one found by checking the edges alone (every edge at that node would fail too)."""
+    rm, _ = make_roadmap()
+    a, b = _free_query(rm)
+    path = rm.shortest_path(a, {b})
+    assert len(path) > 3
+    m = path[len(path) // 2]  # a node in the middle of the shortest path: say an object covers it
+    edges, nodes = [], []
+
+    def edge_ok(i, j):
+        edges.append((i, j))
+        return m not in (i, j)
+
+    def node_ok(n):
+        nodes.append(n)
+        return n != m
+
+    by_edges = rm.shortest_path(a, {b}, edge_ok)
+    checked_by_edges = len(edges)
+    edges.clear()
+    by_nodes = rm.shortest_path(a, {b}, edge_ok, node_ok=node_ok)
+    assert m not in by_nodes and by_nodes[0] == a and by_nodes[-1] == b
+    assert abs(rm.path_length(by_nodes) - rm.path_length(by_edges)) < 1e-9
+    assert not any(m in e for e in edges) and len(edges) <= checked_by_edges
+    assert a not in nodes and b not in nodes  # the ends are the caller's (its start, free goals)
+    known = rm.shortest_path(a, {b}, edge_ok, avoid_nodes={m, a, b})  # known blocked: never entered
+    assert m not in known and known[0] == a and known[-1] == b  # (the ends are not avoided)
+    assert abs(rm.path_length(known) - rm.path_length(by_edges)) < 1e-9
+    assert rm.shortest_path(a, {b}, node_ok=lambda n: False) in (None, [a, b])
+
+
 def _has_cusp(e):
     d = np.diff(e[:, :2], axis=0)
     fwd = d[:, 0] * np.cos(e[:-1, 2]) + d[:, 1] * np.sin(e[:-1, 2])
@@ -292,7 +325,7 @@ def test_reeds_shepp_ties_are_found_and_the_curve_driven_is_checked():
     tie), the curve the robot will drive is checked against the static world before it is used."""
     import numpy as np
 
-    from asymov_ompl.roadmaps.roadmap import Roadmap, restart_seeds
+    from asymov_ompl.roadmaps.roadmap import Roadmap
     from asymov_ompl.roadmaps.spaces import SE2Space
     from asymov_ompl.scene.model import RoadmapSettings, Workspace
 

@@ -55,6 +55,7 @@ class _MotionContext:
     moving: list[Avoided]  # ... the other robots
     goal_site: str | None
     avoid_by: dict  # edges known blocked by placed objects -> the objects
+    avoid_nodes: dict  # nodes known blocked by placed objects -> the objects
 
 
 class GeometricLayer:
@@ -225,12 +226,16 @@ class GeometricLayer:
         placed = [(b.name, b.site, not b.held_passes) for b in bodies if b.kind == "site"]
         moving = [b for b in bodies if b.kind != "site"]
         avoid_by: dict[tuple[int, int], set[str]] = {}  # edges known blocked, by which objects
+        avoid_nodes: dict[int, set[str]] = {}  # nodes known blocked, by which objects
         for b in bodies:
             if b.kind == "site":
                 for e, hits in self.ctx.known_edges(key, b.name, b.site).items():
                     if b.blocks(*hits):
                         avoid_by.setdefault(e, set()).add(b.name)
-        return _MotionContext(key, self.rm.roadmaps[key], bodies, placed, moving, p2.site, avoid_by)
+                for n, hits in self.ctx.known_nodes(key, b.name, b.site).items():
+                    if b.blocks(*hits):
+                        avoid_nodes.setdefault(n, set()).add(b.name)
+        return _MotionContext(key, self.rm.roadmaps[key], bodies, placed, moving, p2.site, avoid_by, avoid_nodes)
 
     def _free_nodes(self, mc: _MotionContext, nodes) -> tuple[set[int], set[str]]:
         """The nodes where the mover is free in the context, and the objects that block the others."""
@@ -272,7 +277,7 @@ class GeometricLayer:
         region = None
         for n in order:
             if region is None:  # what the mover avoids does not depend on where it stands
-                region = mc.roadmap.reachable(goals, set(mc.avoid_by), reverse=True)
+                region = mc.roadmap.reachable(goals, set(mc.avoid_by), reverse=True, bad=mc.avoid_nodes)
             if n not in region:
                 continue
             g[m.entity] = ("node", mc.key, n)
@@ -312,13 +317,26 @@ class GeometricLayer:
                 found_by[e] = set(hits)
             return not hits
 
+        blocked_nodes = dict(mc.avoid_nodes)  # nodes found blocked (a configuration each), by what
+
+        def node_ok(n: int) -> bool:
+            free, hits = self._free_nodes(mc, (n,))  # the collision rule, as for the goal nodes
+            if not free:
+                blocked_nodes[n] = hits
+            return bool(free)
+
         if start in goals:
             nodes = [start]
         else:
-            nodes = roadmap.shortest_path(start, goals, edge_ok, set(mc.avoid_by))
+            nodes = roadmap.shortest_path(start, goals, edge_ok, set(mc.avoid_by), node_ok, mc.avoid_nodes)
         if nodes is None:
             if not any(roadmap.same_component(start, n) for n in goals):
                 return Outcome(False, reason=f"no roadmap path: {m.goal.upper()} is not in the component of the start")
+            for n, hits in blocked_nodes.items():  # a blocked node blocks each of its edges
+                if n != start:
+                    for v in roadmap.neighbors(n):
+                        for e in {self.ctx.edge_key(key, n, v), self.ctx.edge_key(key, v, n)}:
+                            found_by.setdefault(e, set()).update(hits)
             blocking = self._cut_by(roadmap, start, {**mc.avoid_by, **found_by})
             why = (f"every path to {m.goal.upper()} is blocked by {', '.join(blocking).upper()}" if blocking else
                    f"no roadmap path to {m.goal.upper()} in this context")

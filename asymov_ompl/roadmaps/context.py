@@ -70,3 +70,7 @@ class ObjectContacts:
     def known_edges(self, key: str, entity: str, site: str) -> dict[tuple[int, int], tuple[bool, bool]]:
         """The edges found so far to touch the object at the site (no new checks), named by `edge_key`."""
         return self._edges.get((key, entity, site), {})
+
+    def known_nodes(self, key: str, entity: str, site: str) -> dict[int, tuple[bool, bool]]:
+        """The nodes found so far to touch the object at the site (no new checks)."""
+        return self._nodes.get((key, entity, site), {})

@@ -309,11 +309,16 @@ class Roadmap:
 
     def shortest_path(self, start: int, goals: Iterable[int],
                       edge_ok: Callable[[int, int], bool] | None = None,
-                      avoid: Iterable[tuple[int, int]] = ()) -> list[int] | None:
-        """Shortest node path from start to any goal whose edges pass `edge_ok(i, j)`.
+                      avoid: Iterable[tuple[int, int]] = (),
+                      node_ok: Callable[[int], bool] | None = None,
+                      avoid_nodes: Iterable[int] = ()) -> list[int] | None:
+        """Shortest node path from start to any goal whose edges pass `edge_ok(i, j)` and whose
+        nodes between its ends pass `node_ok(n)` (a node that fails blocks each of its edges: an
+        edge's checked states include its ends).
 
-        Lazy: edges are checked only on a found candidate path (all of its edges), the failing
-        ones are dropped for this query and the search runs again. Returns None when no goal is reachable.
+        Lazy: a found candidate path is checked, its inner nodes first (one configuration each),
+        then, if they all pass, all of its edges; what fails is dropped for this query and the
+        search runs again. Returns None when no goal is reachable.
         """
         comp = self.components
         goals = {g for g in goals if comp[g] == comp[start]}
@@ -323,11 +328,20 @@ class Roadmap:
             return [start]
         h = self.space.lower_bound(self.states, self.states[sorted(goals)]).tolist()
         blocked: set[tuple[int, int]] = set(avoid)  # edges known to be blocked: skipped by the search
+        bad: set[int] = set(avoid_nodes) - goals - {start}  # nodes known to be blocked: never entered
         passed: set[tuple[int, int]] = set()
+        free: set[int] = set()
         while True:
-            path = self._astar(start, goals, h, blocked)
+            path = self._astar(start, goals, h, blocked, bad)
             if path is None:
                 return None
+            if node_ok is not None:
+                inner = [n for n in path[1:-1] if n not in free]
+                failed = [n for n in inner if not node_ok(n)]
+                if failed:
+                    bad.update(failed)
+                    continue
+                free.update(inner)
             ok = True
             for a, b in zip(path, path[1:]):  # check the whole candidate: fewer searches
                 key = self.space.edge_key(a, b)
@@ -341,18 +355,20 @@ class Roadmap:
             if ok:
                 return path
 
-    def reachable(self, sources: Iterable[int], blocked: set[tuple[int, int]], reverse: bool = False) -> set[int]:
+    def reachable(self, sources: Iterable[int], blocked: set[tuple[int, int]], reverse: bool = False,
+                  bad: Iterable[int] = ()) -> set[int]:
         """Nodes reachable from any source without the blocked edges (keyed as in
-        `shortest_path`) and, on a one-way space, only along directions valid in the static world;
-        with `reverse`, the nodes from which a source is reachable."""
+        `shortest_path`), through no bad node, and, on a one-way space, only along directions
+        valid in the static world; with `reverse`, the nodes from which a source is reachable."""
         sym = self.space.symmetric
         seen = set(sources)
         todo = list(seen)
+        closed = set(bad) - seen
         while todo:
             u = todo.pop()
             for v in self._adj[u]:
                 a, b = (v, u) if reverse else (u, v)
-                if v in seen or self.space.edge_key(a, b) in blocked:
+                if v in seen or v in closed or self.space.edge_key(a, b) in blocked:
                     continue
                 if sym or self._statically_ok(a, b):
                     seen.add(v)
@@ -375,9 +391,11 @@ class Roadmap:
             self._static_ok[key] = ok
         return ok
 
-    def _astar(self, start: int, goals: set[int], h: list[float], blocked: set[tuple[int, int]]):
-        """A* from start to the nearest goal, skipping the blocked edges (named by edge_key).
-        Per-node lists and the blocked edges in both directions: the search's innermost loop."""
+    def _astar(self, start: int, goals: set[int], h: list[float], blocked: set[tuple[int, int]],
+               bad: Iterable[int] = ()):
+        """A* from start to the nearest goal, skipping the blocked edges (named by edge_key) and
+        the bad nodes. Per-node lists and the blocked edges in both directions: the search's
+        innermost loop."""
         cut = set(blocked)
         if self.space.symmetric:
             cut.update((b, a) for a, b in blocked)
@@ -386,6 +404,8 @@ class Roadmap:
         g = [math.inf] * n
         parent = [-1] * n
         done = [False] * n
+        for b in bad:  # (closed before the search starts: never entered)
+            done[b] = True
         g[start] = 0.0
         heap = [(h[start], start)]
         push, pop = heapq.heappush, heapq.heappop
