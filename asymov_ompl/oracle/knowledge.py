@@ -55,6 +55,8 @@ class GeometricKnowledge:
         good: the task planner is told so from the start (the facts `(asymov-apart E P1 P2)`)."""
         self.task, self.rset = task, rset
         self.vocab = task.vocabulary
+        # what can be in a motion's way as a body: the robots and their compositions (`bet`)
+        self._robots = set(self.vocab.composed) | {r.pddl_name.lower() for r in rset.scene.robots}
         self.candidates: dict[tuple[str, str, str], Candidate] = {}
         self.apart: frozenset[tuple[str, str, str]] = self._apart() if fixed_roadmaps else frozenset()
         self.facts: frozenset[Atom] = frozenset((APART,) + m for m in self.apart)
@@ -117,10 +119,9 @@ class GeometricKnowledge:
         against 22-36 s over seeds 0-4.)"""
         if self.rset.is_arm(self.rset.key_of(motion.entity)):
             return False  # as observe: the facts are planar
-        robots = set(self.vocab.composed) | {r.pddl_name.lower() for r in self.rset.scene.robots}
         at = {a[1]: a[2] for a in state.atoms if a[0] == "on"}
         new = {(BLOCKED, motion.entity, motion.start, motion.goal, obj, at[obj])
-               for obj in blockers if obj in robots and obj in at} - self._bets
+               for obj in blockers if obj in self._robots and obj in at} - self._bets
         if not new:
             return False
         self._bets |= new

@@ -233,11 +233,15 @@ class Roadmap:
         it: a -> b, and b -> a where that is another curve (a one-way space: checked when used,
         `_statically_ok`). Recorded as `_statically_ok` reads it."""
         qa, qb = self._states[a], self._states[b]
-        ok = all(self._valid(*q) for q in self.space.interpolate_batch(qa, qb, self.resolution).tolist())
+        ok = self._curve_free(qa, qb)
         if ok and self.space.symmetric and not self.space.same_curve_both_ways(qa, qb):
-            ok = all(self._valid(*q) for q in self.space.interpolate_batch(qb, qa, self.resolution).tolist())
+            ok = self._curve_free(qb, qa)
         self._static_ok[self.space.edge_key(a, b)] = ok
         return ok
+
+    def _curve_free(self, qa: Config, qb: Config) -> bool:
+        """Whether the local curve qa -> qb, sampled at the resolution, is valid in the static world."""
+        return all(self._valid(*q) for q in self.space.interpolate_batch(qa, qb, self.resolution).tolist())
 
     def add_path(self, configs: Sequence[Sequence[float]]) -> list[int] | None:
         """Insert a path found by another planner (consecutive configurations joined by the

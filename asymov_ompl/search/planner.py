@@ -429,6 +429,7 @@ class HybridSearch:
         plan = self.heuristic.plan(node.sym) or ()
         motions = [m for m in (self.task.effect(a) for a in plan) if isinstance(m, Motion)]
         grow = [m for m in motions if not self.geometry.connected(m)]
+        bridged = False  # every failed motion got a path in its own context: no growth needed
         if not grow:
             best = min(node.pending_scores, default=math.inf)
             failed = list(dict.fromkeys(m for a, sc in zip(node.pending, node.pending_scores)
@@ -436,9 +437,8 @@ class HybridSearch:
             # where it pays first: a path for each failed motion, sought in its own context; the
             # roadmaps of those not found grow everywhere
             grow = [m for m in failed if not self.geometry.bridge(node.geo, m)]
-            if failed and not grow:
-                motions = None
-        if motions is not None:
+            bridged = bool(failed) and not grow
+        if not bridged:
             self.geometry.expand(grow or motions)  # none at all: every roadmap
         self.stats.expansions += 1
         self.heuristic.roadmaps_changed()
