@@ -125,3 +125,24 @@ def test_context_checker_separates_body_and_held():
     # turned by 90 degrees at y 3.1: the held disc is at (6, 4.7), B reaches it, not the body
     assert cc.part_hits(np.array([[6.0, 4.0 - 0.9, math.pi / 2]]), [big]) == {"body": set(), "held": {"B"}}
     assert cc.part_hits(np.zeros((0, 3)), [big]) == {"body": set(), "held": set()}
+
+
+def test_context_checker_few_and_many_configs_agree():
+    """One or two configurations are checked in plain Python, more in numpy: both give the same
+    hits for random bodies and configurations (each config alone = the union's members)."""
+    fp = Footprint.holding(BODY, (Shape("cylinder", radius=0.3, height=0.15),), Pose(1.6, 0.0))
+    cc = ContextChecker(fp)
+    rng = np.random.default_rng(3)
+    others = [("C", (Shape("cylinder", radius=0.4),), Pose(6.0, 4.0)),
+              ("X", (Shape("box", (0.8, 0.3, 0.5)),), Pose(7.0, 5.0, 0.7)),
+              ("Y", (Shape("box", (0.3, 0.3, 0.5), at=Pose(0.4, 0.0)), Shape("cylinder", radius=0.2)), Pose(4.5, 3.0))]
+    seen = set()
+    for _ in range(300):
+        q = np.column_stack([rng.uniform(3.5, 8.5, 3), rng.uniform(2.0, 6.0, 3), rng.uniform(-math.pi, math.pi, 3)])
+        alone = [cc.part_hits(q[i:i + 1], others) for i in range(3)]
+        union = {p: set().union(*(h[p] for h in alone)) for p in ("body", "held")}
+        assert cc.part_hits(np.vstack([q, q]), others) == union  # 6 configs: the numpy path
+        assert cc.part_hits(q[:2], others) == {p: alone[0][p] | alone[1][p] for p in union}
+        assert cc.any_hit(q[:1], others) == bool(alone[0]["body"] or alone[0]["held"])
+        seen |= {(p, n) for p in union for n in union[p]}
+    assert len(seen) == 6  # every body hit by each part in some configuration: the test has teeth

@@ -220,6 +220,32 @@ def test_reeds_shepp_samples_include_cusps():
     assert len(rs.interpolate_batch(*pairs[0], 0.05)) == 5 + 2  # both cusps added
 
 
+def test_reeds_shepp_cusps_are_where_the_motion_reverses():
+    """Each cusp found is within 5e-8 m of path of the true one: just before it and just after it
+    (OMPL's own interpolation, 5e-8 m of path either side) the robot stands on the same side of
+    it along its heading, which holds only near the point where the motion reverses."""
+    rs = make_space(forklift(), WS)
+    rng = np.random.default_rng(5)
+    found = 0
+    a_s, b_s, out = rs.space.allocState(), rs.space.allocState(), rs.space.allocState()
+    for _ in range(300):
+        a = (rng.uniform(3, 9), rng.uniform(2, 6), rng.uniform(-math.pi, math.pi))
+        b = (a[0] + rng.normal(0, 0.8), a[1] + rng.normal(0, 0.8), rng.uniform(-math.pi, math.pi))
+        rs.to_state(a, a_s), rs.to_state(b, b_s)
+        length = rs.space.distance(a_s, b_s)
+        rs.interpolate_batch(a, b, 0.05)  # leaves a, b as the space's current local path
+        for t in rs._cusps(0.0, 1.0 - 1e-9):
+            found += 1
+            pts = []
+            for dt in (-5e-8, 0.0, 5e-8):
+                rs.space.interpolate(a_s, b_s, t + dt / length, out)
+                pts.append(rs.from_state(out))
+            (x0, y0, _), (xc, yc, yaw), (x1, y1, _) = pts
+            h = (math.cos(yaw), math.sin(yaw))
+            before, after = (x0 - xc) * h[0] + (y0 - yc) * h[1], (x1 - xc) * h[0] + (y1 - yc) * h[1]
+            assert before * after > 0, (a, b, t, before, after)
+    assert found > 100
+
 def test_cache_round_trip_and_digest(tmp_path, caplog):
     rm, chk = make_roadmap()
     a, b = _free_query(rm)

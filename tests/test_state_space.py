@@ -15,6 +15,7 @@ from asymov_ompl.search.heuristic import PlanLengthHeuristic
 from asymov_ompl.symbolic.task import load_task
 from asymov_ompl.symbolic.taskplanners import (AUTO, DEFAULT_BACKEND, CachedTaskPlanner, StateSpacePlanner,
                                                StateSpaceTooLarge, make_task_planner, open_task_planner)
+from asymov_ompl.symbolic.taskplanners.move_families import move_families
 
 DOMAINS = Path(__file__).parent.parent / "domains"
 
@@ -116,6 +117,50 @@ def test_plans_obey_the_knowledge_rule_and_a_rule_that_cuts_every_path_proves_no
     planner.prepare_task(task)  # knowledge dropped: the plan is back
     assert len(planner.solve(task.init)) == 28
 
+
+def test_a_robots_transits_are_one_move_family_and_cost_far_fewer_edges(task):
+    # GHTP-3's transits (the robot alone, from any of its positions to any other) form one
+    # complete family; the graph keeps a hub per arrangement of the disks instead of a clique
+    transits = [a for a in task.actions if a.name == "transit"]
+    families = move_families(task.actions)
+    biggest = max(families, key=lambda g: len(g.pairs))
+    members = {i for ids in biggest.pairs.values() for i in ids}
+    assert {task.actions[i] for i in members} == set(transits)
+    positions = {x for x, _ in biggest.pairs}
+    assert len(biggest.pairs) == len(positions) * (len(positions) - 1) == len(transits)
+    every = [i for g in families for ids in g.pairs.values() for i in ids]
+    assert len(every) == len(set(every))  # an action in one family at most
+    planner = StateSpacePlanner()
+    planner.prepare_task(task)
+    edges = sum(1 for s in reference_distances(task) for a in task.applicable(s))  # what a clique costs
+    kept = len(planner._f_src) + len(planner._i_src) + len(planner._o_dst)
+    assert kept * 5 < edges
+
+
+def _variant(task, change):
+    """The task with its transits changed by `change(action) -> action or None (dropped)`."""
+    actions = [b for a in task.actions for b in ([change(a)] if a.name == "transit" else [a]) if b is not None]
+    return dataclasses.replace(task, actions=actions)
+
+
+@pytest.mark.parametrize("variant", ["one transit missing", "transits with a side effect"])
+def test_an_incomplete_or_impure_family_falls_back_to_plain_transitions(task, variant):
+    if variant == "one transit missing":  # not a complete product any more: no hub may offer it
+        gone = next(a for a in task.actions if a.name == "transit")
+        odd = _variant(task, lambda a: None if a == gone else a)
+    else:  # each transit also marks the robot as having moved: a hub's way back to x is not the state itself
+        mark = ("on", "r", "moved")
+        odd = _variant(task, lambda a: dataclasses.replace(a, add=a.add | {mark}))
+    assert not any({odd.actions[i].name for ids in g.pairs.values() for i in ids} == {"transit"}
+                   and len(g.pairs) > 100 for g in move_families(odd.actions))
+    planner = StateSpacePlanner()
+    planner.prepare_task(odd)
+    reference = reference_distances(odd)
+    assert planner.states == len(reference)
+    for state, d in reference.items():
+        assert planner.distance(state) == d
+    plan = planner.solve(odd.init)
+    assert odd.is_goal(replay(odd, odd.init, plan))
 
 def test_a_state_the_initial_one_does_not_reach_is_explored_then(task):
     planner = StateSpacePlanner()

@@ -222,29 +222,50 @@ class ContextChecker:
         q = np.asarray(configs, dtype=float).reshape(-1, 3)
         if not len(q) or not others:
             return hits
-        names, geoms, tfs, centres, radii = self._context(others)
+        context = self._context(others)
+        if len(q) <= 2:  # one node, or a node and a goal: numpy's overhead would dominate
+            return self._scan_few(q.tolist(), context, hits, first_only)
+        names, geoms, tfs, centres, radii = context
         # whole-set rejection: the others' discs against the configs' bounding box, grown by the reach
         lo, hi = q.min(axis=0)[:2] - self._reach, q.max(axis=0)[:2] + self._reach
-        near_box = np.flatnonzero((np.abs(centres - 0.5 * (lo + hi)) < 0.5 * (hi - lo) + radii[:, None]).all(axis=1))
+        near_box = (np.abs(centres - 0.5 * (lo + hi)) < 0.5 * (hi - lo) + radii[:, None]).all(axis=1).nonzero()[0]
         if not len(near_box):
             return hits
         c, s = np.cos(q[:, 2]), np.sin(q[:, 2])
+        cm, rm = centres[near_box], radii[near_box]
         for k, (ax, ay, ayaw) in enumerate(self._local):
             part = self._part[k]
             wx, wy = q[:, 0] + c * ax - s * ay, q[:, 1] + s * ax + c * ay  # (N,)
-            cm = centres[near_box]
             d2 = (wx[:, None] - cm[None, :, 0]) ** 2 + (wy[:, None] - cm[None, :, 1]) ** 2
-            near = d2 < (self._radius[k] + radii[near_box][None, :]) ** 2  # (N, M')
-            for col in np.flatnonzero(near.any(axis=0)).tolist():
+            near = d2 < (self._radius[k] + rm[None, :]) ** 2  # (N, M')
+            for col in near.any(axis=0).nonzero()[0].tolist():
                 m = int(near_box[col])
                 if names[m] in hits[part]:
                     continue
-                for n in np.flatnonzero(near[:, col]).tolist():
+                for n in near[:, col].nonzero()[0].tolist():
                     if self._collide(k, wx[n], wy[n], q[n, 2] + ayaw, geoms[m], tfs[m]):
                         hits[part].add(names[m])
                         if first_only:
                             return hits
                         break
+        return hits
+
+    def _scan_few(self, configs: list, context: tuple, hits: dict[str, set[str]],
+                  first_only: bool) -> dict[str, set[str]]:
+        """`_scan` for a handful of configurations, in plain Python: the same discs first, then coal."""
+        names, geoms, tfs, centres, radii = context
+        discs = list(zip(centres.tolist(), radii.tolist()))
+        for x, y, yaw in configs:
+            c, s = math.cos(yaw), math.sin(yaw)
+            for k, (ax, ay, ayaw) in enumerate(self._local):
+                part, rk = self._part[k], self._radius[k]
+                wx, wy = x + c * ax - s * ay, y + s * ax + c * ay
+                for m, ((mx, my), rad) in enumerate(discs):
+                    if (wx - mx) ** 2 + (wy - my) ** 2 < (rk + rad) ** 2 and names[m] not in hits[part] \
+                            and self._collide(k, wx, wy, yaw + ayaw, geoms[m], tfs[m]):
+                        hits[part].add(names[m])
+                        if first_only:
+                            return hits
         return hits
 
     def _collide(self, k: int, x: float, y: float, yaw: float, geom, tf) -> bool:

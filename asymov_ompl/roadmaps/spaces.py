@@ -185,13 +185,25 @@ class SE2Space(ConfigSpace):
         return []
 
     def _bisect(self, lo: float, hi: float, f_lo: bool) -> float:
-        while (hi - lo) * self._len > CUSP_TOL:
+        """The cusp between lo and hi (the robot moves forward just after lo iff f_lo, the other
+        way just after hi). Bisection narrows the bracket to ~1e-3 turning radii; then, since the
+        robot moves at unit speed along its heading (+-), and the heading turns by at most
+        width / radius inside the bracket, the displacement lo -> hi projected on the heading at lo
+        is (cusp - lo) - (hi - cusp) up to width^3 / (2 radius^2) (< CUSP_TOL / 10): the cusp
+        follows from it, for two interpolations instead of ~40."""
+        width = 1e-3 * self.turning_radius
+        while (hi - lo) * self._len > width:
             mid = 0.5 * (lo + hi)
             if self._forward(mid) == f_lo:
                 lo = mid
             else:
                 hi = mid
-        return 0.5 * (lo + hi)
+        x0, y0, yaw0 = self._at(lo)
+        x1, y1, _ = self._at(hi)
+        span = (hi - lo) * self._len
+        along = (x1 - x0) * math.cos(yaw0) + (y1 - y0) * math.sin(yaw0)
+        s = 0.5 * (span + (along if f_lo else -along))  # path length lo -> cusp
+        return lo + min(max(s, 0.0), span) / self._len
 
     def outside(self) -> Config:
         return (self.workspace.xmin - 1.0, self.workspace.ymin - 1.0, 0.0)

@@ -47,6 +47,23 @@ class GroundAction:
     # their values until measured: one dict shared by the task's actions (SymbolicTask.estimates)
     estimates: dict | None = field(default=None, compare=False, hash=False, repr=False)
 
+    def __hash__(self) -> int:
+        """The hash of the compared fields, computed once: actions key many dicts (plans, effects,
+        the knowledge), and hashing their atom sets anew each time showed in profiles."""
+        try:
+            return self.__dict__["_hash"]
+        except KeyError:
+            h = hash((self.name, self.args, self.pre, self.pre_neg, self.add, self.delete, self.num_pre,
+                      self.num_eff, self.geometric))
+            object.__setattr__(self, "_hash", h)
+            return h
+
+    def __getstate__(self) -> dict:
+        """Pickled without the cached hash: string hashes differ between processes."""
+        state = dict(self.__dict__)
+        state.pop("_hash", None)
+        return state
+
     def applicable(self, state: SymbolicState, measured: dict | None = None) -> bool:
         """Whether the action applies; `measured` gives the values geometry measured for this
         step (its trajectory's length), else the estimates stand for them."""
