@@ -51,7 +51,7 @@ class _MotionContext:
     key: str  # the mover's roadmap
     roadmap: object
     bodies: list[Avoided]  # every other placed object and robot (roadmaps/avoidance.py)
-    placed: list[tuple[str, str, bool]]  # ... the placed objects: (name, site, carried object counts)
+    placed: list[Avoided]  # ... the placed objects among them
     moving: list[Avoided]  # ... the other robots
     goal_site: str | None
     avoid_by: dict  # edges known blocked by placed objects -> the objects
@@ -222,8 +222,7 @@ class GeometricLayer:
         bodies = self._avoided(g, m.entity, holding)
         # placed objects: edges already found blocked by an object at its site are skipped by the
         # search; the others are checked lazily, only on candidate paths, once per object and site
-        # (the innermost loops read the placed objects as plain tuples; b.blocks() is the rule)
-        placed = [(b.name, b.site, not b.held_passes) for b in bodies if b.kind == "site"]
+        placed = [b for b in bodies if b.kind == "site"]
         moving = [b for b in bodies if b.kind != "site"]
         avoid_by: dict[tuple[int, int], set[str]] = {}  # edges known blocked, by which objects
         avoid_nodes: dict[int, set[str]] = {}  # nodes known blocked, by which objects
@@ -242,10 +241,9 @@ class GeometricLayer:
         free, blocked_by = set(), set()
         for n in nodes:
             hits = set()
-            for name, site, counts in mc.placed:
-                body, held = self.ctx.node_hit(mc.key, name, site, n)
-                if body or (held and counts):  # Avoided.blocks
-                    hits.add(name)
+            for b in mc.placed:
+                if b.blocks(*self.ctx.node_hit(mc.key, b.name, b.site, n)):
+                    hits.add(b.name)
             if mc.moving:
                 hits |= set(self._blockers(mc.key, ("n", n), mc.roadmap.states[n:n + 1], mc.moving,
                                            self._node_cache))
@@ -296,7 +294,7 @@ class GeometricLayer:
         mc = mc or self._setup(g, m)
         key, roadmap = mc.key, mc.roadmap
         ctx = tuple(b.tag for b in mc.bodies)
-        self._questions.add((key, start, m.goal, ctx, tuple(name for name, _, counts in mc.placed if not counts)))
+        self._questions.add((key, start, m.goal, ctx, tuple(b.name for b in mc.placed if b.held_passes)))
         targets = self.rm.position_nodes(m.goal)
         if goal_nodes is not None:
             targets = targets & goal_nodes
@@ -309,8 +307,7 @@ class GeometricLayer:
 
         def edge_ok(i: int, j: int) -> bool:
             e = self.ctx.edge_key(key, i, j)  # as the roadmap's search names blocked edges
-            hits = [name for name, site, counts in mc.placed
-                    if (lambda r: r[0] or (r[1] and counts))(self.ctx.edge_hit(key, name, site, i, j))]  # Avoided.blocks
+            hits = [b.name for b in mc.placed if b.blocks(*self.ctx.edge_hit(key, b.name, b.site, i, j))]
             if mc.moving:
                 hits += self._blockers(key, ("e", *e), roadmap.edge_states(*e), mc.moving, self._edge_cache)
             if hits:

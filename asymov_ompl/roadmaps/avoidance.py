@@ -119,16 +119,8 @@ def config_validity(rm: RoadmapSet, key: str, static, bodies: list[Avoided]):
     free without asking coal (the common case when smoothing)."""
     checker = rm.context_checker(key)
     if rm.is_arm(key):
-        entries = [(i, b.shapes, b.pose) for i, b in enumerate(bodies)]
-        held_counts = [i for i, b in enumerate(bodies) if not b.held_passes]
-
         def valid_arm(*q):
-            if not static.is_valid(*q):
-                return False
-            if not entries:
-                return True
-            hits = checker.part_hits(np.array([q], dtype=float), entries)
-            return not hits["body"] and not (hits.get("held", set()) & set(held_counts))
+            return static.is_valid(*q) and not blockers(checker, np.array([q], dtype=float), bodies)
 
         return valid_arm
     # every part against every body's shapes by their bounding discs (an arm's geometries by the
