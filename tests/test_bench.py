@@ -7,6 +7,7 @@ file says, so they take seconds; one test runs the real planner on GHTP-3 instan
 from __future__ import annotations
 
 import json
+import re
 import sqlite3
 import subprocess
 import sys
@@ -486,3 +487,20 @@ def test_table_cells_show_counts_as_counts_and_times_with_digits():
     assert (_num(6.0, count=True), _num(6.75, count=True), _num(44.0, count=True)) == ("6", "6.75", "44")
     assert (_num(6.0), _num(0.5), _num(12.34)) == ("6.00", "0.500", "12.3")  # seconds keep their digits
     assert _num(None) == "-"
+
+
+def test_paired_runs_two_trees_on_the_same_runs(tmp_path):
+    """benchmarks/paired.py: the same tree as A and B gives the same steps on each seed (the runs
+    are the same runs), a line per seed and a median per instance; a folder that is not a source
+    tree is refused by name."""
+    script = ROOT / "benchmarks" / "paired.py"
+    r = subprocess.run([sys.executable, script, ROOT, ROOT, "--suite", ROOT / "benchmarks" / "ci.yaml",
+                        "--seeds", "2", "--cache", tmp_path / "rc"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    pairs = re.findall(r"seed (\d): A [^()]*\([^)]*, (\d+) steps\)  B [^()]*\([^)]*, (\d+) steps\)", r.stdout)
+    assert [p[0] for p in pairs] == ["0", "1"], r.stdout
+    assert all(a == b and int(a) >= 28 for _, a, b in pairs)  # the same runs: the same searches
+    assert "1: median A/B of search CPU" in r.stdout
+    bad = subprocess.run([sys.executable, script, ROOT, tmp_path, "--suite", ROOT / "benchmarks" / "ci.yaml"],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and f"{tmp_path}: not a source tree" in bad.stderr

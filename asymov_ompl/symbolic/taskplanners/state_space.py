@@ -84,9 +84,9 @@ class StateSpacePlanner(TaskPlanner):
         self._atoms = atoms
         mask = self._mask
         self._actions = list(task.actions)
-        self._ids_of: dict[GroundAction, list[int]] = {}  # (equal ground actions may repeat)
+        self._ids_of: dict[tuple, list[int]] = {}  # (name, args) -> ids (a ground action may repeat)
         for i, a in enumerate(self._actions):
-            self._ids_of.setdefault(a, []).append(i)
+            self._ids_of.setdefault((a.name, a.args), []).append(i)
         self._pre = [mask(a.pre) for a in self._actions]
         self._neg = [mask(a.pre_neg) for a in self._actions]
         self._keep = [~mask(a.delete) for a in self._actions]
@@ -322,7 +322,7 @@ class StateSpacePlanner(TaskPlanner):
                 s = states[n] = self._state(n)
             return s
 
-        ids = {i for a in restricted for i in self._ids_of.get(a, ())}
+        ids = {i for a in restricted for i in self._ids_of.get((a.name, a.args), ()) if actions[i] == a}
         edges = np.flatnonzero(np.isin(self._f_act, sorted(ids)))
         for e, n, i in zip(edges.tolist(), self._f_src[edges].tolist(), self._f_act[edges].tolist()):
             if not allows(actions[i], state(n)):
