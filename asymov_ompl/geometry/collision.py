@@ -175,7 +175,7 @@ class ContextChecker:
         plain Python (numpy's overhead dominates for one): per part (its index, name, offset x, y,
         yaw, and per shape of another: its disc centre x, y, (part radius + disc radius) squared,
         the other's name, its coal geometry and transform); `touches` then asks coal about a pair."""
-        names, geoms, tfs, centres, radii = self._context(others)
+        names, geoms, tfs, centres, radii, _ = self._context(others)
         return [(k, self._part[k], ax, ay, ayaw,
                  [(float(centres[m, 0]), float(centres[m, 1]), (self._radius[k] + float(radii[m])) ** 2,
                    names[m], geoms[m], tfs[m]) for m in range(len(names))])
@@ -186,7 +186,8 @@ class ContextChecker:
         return self._collide(k, x, y, yaw, geom, tf)
 
     def _context(self, others) -> tuple:
-        """names, coal geometries, transforms, disc centres (M, 2) and radii (M,) of the others."""
+        """names, coal geometries, transforms, disc centres (M, 2) and radii (M,) of the others, and
+        the same discs as a list of ((x, y), radius) for plain-Python loops."""
         try:
             key = tuple((name, shapes if isinstance(shapes, Solids) else tuple(shapes), pose) for name, shapes, pose in others)
             ctx = self._contexts.get(key)
@@ -210,7 +211,8 @@ class ContextChecker:
                     tfs.append(transform(x, y, yaw))
                     centres.append((x, y))
                     radii.append(shape_radius(sh))
-            ctx = (names, geoms, tfs, np.array(centres, dtype=float).reshape(-1, 2), np.array(radii, dtype=float))
+            ctx = (names, geoms, tfs, np.array(centres, dtype=float).reshape(-1, 2), np.array(radii, dtype=float),
+                   [((float(x), float(y)), float(r)) for (x, y), r in zip(centres, radii)])
             if key is not None:
                 if len(self._contexts) >= 256:
                     self._contexts.clear()
@@ -225,7 +227,7 @@ class ContextChecker:
         context = self._context(others)
         if len(q) <= 2:  # one node, or a node and a goal: numpy's overhead would dominate
             return self._scan_few(q.tolist(), context, hits, first_only)
-        names, geoms, tfs, centres, radii = context
+        names, geoms, tfs, centres, radii, _ = context
         # whole-set rejection: the others' discs against the configs' bounding box, grown by the reach
         lo, hi = q.min(axis=0)[:2] - self._reach, q.max(axis=0)[:2] + self._reach
         near_box = (np.abs(centres - 0.5 * (lo + hi)) < 0.5 * (hi - lo) + radii[:, None]).all(axis=1).nonzero()[0]
@@ -253,8 +255,7 @@ class ContextChecker:
     def _scan_few(self, configs: list, context: tuple, hits: dict[str, set[str]],
                   first_only: bool) -> dict[str, set[str]]:
         """`_scan` for a handful of configurations, in plain Python: the same discs first, then coal."""
-        names, geoms, tfs, centres, radii = context
-        discs = list(zip(centres.tolist(), radii.tolist()))
+        names, geoms, tfs, _, _, discs = context
         for x, y, yaw in configs:
             c, s = math.cos(yaw), math.sin(yaw)
             for k, (ax, ay, ayaw) in enumerate(self._local):

@@ -119,7 +119,6 @@ class StateSpacePlanner(TaskPlanner):
         self._act: list[int] = []
         self._dst: list[int] = []
         self._hubs: dict[tuple[int, int], int] = {}  # (family, hub state bits) -> hub number
-        self._hub_fam: list[int] = []
         self._in_src: list[int] = []  # a state entering a hub
         self._in_hub: list[int] = []
         self._in_ent: list[int] = []
@@ -140,7 +139,7 @@ class StateSpacePlanner(TaskPlanner):
         self._fam_members: list[dict[tuple[int, int], tuple[int, ...]]] = []
         self._member_of: dict[int, tuple[int, int, int]] = {}  # action -> (family, x index, y index)
         self._ent_pre, self._ent_neg, self._ent_keep, self._ent_add = [], [], [], []
-        self._ent_fam, self._ent_x, self._ent_xbit, rows = [], [], [], []
+        self._ent_fam, self._ent_xbit, rows = [], [], []
         self._ent_of: dict[tuple[int, int], int] = {}  # (family, x index) -> entry
         table: list[int] = []
         for f, (rest_pre, rest_neg, rest_del, rest_add, pairs) in enumerate(move_families(
@@ -166,7 +165,6 @@ class StateSpacePlanner(TaskPlanner):
                 self._ent_keep.append(~(rest_del | bx))
                 self._ent_add.append(rest_add)
                 self._ent_fam.append(f)
-                self._ent_x.append(k)
                 self._ent_xbit.append(bx)
                 rows.append(base + k * len(ys))
         self._fam_act = np.asarray(table, dtype=np.int64)
@@ -253,8 +251,7 @@ class StateSpacePlanner(TaskPlanner):
                 v = (s & ekeep[e]) | eadd[e]
                 h = hubs.get((f, v))
                 if h is None:  # a new hub: its exits, one per y
-                    h = hubs[(f, v)] = len(self._hub_fam)
-                    self._hub_fam.append(f)
+                    h = hubs[(f, v)] = len(hubs)
                     for k, y in enumerate(fam_y[f]):
                         self._out_hub.append(h)
                         self._out_y.append(k)
@@ -278,7 +275,7 @@ class StateSpacePlanner(TaskPlanner):
         self._b_src = self._f_src[back]  # their sources, in that order
         self._b_ptr = np.searchsorted(self._f_dst[back], np.arange(n + 1))
         # hub entries: by source as found; by hub for sweeps; by entry (family, x) for restrictions
-        h = len(self._hub_fam)
+        h = len(self._hubs)
         self._i_src, self._i_hub, self._i_ent = (np.asarray(v, dtype=i64) for v in (self._in_src, self._in_hub, self._in_ent))
         self._i_ptr = np.searchsorted(self._i_src, np.arange(n + 1)).tolist()
         back = np.argsort(self._i_hub, kind="stable")
@@ -294,7 +291,6 @@ class StateSpacePlanner(TaskPlanner):
         self._ob_hub = self._o_hub[back]
         self._ob_ptr = np.searchsorted(self._o_dst[back], np.arange(n + 1))
         self._i_hub_list, self._i_ent_list = self._i_hub.tolist(), self._i_ent.tolist()
-        self._o_y_list, self._o_dst_list = self._o_y.tolist(), self._o_dst.tolist()
         goal = np.array([(s & self._goal_pos) == self._goal_pos and not (s & self._goal_neg)
                          for s in self._states], dtype=bool)
         self._goals = np.flatnonzero(goal)
@@ -348,6 +344,7 @@ class StateSpacePlanner(TaskPlanner):
                         next((i for i in m_ids[1:] if i not in ids or allows(actions[i], s)), -1)
                     amend.append((len(disabled), y, alt))
                 disabled.append(edge)
+        self._i_allowed[disabled] = False
         self._extra_arrays(disabled, amend)
 
     def _extra_arrays(self, disabled: list[int] = (), amend: list[tuple[int, int, int]] = ()) -> None:
@@ -356,12 +353,10 @@ class StateSpacePlanner(TaskPlanner):
         source (walks) and by target (sweeps)."""
         n = len(self._states)
         edges = np.asarray(disabled, dtype=np.int64)
-        self._i_allowed[edges] = False
         hubs = self._i_hub[edges]
-        starts = np.asarray(self._o_ptr, dtype=np.int64)[hubs]
-        sizes = np.asarray(self._o_ptr, dtype=np.int64)[hubs + 1] - starts
-        first = np.cumsum(sizes) - sizes  # where each refused entry's exits start in the lists
-        offsets = np.repeat(starts - first, sizes) + np.arange(int(sizes.sum()))
+        o_ptr = np.asarray(self._o_ptr, dtype=np.int64)
+        starts, sizes = o_ptr[hubs], o_ptr[hubs + 1] - o_ptr[hubs]
+        offsets, first = _spans(starts, sizes)  # first: where each refused entry's exits start
         src = np.repeat(self._i_src[edges], sizes)
         dst = self._o_dst[offsets]
         act = self._fam_act[np.repeat(self._ent_row[self._i_ent[edges]], sizes) + self._o_y[offsets]]
@@ -392,7 +387,7 @@ class StateSpacePlanner(TaskPlanner):
         t0 = time.perf_counter()
         n = len(self._states)
         dist = np.full(n, -1, dtype=np.int64)
-        hub_dist = np.full(len(self._hub_fam), -1, dtype=np.int64)
+        hub_dist = np.full(len(self._hubs), -1, dtype=np.int64)
         front = self._goals
         dist[front] = 0
         level = 0
@@ -505,10 +500,13 @@ class StateSpacePlanner(TaskPlanner):
 
 def _gather(ptr: np.ndarray, values: np.ndarray, keys: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
     """values[ptr[k]:ptr[k + 1]] for every k of keys, concatenated (where mask holds)."""
-    starts, ends = ptr[keys], ptr[keys + 1]
-    sizes = ends - starts
-    total = int(sizes.sum())
-    if total == 0:
-        return values[:0]
-    offsets = np.repeat(starts - np.cumsum(sizes) + sizes, sizes) + np.arange(total)
+    starts = ptr[keys]
+    offsets, _ = _spans(starts, ptr[keys + 1] - starts)
     return values[offsets[mask[offsets]]] if mask is not None else values[offsets]
+
+
+def _spans(starts: np.ndarray, sizes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The positions starts[k] .. starts[k] + sizes[k] - 1 for every k, concatenated, and where
+    each k's run begins in them."""
+    first = np.cumsum(sizes) - sizes
+    return np.repeat(starts - first, sizes) + np.arange(int(sizes.sum())), first
