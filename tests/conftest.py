@@ -46,7 +46,7 @@ def arm_relay_json(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("arm-relay") / "plan.json"
     r = asymov("plan", root / "relay" / "domain.pddl", root / "arm-relay" / "problem.pddl",
                root / "arm-relay" / "scene.yaml", "--seed", 1, "--task-planner", "kairos", "--json", out,
-               "--quiet", timeout=900)
+               "--quiet", "--time-limit", 600, timeout=900)  # (no time is asserted: a cold cache on a slow machine)
     assert r.returncode == 0, r.stdout + r.stderr
     return out
 
@@ -59,7 +59,7 @@ def fetch_json(tmp_path_factory) -> Path:
     root = DOMAIN.parent.parent
     out = tmp_path_factory.mktemp("fetch") / "plan.json"
     r = asymov("plan", root / "relay" / "domain.pddl", root / "fetch" / "problem.pddl", root / "fetch" / "scene.yaml",
-               "--seed", 1, "--task-planner", "kairos", "--json", out, "--quiet", timeout=900)
+               "--seed", 1, "--task-planner", "kairos", "--json", out, "--quiet", "--time-limit", 600, timeout=900)
     assert r.returncode == 0, r.stdout + r.stderr
     return out
 

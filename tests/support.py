@@ -22,7 +22,7 @@ def plan_by_backend(backend: str, kairos_json: Path, tmp_path: Path, *files) -> 
     out = kairos_json
     if backend == "auto":
         out = tmp_path / "plan.json"
-        r = asymov("plan", *files, "--seed", 1, "--json", out, "--quiet")
+        r = asymov("plan", *files, "--seed", 1, "--json", out, "--quiet", "--time-limit", 600)  # no time is asserted
         assert r.returncode == 0, r.stdout + r.stderr
     doc = json.loads(out.read_text())
     assert doc["solved"] and doc["inputs"]["task_planner_runs"].startswith(

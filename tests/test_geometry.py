@@ -146,3 +146,22 @@ def test_context_checker_few_and_many_configs_agree():
         assert cc.any_hit(q[:1], others) == bool(alone[0]["body"] or alone[0]["held"])
         seen |= {(p, n) for p in union for n in union[p]}
     assert len(seen) == 6  # every body hit by each part in some configuration: the test has teeth
+
+
+def test_clearance_bound_is_positive_only_where_nothing_touches():
+    """The bound that lets far roadmap nodes and edges skip coal: wherever some part touches some
+    other body the bound is <= 0, and it is the distance to the nearest disc less the reach."""
+    fp = Footprint.holding(BODY, (Shape("cylinder", radius=0.3, height=0.15),), Pose(1.6, 0.0))
+    cc = ContextChecker(fp)
+    others = [("C", (Shape("cylinder", radius=0.4),), Pose(6.0, 4.0)),
+              ("X", (Shape("box", (0.8, 0.3, 0.5)),), Pose(7.0, 5.0, 0.7))]
+    rng = np.random.default_rng(5)
+    q = np.column_stack([rng.uniform(2.0, 11.0, 400), rng.uniform(1.0, 7.0, 400), rng.uniform(-math.pi, math.pi, 400)])
+    b = cc.clearance_bound(q[:, :2], others)
+    touching = np.array([any(cc.part_hits(q[i:i + 1], others).values()) for i in range(len(q))])
+    assert touching.sum() > 20 and (b > 0).sum() > 100  # both kinds present: the test has teeth
+    assert (b[touching] <= 0).all()
+    reach = fp.bounding_radius()
+    assert b[0] == pytest.approx(min(math.hypot(q[0, 0] - 6.0, q[0, 1] - 4.0) - 0.4,
+                                     math.hypot(q[0, 0] - 7.0, q[0, 1] - 5.0) - math.hypot(0.4, 0.15)) - reach)
+    assert (cc.clearance_bound(q[:3, :2], []) == np.inf).all()

@@ -172,6 +172,18 @@ def test_a_position_split_by_a_wall_is_reachable_only_on_the_robots_side():
     assert fixed.proven_impossible(m, SymbolicState()) and not fixed.allows(m, SymbolicState())
     assert ("asymov-apart", e1, c1, s1) in fixed.facts and "asymov-apart" in fixed.predicates()[1]
     assert GeometricKnowledge(task, rset).apart == frozenset()  # roadmaps that may grow: not told
+    assert not rset.all_connected()  # the quick test for "every motion connected" (the heuristic's)
+
+
+def test_all_connected_holds_only_where_every_motion_is_connected(knowledge):
+    """The heuristic skips the per-motion connectivity penalty when `all_connected` says so: then
+    every motion of the task must be connected (relay, above: it is not, and all_connected says
+    False)."""
+    _, k = knowledge
+    rset, task = k.rset, k.task
+    motions = [m for m in map(task.effect, task.actions) if isinstance(m, Motion)]
+    assert rset.all_connected()
+    assert all(rset.connected(m.start, m.goal) for m in motions)
 
 
 def test_a_mover_beside_the_disk_in_the_door_is_separated_from_the_dock_the_far_side_is_not():

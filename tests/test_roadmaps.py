@@ -297,6 +297,27 @@ def test_cache_round_trip_and_digest(tmp_path, caplog):
     assert "duplicate states" in caplog.text
 
 
+@pytest.mark.parametrize("kind", ["reeds-shepp", "dubins", "se2"])
+def test_the_a_star_bound_is_a_consistent_lower_bound_of_the_distance(kind):
+    """A* keeps its first path to a node: the bound must never exceed OMPL's distance (the edge
+    weights) and drop by no more than an edge's length along it. With the turn counted it is
+    above the straight line for most pairs of nearby states: the bound the search gains."""
+    space = make_space(forklift(kind), WS)
+    rng = np.random.default_rng(4)
+    n = 400
+    q = np.column_stack([rng.uniform(1, 11, n), rng.uniform(1, 7, n), rng.uniform(-math.pi, math.pi, n)])
+    g = q[rng.choice(n, 5, replace=False)]
+    h = space.path_bound(q, g)
+    to_goal = np.array([[space.distance(a, b) for b in g] for a in q.tolist()]).min(axis=1)
+    assert (h <= to_goal + 1e-9).all()
+    for u, v in rng.integers(0, n, (2000, 2)).tolist():
+        assert h[u] <= space.distance(q[u], q[v]) + h[v] + 1e-9
+    moved = q + rng.uniform(-0.3, 0.3, (n, 3)) * (1, 1, 10)  # a short step, a large turn
+    gain = [space.path_bound(moved[i:i + 1], q[i:i + 1])[0] - space.lower_bound(moved[i:i + 1], q[i:i + 1])[0]
+            for i in range(n)]
+    assert np.mean(np.array(gain) > 1e-6) > 0.5
+
+
 @pytest.mark.parametrize("kind", ["dubins", "se2"])
 def test_other_spaces_answer_queries(kind):
     rm, chk = make_roadmap(forklift(kind))
@@ -323,11 +344,14 @@ def test_a_one_way_robots_edges_are_checked_against_objects_in_the_direction_dri
     rset.build(precompute=False)
     key = rset.key_of("r")
     rm = rset.roadmaps[key]
-    i = next(n for n in range(rm.num_nodes) if any(m < n for m in rm.neighbors(n)))
-    j = min(m for m in rm.neighbors(i) if m < i)  # an edge driven from the higher id to the lower
+    ctx = ObjectContacts(rset, scene)
+    site = scene.placement("stack-1-1").pose
+    # an edge driven from the higher id to the lower, near the object (a far one is not interpolated)
+    near = sorted(range(rm.num_nodes), key=lambda n: math.hypot(*(rm.states[n, :2] - (site.x, site.y))))
+    i = next(n for n in near if any(m < n for m in rm.neighbors(n)))
+    j = min(m for m in rm.neighbors(i) if m < i)
     fwd, back = rm.edge_states(i, j), rm.edge_states(j, i)
     assert fwd.shape != back.shape or not np.allclose(fwd[::-1], back)  # really two curves
-    ctx = ObjectContacts(rset, scene)
     assert ctx.edge_key(key, i, j) == (i, j) and ctx.edge_key(key, j, i) == (j, i)
     seen = []
     checker = rset.context_checker(key)
@@ -338,6 +362,49 @@ def test_a_one_way_robots_edges_are_checked_against_objects_in_the_direction_dri
     ctx.edge_hit(key, "b", "stack-1-1", i, j)  # cached
     assert len(seen) == 2
     assert np.array_equal(seen[0], rm.edge_states(i, j)) and np.array_equal(seen[1], rm.edge_states(j, i))
+
+
+def test_far_nodes_and_edges_skip_the_exact_check_and_keep_its_answers():
+    """A node or edge whose clearance bound from an object is positive is free without coal or
+    interpolation: on a Reeds-Shepp and a Dubins roadmap, against a disk at a site of each stack,
+    every node and edge gets the answer of the exact check, and many skip it (over 40 % on
+    GHTP-3's small floor, where most of the floor is near some stack)."""
+    from asymov_ompl.roadmaps.context import ObjectContacts
+    from asymov_ompl.roadmaps.roadmap_set import RoadmapSet
+    from asymov_ompl.scene.loader import load_scene
+    from asymov_ompl.symbolic.task import load_task
+
+    from support import GHTP as ghtp
+    import tempfile
+    for space in ("reeds-shepp", "dubins"):
+        with tempfile.TemporaryDirectory() as tmp:
+            scene_file = Path(tmp) / "scene.yaml"
+            scene_file.write_text((ghtp / "scene-2.yaml").read_text().replace("space: reeds-shepp", f"space: {space}"))
+            scene = load_scene(scene_file)
+        task = load_task(ghtp / "domain.pddl", ghtp / "problem.pddl", scene)
+        rset = RoadmapSet(scene, task.vocabulary, 0, None)
+        rset.build(precompute=False)
+        bounded, exact = ObjectContacts(rset, scene), ObjectContacts(rset, scene)
+        exact._bound = lambda ck, others: None  # every question to coal
+        hits = 0
+        for key in (rset.key_of("r"), rset.key_of("r-b")):
+            rm = rset.roadmaps[key]
+            for grown in (False, True):  # the bounds extend to the nodes a roadmap gains
+                if grown:
+                    rset.expand([key])
+                edges = [(a, b) for a in range(rm.num_nodes) for b in rm.neighbors(a)]
+                for disk, site in (("b", "stack-1-1"), ("s", "stack-2-1"), ("m", "stack-3-1")):
+                    if key.startswith("r-b") and disk == "b":
+                        continue
+                    for n in range(rm.num_nodes):
+                        assert bounded.node_hit(key, disk, site, n) == exact.node_hit(key, disk, site, n)
+                    for a, b in edges:
+                        got = bounded.edge_hit(key, disk, site, a, b)
+                        assert got == exact.edge_hit(key, disk, site, a, b), (space, key, disk, a, b)
+                        hits += any(got)
+        assert hits > 20  # objects in the way of some edges: the comparison has teeth
+        assert bounded.checks == exact.checks and exact.bounded == 0
+        assert bounded.bounded > 0.25 * bounded.checks, (space, bounded.bounded, bounded.checks)
 
 
 # Two configurations between which two Reeds-Shepp curves tie for the shortest: OMPL drives one

@@ -84,6 +84,9 @@ class FakeOracle:
     def connected(self, motion):
         return motion.goal not in self.unreached
 
+    def all_connected(self):
+        return not self.unreached
+
     def bridge(self, geo, motion):
         return False  # no path sought in a context: expansions grow the roadmaps (below)
 

@@ -74,6 +74,37 @@ def test_every_state_gets_its_shortest_plan(task):
     assert planner.solve(task.init) == plan  # deterministic
 
 
+@pytest.mark.parametrize("rule", ["none", "restricted", "duplicated"])
+def test_the_successors_distances_read_at_once_are_those_of_the_successors(task, rule):
+    """What the search scores every applicable action by: `distances_after` reads the successors
+    from the state's transitions and hub exits; it must give each one's own distance, with a
+    knowledge rule that refuses some transits (their hub entries disabled) and with a family
+    whose pairs hold two actions each (the second is not in the hub's table)."""
+    planner = StateSpacePlanner()
+    if rule == "duplicated":
+        twins = [dataclasses.replace(a, name="transit-again") for a in task.actions if a.name == "transit"]
+        task = dataclasses.replace(task, actions=list(task.actions) + twins)
+    if rule == "restricted":
+        restricted = [a for a in task.actions if a.args and "stack-2" in a.args[-1] and a.name == "transit"]
+        on_s = next(x for x in task.init.atoms if x[0] == "on" and x[1] == "s")
+        planner.prepare_task(task, lambda a, s: on_s not in s.atoms, restricted)
+    else:
+        planner.prepare_task(task)
+    reference = reference_distances(task)
+    assert len(reference) == 813
+    asked, made = 0, []  # made: successors the backend had to make (not read from the graph)
+    real = planner.distance
+    for state in list(reference)[::3]:
+        actions = task.applicable(state)
+        planner.distance = lambda s: made.append(s) or real(s)
+        got = planner.distances_after(state, actions)
+        planner.distance = real
+        assert got == [planner.distance(a.apply(state)) for a in actions]
+        asked += len(actions)
+    assert asked > 3000
+    assert bool(made) == (rule == "duplicated")  # only the twins are not in the hubs' table
+
+
 def test_a_plan_does_not_depend_on_the_states_asked_before(task):
     # plans share the tails of plans found earlier in the same sweep: asked in any order, every
     # state gets the same shortest plan (the one a fresh planner gives it)

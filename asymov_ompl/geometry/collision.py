@@ -181,6 +181,19 @@ class ContextChecker:
                    names[m], geoms[m], tfs[m]) for m in range(len(names))])
                 for k, (ax, ay, ayaw) in enumerate(self._local)]
 
+    def clearance_bound(self, xy: np.ndarray, others: Sequence[tuple[str, Sequence[Shape], Pose]]) -> np.ndarray:
+        """Per reference point (N, 2): a lower bound of the distance between the footprint there
+        (at any heading) and the others, from the disc about the reference point that holds every
+        part and the disc about each shape of the others; > 0: they cannot touch. A point that
+        moves at most L from where the bound is b can touch nothing within b - L (the edge test
+        of roadmaps/context.py)."""
+        _, _, _, centres, radii, _ = self._context(others)
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        if not len(radii):
+            return np.full(len(xy), np.inf)
+        d = np.hypot(xy[:, None, 0] - centres[None, :, 0], xy[:, None, 1] - centres[None, :, 1])
+        return (d - radii[None, :]).min(axis=1) - self._reach
+
     def touches(self, k: int, x: float, y: float, yaw: float, geom, tf) -> bool:
         """Whether part k, its reference at (x, y, yaw), touches `geom` at `tf` (a pair_table entry)."""
         return self._collide(k, x, y, yaw, geom, tf)

@@ -129,6 +129,9 @@ class GeometricLayer:
     def connected(self, motion: Motion) -> bool:
         return self.rm.connected(motion.start, motion.goal)
 
+    def all_connected(self) -> bool:
+        return self.rm.all_connected()
+
     def length_bound(self, motion: Motion) -> float:
         """The smallest xy distance between a node of the start and one of the goal position: no
         trajectory between them is shorter (0 while either has no node)."""
@@ -171,6 +174,7 @@ class GeometricLayer:
         return {"connectivities_explored": len(self._questions), "bridges": self.rm.bridges,
                 "bridges_found": self.rm.bridges_found,
                 "collision_checks": self.ctx.checks + self._lazy_checks,
+                "collision_bounded": self.ctx.bounded,
                 "collision_time_s": self.ctx.time_s + self._lazy_time,
                 "roadmap_time_s": self.rm.build_time_s + self.rm.grow_time_s}
 

@@ -95,6 +95,10 @@ class Roadmap:
             self._array = np.array(self._states, dtype=float).reshape(-1, self.space.dim)
         return self._array
 
+    def edge_length(self, i: int, j: int) -> float:
+        """The length of the local path i -> j (the space's distance)."""
+        return self._adj[i][j]
+
     def neighbors(self, i: int) -> dict[int, float]:
         return self._adj[i]
 
@@ -330,7 +334,7 @@ class Roadmap:
             return None
         if start in goals:
             return [start]
-        h = self.space.lower_bound(self.states, self.states[sorted(goals)]).tolist()
+        h = self.space.path_bound(self.states, self.states[sorted(goals)]).tolist()
         blocked: set[tuple[int, int]] = set(avoid)  # edges known to be blocked: skipped by the search
         bad: set[int] = set(avoid_nodes) - goals - {start}  # nodes known to be blocked: never entered
         passed: set[tuple[int, int]] = set()

@@ -72,6 +72,7 @@ class RoadmapSet:
         self._grasps: dict[tuple[str, str, str], list[tuple[float, float, float]]] = {}
         self._reach: dict[str, frozenset[int]] = {}
         self._reach_version = -1
+        self._all, self._all_version = False, -1  # all_connected() of that version
         self._positions: dict[str, set[int]] = {}
         self.loaded_from_cache: list[str] = []
         self.build_time_s = 0.0
@@ -319,6 +320,26 @@ class RoadmapSet:
         position's owner can reach (static world: `reachable`)."""
         owner = self.vocab.positions[start].owner
         return bool(self.position_components(start) & self.position_components(goal) & self.reachable(owner))
+
+    def all_connected(self) -> bool:
+        """Whether, on every mover's roadmap, one component the mover can reach holds a node of
+        each of its motion positions: then `connected` holds for every two of them (this
+        version). False does not say some pair is apart: only that this test cannot tell."""
+        if self._all_version != self.version:
+            self._all, self._all_version = self._one_component_each(), self.version
+        return self._all
+
+    def _one_component_each(self) -> bool:
+        shared: dict[str, frozenset[int]] = {}
+        for name, pos in self.vocab.positions.items():
+            if pos.roadmap == "pl":
+                continue
+            comps = shared.get(pos.owner)
+            comps = self.reachable(pos.owner) if comps is None else comps
+            comps = shared[pos.owner] = comps & self.position_components(name)
+            if not comps:
+                return False
+        return True
 
     def reachable(self, entity: str) -> frozenset[int]:
         """The components of the entity's roadmap it can ever be in (this version): from the

@@ -24,6 +24,9 @@ class ConfigSpace:
     space: ob.StateSpace
     dim: int
     kind: str
+    # whether a local path's length (the roadmap's edge weight) bounds how far the reference
+    # point travels in the plane, so that an edge far from an object cannot touch it
+    planar: bool = False
 
     def __init__(self):
         self.symmetric = self.space.hasSymmetricDistance() and self.space.hasSymmetricInterpolate()
@@ -73,8 +76,14 @@ class ConfigSpace:
         raise NotImplementedError
 
     def lower_bound(self, states: np.ndarray, goals: np.ndarray) -> np.ndarray:
-        """For each state, a lower bound of the distance to the nearest goal (A* heuristic)."""
+        """For each state, a lower bound of the distance to the nearest goal (what is near)."""
         raise NotImplementedError
+
+    def path_bound(self, states: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """For each state, a lower bound of the length of any path to the nearest goal, consistent
+        (no edge is shorter than the bound drops along it): the A* heuristic. `lower_bound` unless
+        the space knows better."""
+        return self.lower_bound(states, goals)
 
     def signature(self) -> dict:
         """What shaped this space, for cache keys."""
@@ -113,6 +122,7 @@ class SE2Space(ConfigSpace):
     """(x, y, yaw) on a Reeds-Shepp, Dubins or holonomic SE(2) space; yaw in [-pi, pi)."""
 
     dim = 3
+    planar = True  # Reeds-Shepp, Dubins: the distance is the path's length; SE(2): straight in xy plus the turn
 
     def __init__(self, kind: str, workspace: Workspace, turning_radius: float = 1.0):
         if kind == "reeds-shepp":
@@ -212,6 +222,17 @@ class SE2Space(ConfigSpace):
         # every local path is at least as long as the straight line between its ends
         d = np.hypot(states[:, None, 0] - goals[None, :, 0], states[:, None, 1] - goals[None, :, 1])
         return d.min(axis=1)
+
+    def path_bound(self, states, goals):
+        """The straight line, and on Reeds-Shepp and Dubins the turn: the heading changes only
+        along arcs of the turning radius r, so a path that turns by dyaw (wrapped) is at least
+        r |dyaw| long; on SE(2) the distance is the xy length plus half the turn. Each is
+        consistent (an edge's length bounds both between its ends), and so is their maximum."""
+        d = np.hypot(states[:, None, 0] - goals[None, :, 0], states[:, None, 1] - goals[None, :, 1])
+        turn = np.abs(np.mod(states[:, None, 2] - goals[None, :, 2] + math.pi, 2 * math.pi) - math.pi)
+        if self.kind == "se2":
+            return (d + 0.5 * turn).min(axis=1)
+        return np.maximum(d, self.turning_radius * turn).min(axis=1)
 
     def path_length(self, path) -> float:
         p = np.asarray(path, dtype=float).reshape(-1, 3)

@@ -74,6 +74,7 @@ class PlanLengthHeuristic:
         self._unseen = {e.fluent[1] for a in task.lifted.actions for e in a.num_eff
                         if functions_of(e.value) & set(GEOMETRIC_FUNCTIONS)}
         self._by_view: dict[SymbolicState, tuple[GroundAction, ...]] = {}
+        self._lengths: dict[SymbolicState, int | None] = {}
         self._refresh_estimates()
         self._prepared = False  # prepared at the first value asked for: the search's time counts it
 
@@ -87,6 +88,7 @@ class PlanLengthHeuristic:
 
     def _prepare(self) -> None:
         self._prepared = True
+        self._lengths.clear()  # a grounded backend's distances, under the rule prepared last
         k = self.knowledge
         facts = k.facts if k else frozenset()
         self._facts = facts
@@ -160,6 +162,9 @@ class PlanLengthHeuristic:
             t0, c0 = time.perf_counter(), process_cpu_s()
             try:
                 if self.planner.grounded:  # a call costs microseconds and its plan is a shortest one
+                    if self.geometry is None or self.geometry.all_connected():  # no penalty: the length
+                        d = self._distance(state)
+                        return math.inf if d is None else float(d)
                     plan = self.plans[state] = self._call(state)
                     return math.inf if plan is None else len(plan) + self.penalty(state, plan)
                 sources = [self.plans.get(parent)] if parent is not None else []
@@ -185,6 +190,23 @@ class PlanLengthHeuristic:
             return math.inf
         return len(plan) + self.penalty(state, plan)
 
+    def values_after(self, state: State, actions) -> list[float]:
+        """`value` of each action's successor of `state` (each applicable there). A grounded
+        backend with no penalty to add reads them all from the state's transitions at once."""
+        if not (self.planner.grounded and (self.geometry is None or self.geometry.all_connected())):
+            return [self.value(a.apply(state), parent=state) for a in actions]
+        self.evaluations += len(actions)
+        t0, c0 = time.perf_counter(), process_cpu_s()
+        try:
+            if not self._prepared:
+                self.prepare()
+            if self.deadline is not None and self.deadline <= time.perf_counter():
+                raise DeadlineReached()
+            return [math.inf if d is None else float(d) for d in self.planner.distances_after(state, actions)]
+        finally:
+            self.time_s += time.perf_counter() - t0
+            self.cpu_s += process_cpu_s() - c0
+
     def penalty(self, state: State, plan) -> float:
         if self.geometry is None:
             return 0.0
@@ -205,6 +227,10 @@ class PlanLengthHeuristic:
         return p
 
     def plan(self, state: State) -> tuple[GroundAction, ...] | None:
+        if self.planner.grounded and state not in self.plans:  # (its value may not have needed it)
+            if not self._prepared:
+                self.prepare()
+            self.plans[state] = self._call(state)
         self.value(state)
         return self.plans.get(state)
 
@@ -215,12 +241,21 @@ class PlanLengthHeuristic:
         there is none); 0 for a backend whose plans are not the shortest."""
         if not self.planner.grounded:
             return 0.0
-        if state not in self.plans:  # (children were scored already: no second evaluation counted)
-            self.value(state)
-        plan = self.plans.get(state)
-        return math.inf if plan is None else float(len(plan))
+        if not self._prepared:
+            self.prepare()
+        d = self._distance(state)  # (no evaluation counted: its children were scored already)
+        return math.inf if d is None else float(d)
 
     # --- plans -----------------------------------------------------------------------------------
+    def _distance(self, state: State) -> int | None:
+        """A grounded backend's shortest plan length (no plan walked), once per state and preparation."""
+        d = self._lengths.get(state, -1)
+        if d == -1:
+            if self.deadline is not None and self.deadline <= time.perf_counter():
+                raise DeadlineReached()
+            d = self._lengths[state] = self.planner.distance(state)
+        return d
+
     def _call(self, state: State) -> tuple[GroundAction, ...] | None:
         left = None if self.deadline is None else self.deadline - time.perf_counter()
         if left is not None and left <= 0:

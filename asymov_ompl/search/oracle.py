@@ -61,6 +61,10 @@ class GeometryOracle(Protocol):
     def connected(self, motion: Motion) -> bool:
         """Whether the mover's roadmap connects the motion's ends at all (no context)."""
 
+    def all_connected(self) -> bool:
+        """True only if `connected` holds for every motion of the task (a quick sufficient test,
+        once per version: False means "ask per motion")."""
+
     def length_bound(self, motion: Motion) -> float:
         """A lower bound on the length of any trajectory the motion can be given."""
 

@@ -268,7 +268,7 @@ class HybridSearch:
         states a re-instantiation re-validated)."""
         candidates = [a for a in self.task.applicable(node.sym)
                       if a not in node.tried and not self._proven_impossible(node, a)]
-        scores = [1 + self.heuristic.value(a.apply(node.sym), parent=node.sym) for a in candidates]
+        scores = [1 + v for v in self.heuristic.values_after(node.sym, candidates)]
         expand = self.opt.expansion and bool(candidates or node.pending)
         if expand:
             # failures count for expansion when the action that failed was as good as any left:

@@ -34,6 +34,7 @@ class SearchStats:
     reinstantiations: int = 0  # failed motions made valid by another instance of an earlier target
     reinstantiation_attempts: int = 0  # earlier motions re-validated with another target node
     collision_checks: int = 0
+    collision_bounded: int = 0  # ... of which answered by a clearance bound (no coal)
     collision_time_s: float = 0.0
     roadmap_time_s: float = 0.0  # growing roadmaps (precompute + during search)
     roadmap_nodes: dict[str, int] = field(default_factory=dict)

@@ -53,11 +53,18 @@ class SymbolicTask:
         self._better = _better_directions(self.lifted)
         self._effects: dict = {}
         self._by_key = {(a.name, a.args): a for a in self.actions}
+        # successor generation: each action listed under one precondition atom, the one whose
+        # predicate has the most atoms (the least often true: a robot is at one of many places)
+        per_pred: dict[str, int] = defaultdict(int)
+        pres = sorted(set().union(*(a.pre for a in self.actions)))
+        for atom in pres:
+            per_pred[atom[0]] += 1
+        rank = {atom: (per_pred[atom[0]], -i) for i, atom in enumerate(pres)}  # ties: the first atom in order
         self._by_pre: dict[Atom, list[GroundAction]] = defaultdict(list)
         self._no_pre: list[GroundAction] = []
         for a in self.actions:
             if a.pre:
-                self._by_pre[min(a.pre)].append(a)
+                self._by_pre[max(a.pre, key=rank.__getitem__)].append(a)
             else:
                 self._no_pre.append(a)
 
@@ -94,9 +101,13 @@ class SymbolicTask:
         return {f: quantize(length) for f in action.geometric}
 
     def applicable(self, state: SymbolicState) -> list[GroundAction]:
+        atoms, by_pre = state.atoms, self._by_pre
         out = [a for a in self._no_pre if a.applicable(state)]
-        for atom in state.atoms:
-            out += [a for a in self._by_pre.get(atom, ()) if a.applicable(state)]
+        for atom in atoms:
+            found = by_pre.get(atom)
+            if found:  # (the atom tests inline: a call per candidate showed in profiles)
+                out += [a for a in found if a.pre <= atoms and not a.pre_neg & atoms
+                        and (not (a.num_pre or a.num_eff) or a.applicable(state))]
         return sorted(out, key=lambda a: (a.name, a.args))
 
     def effect(self, action: GroundAction):

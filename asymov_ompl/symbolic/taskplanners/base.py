@@ -94,15 +94,27 @@ class CachedTaskPlanner(TaskPlanner):
         finally:
             self.prepare_s += time.perf_counter() - start
 
-    def solve_grounded(self, state: SymbolicState):
-        """A grounded backend's plan as ground actions (counted as a call; not memoised: the
-        heuristic keeps what it needs)."""
+    def _counted(self, ask, *args):
+        """A grounded backend's answer, counted as a call (not memoised: the heuristic keeps what
+        it needs)."""
         start = time.perf_counter()
         try:
-            return self.backend.solve_grounded(state)
+            return ask(*args)
         finally:
             self.calls += 1
             self.time_s += time.perf_counter() - start
+
+    def solve_grounded(self, state: SymbolicState):
+        """A grounded backend's plan as ground actions."""
+        return self._counted(self.backend.solve_grounded, state)
+
+    def distance(self, state: SymbolicState) -> int | None:
+        """A grounded backend's shortest plan length from `state` (None: no plan), without the plan."""
+        return self._counted(self.backend.distance, state)
+
+    def distances_after(self, state: SymbolicState, actions) -> list[int | None]:
+        """`distance` of each action's successor of `state`, in one call."""
+        return self._counted(self.backend.distances_after, state, actions)
 
     def switch(self, reason: str) -> bool:
         """Replace the backend by the alternative (once); whether there was one."""

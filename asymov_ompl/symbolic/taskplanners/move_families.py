@@ -39,19 +39,24 @@ def move_families(actions: Sequence[GroundAction], atoms: Sequence[Atom] | None 
                  for a in actions]
     groups: dict[tuple, dict[tuple[Atom, Atom], list[int]]] = {}
     for i, (pre, neg, delete, add) in enumerate(masks):
-        moved, new = pre & delete & ~add, add & ~pre
-        if not moved or not new:
+        moved = pre & delete & ~add
+        if not moved:
             continue
-        for bx in _bits(moved):
-            x = atoms[bx]
-            for by in _bits(new):
-                y = atoms[by]
-                if y[0] != x[0] or len(y) != len(x):
-                    continue
-                same = tuple(k for k in range(1, len(x)) if x[k] == y[k])
-                key = (x[0], len(x), same, tuple(x[k] for k in same),
-                       pre & ~(1 << bx), neg, delete & ~(1 << bx), add & ~(1 << by))
-                groups.setdefault(key, {}).setdefault((x, y), []).append(i)
+        new = add & ~pre
+        if not new:
+            continue
+        if moved & (moved - 1) or new & (new - 1):
+            moves = [(bx, by) for bx in _bits(moved) for by in _bits(new)]
+        else:  # one atom out, one in: the common case, without the generators
+            moves = ((moved.bit_length() - 1, new.bit_length() - 1),)
+        for bx, by in moves:
+            x, y = atoms[bx], atoms[by]
+            if y[0] != x[0] or len(y) != len(x):
+                continue
+            same = tuple(k for k in range(1, len(x)) if x[k] == y[k])
+            key = (x[0], len(x), same, tuple(x[k] for k in same),
+                   pre ^ (1 << bx), neg, delete ^ (1 << bx), add ^ (1 << by))  # (bx is in pre and delete, by in add)
+            groups.setdefault(key, {}).setdefault((x, y), []).append(i)
     valid = []
     for key, pairs in groups.items():
         xs, ys = {x for x, _ in pairs}, {y for _, y in pairs}

@@ -78,8 +78,8 @@ class StateSpacePlanner(TaskPlanner):
 
     def _build(self, task) -> None:
         self._task = task
-        atoms = sorted({a for act in task.actions for part in (act.pre, act.pre_neg, act.add, act.delete)
-                        for a in part} | set(task.goal_pos) | set(task.goal_neg))
+        atoms = sorted(set(task.goal_pos).union(task.goal_neg, *(part for act in task.actions for part in (
+            act.pre, act.pre_neg, act.add, act.delete))))
         self._bit = {a: i for i, a in enumerate(atoms)}
         self._atoms = atoms
         mask = self._mask
@@ -87,10 +87,17 @@ class StateSpacePlanner(TaskPlanner):
         self._ids_of: dict[tuple, list[int]] = {}  # (name, args) -> ids (a ground action may repeat)
         for i, a in enumerate(self._actions):
             self._ids_of.setdefault((a.name, a.args), []).append(i)
-        self._pre = [mask(a.pre) for a in self._actions]
-        self._neg = [mask(a.pre_neg) for a in self._actions]
-        self._keep = [~mask(a.delete) for a in self._actions]
-        self._add = [mask(a.add) for a in self._actions]
+        # the actions' masks in one loop (every atom has a bit; a call per set showed in profiles)
+        one = {a: 1 << i for i, a in enumerate(atoms)}
+        self._pre, self._neg, self._keep, self._add = [], [], [], []
+        for act in self._actions:
+            for part, out in ((act.pre, self._pre), (act.pre_neg, self._neg), (act.delete, self._keep),
+                              (act.add, self._add)):
+                m = 0
+                for a in part:
+                    m |= one[a]
+                out.append(m)
+        self._keep = [~m for m in self._keep]
         self._goal_pos, self._goal_neg = mask(task.goal_pos), mask(task.goal_neg)
         in_family = self._families()
         # successor generation: each action (and entry) is listed under one precondition atom, the
@@ -99,13 +106,14 @@ class StateSpacePlanner(TaskPlanner):
         per_pred: dict[str, int] = {}
         for a in atoms:
             per_pred[a[0]] = per_pred.get(a[0], 0) + 1
+        rank = {a: (per_pred[a[0]], -i) for i, a in enumerate(atoms)}  # ties: the first atom in order
         self._by_bit: dict[int, list[int]] = {}
         self._free: list[int] = []  # actions without positive preconditions
         for i, a in enumerate(self._actions):
             if i in in_family:
                 continue
             if a.pre:
-                anchor = max(sorted(a.pre), key=lambda x: per_pred[x[0]])
+                anchor = max(a.pre, key=rank.__getitem__)
                 self._by_bit.setdefault(self._bit[anchor], []).append(i)
             else:
                 self._free.append(i)
@@ -425,6 +433,35 @@ class StateSpacePlanner(TaskPlanner):
         n = self._number(state)  # first: it may explore, and so renew the distances
         d = self._dist_list[n]
         return None if d < 0 else d
+
+    def distances_after(self, state, actions: Iterable[GroundAction]) -> list[int | None]:
+        """`distance` of each action's successor of `state` (each applicable there), read from
+        the state's transitions and hub exits: no successor state is made (a search scores every
+        applicable action of each state it extends)."""
+        n = self._number(state)
+        succ = self._successors(n)
+        dist, ids_of, acts = self._dist_list, self._ids_of, self._actions
+        out = []
+        for a in actions:
+            m = next((succ[i] for i in ids_of.get((a.name, a.args), ()) if i in succ and (acts[i] is a or acts[i] == a)), None)
+            d = dist[m] if m is not None else self.distance(a.apply(state))  # (a family's second action of one pair)
+            out.append(None if d is None or d < 0 else d)
+        return out
+
+    def _successors(self, n: int) -> dict[int, int]:
+        """Action id -> the state it leads to from state n, over every transition and hub exit
+        (allowed or not: a successor's distance does not depend on how it was reached)."""
+        lo, hi = self._f_ptr_list[n], self._f_ptr_list[n + 1]
+        succ = dict(zip(self._f_act[lo:hi].tolist(), self._f_dst[lo:hi].tolist()))
+        o_ptr = self._o_ptr
+        for k in range(self._i_ptr[n], self._i_ptr[n + 1]):
+            h = self._i_hub_list[k]
+            lo, hi = o_ptr[h], o_ptr[h + 1]
+            act = self._fam_act[self._ent_row[self._i_ent_list[k]] + self._o_y[lo:hi]].tolist()
+            for i, t in zip(act, self._o_dst[lo:hi].tolist()):
+                if i >= 0:
+                    succ.setdefault(i, t)
+        return succ
 
     def _number(self, state) -> int:
         if self._task is None:
