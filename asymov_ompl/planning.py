@@ -4,6 +4,7 @@ inputs (scene, PDDL) -> symbolic task + roadmaps -> hybrid search -> plan -> ind
 """
 from __future__ import annotations
 
+import gc
 import random
 import time
 from dataclasses import dataclass, field
@@ -109,6 +110,10 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
             return PlanRun(False, doc, scene, task, reason)
         stats.roadmap_time_s = roadmaps.build_time_s
         lap("roadmaps")
+        # the inputs, the grounded task and the roadmaps live through the search: kept out of the
+        # collector's full passes, which walked all of them (GHTP-5's state graph: 390 ms to
+        # build frozen against 450 ms, benchmarks/README.md)
+        gc.freeze()
         ctx = ObjectContacts(roadmaps, scene)
         geometry = GeometricLayer(scene, task, roadmaps, ctx)
         knowledge = GeometricKnowledge(task, roadmaps, fixed_roadmaps=not expansion)
@@ -121,6 +126,7 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
         result = search.run()
     finally:
         planner.close()
+        gc.unfreeze()
     lap("search")
     stats.heuristic_calls = planner.calls
     stats.heuristic_evaluations = heuristic.evaluations
