@@ -109,6 +109,24 @@ def test_ghtp3_scene_loads():
     assert scene.lines["placements.stack-2-3"] == 30 and scene.lines["planner"] == 49
 
 
+def test_named_lookups_follow_the_scene_as_it_is():
+    """robot / object / placement by name come from a table made once per field value: the same
+    answers as a scan, the first of a name, a new tuple seen, a missing name refused."""
+    import dataclasses
+    scene = load_scene(ROOT / "domains/ghtp3/scene-1.yaml")
+    for field, ask in (("robots", scene.robot), ("objects", scene.object), ("placements", scene.placement)):
+        for item in getattr(scene, field):
+            assert ask(item.name) is next(x for x in getattr(scene, field) if x.name == item.name)
+    first = scene.placements[0]
+    twin = dataclasses.replace(scene.placements[1], name=first.name)
+    scene.placements = scene.placements + (twin,)
+    assert scene.placement(first.name) is first
+    scene.placements = (twin,) + scene.placements
+    assert scene.placement(first.name) is twin
+    with pytest.raises(StopIteration):
+        scene.placement("no-such-site")
+
+
 def test_schema_is_valid_draft_2020_12():
     jsonschema.Draft202012Validator.check_schema(json.loads(SCHEMA_PATH.read_text()))
 

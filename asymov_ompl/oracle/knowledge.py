@@ -71,6 +71,7 @@ class GeometricKnowledge:
         self._new_bets = False
         self._grids: dict[tuple, SeparationGrid] = {}
         self._labels: dict[tuple, set[int]] = {}
+        self._node_label_cache: dict[tuple, tuple] = {}  # (key, node, held, obj, site) -> `_node_labels`
 
     # --- learning ---------------------------------------------------------------------------
     def observe(self, motion: Motion, blockers: tuple[str, ...], sites: dict[str, str],
@@ -207,19 +208,30 @@ class GeometricKnowledge:
             (False, inscribed_disc(parts.get("body", ()))))}  # held part exempt (held above the object)
         out = set()
         opos = c.position or position_name(c.obj, "pl", c.site)
+        # `_exempt` per position, and the labels per (position, disc), looked up once each: the
+        # pairs of positions are thousands (GHTP-5: 76 positions a mover)
+        load = c.position is not None
+        exempt_from = {p: self._exempt(site, p, p, load=True) if load else self._exempt(site, p, p)
+                       for p in positions}
+        labels: dict[tuple, set[int]] = {}
+
+        def label(p: str, held: bool, with_object: bool) -> set[int]:
+            got = labels.get((p, held, with_object))
+            if got is None:
+                got = labels[(p, held, with_object)] = self._position_labels(
+                    c.key, p, discs[held], *((c.obj, c.site) if with_object else (None, None)))
+            return got
+
         for p1 in positions:
             for p2 in positions:
                 if p1 == p2:
                     continue
-                disc = discs[not self._exempt(site, p1, p2, load=c.position is not None)]
-                if disc[0] <= 0:
+                held = not (exempt_from[p1] if load else exempt_from[p1] or exempt_from[p2])
+                if discs[held][0] <= 0:
                     continue
-                free_static = self._position_labels(c.key, p1, disc, None, None) & \
-                    self._position_labels(c.key, p2, disc, None, None)
-                if not free_static:  # not the object's doing (or nothing to prove)
+                if not label(p1, held, False) & label(p2, held, False):  # not the object's doing
                     continue
-                if not (self._position_labels(c.key, p1, disc, c.obj, c.site)
-                        & self._position_labels(c.key, p2, disc, c.obj, c.site)):
+                if not label(p1, held, True) & label(p2, held, True):
                     out.add((BLOCKED, c.entity, p1, p2, c.obj, opos))
         return out
 
@@ -268,22 +280,35 @@ class GeometricKnowledge:
         if here is None or here[0] != "node" or self.rset.is_arm(here[1]):
             return False
         key, node = here[1], here[2]
-        parts = self.rset.footprints[key].parts
-        q = self.rset.roadmaps[key].states[node:node + 1]
         for (ck, obj, site), c in self.candidates.items():
             if ck != key or c.position is not None or g.get(obj) != ("site", site):
                 continue
             held = not self._exempt(self.rset.scene.placement(site), motion.start, motion.goal)
-            disc = inscribed_disc(parts.get("body", ()) + (parts.get("held", ()) if held else ()))
+            disc, mine, free = self._node_labels(key, node, held, obj, site)
             if disc[0] <= 0:
                 continue
-            mine = self._grid(disc[0], obj, site).labels_at(disc_centres(q, disc))
-            free = self._grid(disc[0], None, None).labels_at(disc_centres(q, disc))
             if not mine or not (free & self._position_labels(key, motion.goal, disc, None, None)):
                 continue  # the grid cannot place the mover, or the static world alone separates
             if not (mine & self._position_labels(key, motion.goal, disc, obj, site)):
                 return True
         return False
+
+    def _node_labels(self, key: str, node: int, held: bool, obj: str, site: str) -> tuple:
+        """(the mover's disc, its grid labels with the object at the site, without it) at one
+        node, once each (the search asks for every candidate motion of every state)."""
+        nk = (key, node, held, obj, site)
+        got = self._node_label_cache.get(nk)
+        if got is None:
+            parts = self.rset.footprints[key].parts
+            disc = inscribed_disc(parts.get("body", ()) + (parts.get("held", ()) if held else ()))
+            if disc[0] <= 0:
+                got = (disc, set(), set())
+            else:
+                centres = disc_centres(self.rset.roadmaps[key].states[node:node + 1], disc)
+                got = (disc, self._grid(disc[0], obj, site).labels_at(centres),
+                       self._grid(disc[0], None, None).labels_at(centres))
+            self._node_label_cache[nk] = got
+        return got
 
     def _find_motion_params(self) -> dict[str, tuple[str, str, str]]:
         """For each action schema whose ground actions are motions: the parameters that hold the

@@ -213,13 +213,26 @@ class Scene:
     lines: dict[str, int] = field(default_factory=dict)
 
     def robot(self, name: str) -> Robot:
-        return next(r for r in self.robots if r.name == name)
+        return self._named("robots", name)
 
     def object(self, name: str) -> MovableObject:
-        return next(o for o in self.objects if o.name == name)
+        return self._named("objects", name)
 
     def placement(self, name: str) -> Placement:
-        return next(p for p in self.placements if p.name == name)
+        return self._named("placements", name)
+
+    def _named(self, field_name: str, name: str):
+        """The item of that field with that name, by a table made once per field value (the
+        search asks tens of thousands of times); StopIteration when there is none, as a scan."""
+        items = getattr(self, field_name)
+        cache = self.__dict__.setdefault("_by_name", {})
+        known = cache.get(field_name)
+        if known is None or known[0] is not items:
+            known = cache[field_name] = (items, {x.name: x for x in reversed(items)})  # the first of a name wins
+        found = known[1].get(name)
+        if found is None:
+            raise StopIteration(f"no {field_name[:-1]} named {name!r}")
+        return found
 
     def grasp(self, robot: str, obj: str) -> GraspFamily | None:
         for g in self.grasps:
