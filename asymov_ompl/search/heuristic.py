@@ -162,7 +162,7 @@ class PlanLengthHeuristic:
             t0, c0 = time.perf_counter(), process_cpu_s()
             try:
                 if self.planner.grounded:  # a call costs microseconds and its plan is a shortest one
-                    if self.geometry is None or self.geometry.all_connected():  # no penalty: the length
+                    if self._length_alone():
                         d = self._distance(state)
                         return math.inf if d is None else float(d)
                     plan = self.plans[state] = self._call(state)
@@ -193,19 +193,22 @@ class PlanLengthHeuristic:
     def values_after(self, state: State, actions) -> list[float]:
         """`value` of each action's successor of `state` (each applicable there). A grounded
         backend with no penalty to add reads them all from the state's transitions at once."""
-        if not (self.planner.grounded and (self.geometry is None or self.geometry.all_connected())):
+        if not (self.planner.grounded and self._length_alone()):
             return [self.value(a.apply(state), parent=state) for a in actions]
         self.evaluations += len(actions)
         t0, c0 = time.perf_counter(), process_cpu_s()
         try:
             if not self._prepared:
                 self.prepare()
-            if self.deadline is not None and self.deadline <= time.perf_counter():
-                raise DeadlineReached()
+            self._check_deadline()
             return [math.inf if d is None else float(d) for d in self.planner.distances_after(state, actions)]
         finally:
             self.time_s += time.perf_counter() - t0
             self.cpu_s += process_cpu_s() - c0
+
+    def _length_alone(self) -> bool:
+        """Whether no plan can get a penalty (every motion connected): h is the plan's length."""
+        return self.geometry is None or self.geometry.all_connected()
 
     def penalty(self, state: State, plan) -> float:
         if self.geometry is None:
@@ -251,10 +254,13 @@ class PlanLengthHeuristic:
         """A grounded backend's shortest plan length (no plan walked), once per state and preparation."""
         d = self._lengths.get(state, -1)
         if d == -1:
-            if self.deadline is not None and self.deadline <= time.perf_counter():
-                raise DeadlineReached()
+            self._check_deadline()
             d = self._lengths[state] = self.planner.distance(state)
         return d
+
+    def _check_deadline(self) -> None:
+        if self.deadline is not None and self.deadline <= time.perf_counter():
+            raise DeadlineReached()
 
     def _call(self, state: State) -> tuple[GroundAction, ...] | None:
         left = None if self.deadline is None else self.deadline - time.perf_counter()

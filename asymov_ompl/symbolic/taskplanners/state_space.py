@@ -443,7 +443,8 @@ class StateSpacePlanner(TaskPlanner):
         dist, ids_of, acts = self._dist_list, self._ids_of, self._actions
         out = []
         for a in actions:
-            m = next((succ[i] for i in ids_of.get((a.name, a.args), ()) if i in succ and (acts[i] is a or acts[i] == a)), None)
+            ids = ids_of.get((a.name, a.args), ())
+            m = next((succ[i] for i in ids if i in succ and (acts[i] is a or acts[i] == a)), None)
             d = dist[m] if m is not None else self.distance(a.apply(state))  # (a family's second action of one pair)
             out.append(None if d is None or d < 0 else d)
         return out
