@@ -74,7 +74,37 @@ def _inputs(domain, problem, scene_path, opt: PlanOptions, backend_options, plan
             "expansion": expansion, "reinstantiation": opt.reinstantiation, "postprocess": opt.postprocess}
 
 
+class _Collector:
+    """Python's cycle collector over one run. Making the inputs and the roadmaps creates objects
+    by the hundred thousand that all live through the run, and each full pass of the collector
+    walks all of them: it is paused while they are made (GHTP-5: 100-150 ms of its passes in a
+    1.2 s run, benchmarks/README.md), then what exists is frozen (kept out of its passes) and it
+    resumes for the search and what follows; the run's end thaws it."""
+
+    def __enter__(self) -> _Collector:
+        self.enabled = gc.isenabled()
+        gc.disable()
+        return self
+
+    def settle(self) -> None:
+        """The long-lived objects are made: freeze them, resume collecting."""
+        gc.freeze()
+        if self.enabled:
+            gc.enable()
+
+    def __exit__(self, *exc) -> None:
+        gc.unfreeze()
+        if self.enabled:
+            gc.enable()
+
+
 def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, opt: PlanOptions) -> PlanRun:
+    with _Collector() as collector:
+        return _run_plan(domain, problem, scene_path, opt, collector)
+
+
+def _run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, opt: PlanOptions,
+              collector: _Collector) -> PlanRun:
     t_start = time.perf_counter()
     set_seed(opt.seed + 1)  # OMPL ignores a seed of 0; must precede every OMPL sampler
     rng = random.Random(opt.seed)
@@ -110,10 +140,10 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
             return PlanRun(False, doc, scene, task, reason)
         stats.roadmap_time_s = roadmaps.build_time_s
         lap("roadmaps")
-        # the inputs, the grounded task and the roadmaps live through the search: kept out of the
+        # the inputs, the grounded task and the roadmaps live through the run: kept out of the
         # collector's full passes, which walked all of them (GHTP-5's state graph: 390 ms to
         # build frozen against 450 ms, benchmarks/README.md)
-        gc.freeze()
+        collector.settle()
         ctx = ObjectContacts(roadmaps, scene)
         geometry = GeometricLayer(scene, task, roadmaps, ctx)
         knowledge = GeometricKnowledge(task, roadmaps, fixed_roadmaps=not expansion)
@@ -126,7 +156,6 @@ def run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, op
         result = search.run()
     finally:
         planner.close()
-        gc.unfreeze()
     lap("search")
     stats.heuristic_calls = planner.calls
     stats.heuristic_evaluations = heuristic.evaluations

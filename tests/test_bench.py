@@ -501,6 +501,15 @@ def test_paired_runs_two_trees_on_the_same_runs(tmp_path):
     assert [p[0] for p in pairs] == ["0", "1"], r.stdout
     assert all(a == b and int(a) >= 28 for _, a, b in pairs)  # the same runs: the same searches
     assert "1: median A/B of search CPU" in r.stdout
+    whole = subprocess.run([sys.executable, script, ROOT, ROOT, "--suite", ROOT / "benchmarks" / "ci.yaml",
+                            "--seeds", "1", "--cache", tmp_path / "rc", "--whole"], capture_output=True, text=True,
+                           timeout=600)
+    assert whole.returncode == 0, whole.stdout + whole.stderr
+    line = re.search(r"^1: median A/B over 1 seeds: (.*)$", whole.stdout, re.M)
+    assert line, whole.stdout
+    medians = dict(part.split() for part in line.group(1).split(", "))
+    assert {"total", "inputs", "roadmaps", "search", "postprocess", "validation"} <= set(medians)
+    assert all(float(v) > 0 for v in medians.values())
     bad = subprocess.run([sys.executable, script, ROOT, tmp_path, "--suite", ROOT / "benchmarks" / "ci.yaml"],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and f"{tmp_path}: not a source tree" in bad.stderr

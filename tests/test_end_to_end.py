@@ -83,6 +83,36 @@ def test_instance1_reuses_the_roadmap_cache(instance1, cache, tmp_path):
     assert doc["plan"] == first["plan"]  # same seed, same roadmaps: the same plan
 
 
+def test_a_run_in_process_gives_the_collector_back_as_it_found_it(instance1, cache, monkeypatch):
+    """`run_plan` pauses Python's cycle collector while it makes the inputs and the roadmaps, and
+    freezes them for the search, which runs with the collector on; a program calling it gets the
+    collector back as it was: on with nothing frozen, or off if it was off."""
+    import gc
+
+    from asymov_ompl.planning import PlanOptions, run_plan
+    from asymov_ompl.roadmaps.roadmap_set import RoadmapSet
+    from asymov_ompl.search.planner import HybridSearch
+
+    seen = []
+    for cls, name in ((RoadmapSet, "build"), (HybridSearch, "run")):
+        def spy(self, *a, _orig=getattr(cls, name), _name=name, **k):
+            seen.append((_name, gc.isenabled(), gc.get_freeze_count() > 0))
+            return _orig(self, *a, **k)
+        monkeypatch.setattr(cls, name, spy)
+    opt = PlanOptions(seed=1, roadmap_cache=str(cache))
+    assert gc.isenabled() and gc.get_freeze_count() == 0
+    assert run_plan(DOMAIN, PROBLEM, SCENE1, opt).solved
+    assert seen == [("build", False, False), ("run", True, True)]
+    assert gc.isenabled() and gc.get_freeze_count() == 0
+    gc.disable()
+    try:
+        assert run_plan(DOMAIN, PROBLEM, SCENE1, opt).solved
+        assert seen[2:] == [("build", False, False), ("run", False, True)]
+        assert not gc.isenabled() and gc.get_freeze_count() == 0
+    finally:
+        gc.enable()
+
+
 def test_a_partly_cached_run_gives_the_plan_of_a_cold_one(instance1, cache, tmp_path):
     """One of four cached roadmaps is missing (as after a scene edit): the cache is all or nothing,
     since a roadmap built after others draws OMPL's random numbers in sequence."""

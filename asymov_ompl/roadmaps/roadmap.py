@@ -453,11 +453,21 @@ class Roadmap:
         """A roadmap queried as-is from a cached graph (OMPL 2.0.1's PRM cannot be built from
         PlannerData); its nodes are re-inserted into the PRM only when it has to grow."""
         rm = cls(name, space, valid, settings)
-        for q in np.asarray(states, dtype=float).tolist():
-            rm._node(tuple(q))
-        if rm.num_nodes != len(states):
+        rm._states = [tuple(q) for q in np.asarray(states, dtype=float).tolist()]
+        rm._ids = {q: i for i, q in enumerate(rm._states)}
+        if len(rm._ids) != len(rm._states):
             raise ValueError("duplicate states")
-        for (a, b), (ab, ba) in zip(np.asarray(edges).tolist(), np.asarray(lengths).tolist()):
-            rm._add_edge(int(a), int(b), float(ab), float(ba))
-        rm._pending = list(range(rm.num_nodes))
+        # the adjacency in one pass: each node's neighbours in the order of the edges that name
+        # them, as adding the edges one by one gives (A*'s ties are broken in that order)
+        n = len(rm._states)
+        edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+        lengths = np.asarray(lengths, dtype=float).reshape(-1, 2)
+        keep = edges[:, 0] != edges[:, 1]
+        edges, lengths = edges[keep], lengths[keep]
+        src, dst = edges.ravel(), edges[:, ::-1].ravel()  # (a -> b, b -> a) of each edge, in edge order
+        order = np.argsort(src, kind="stable")
+        ptr = np.searchsorted(src[order], np.arange(n + 1)).tolist()
+        dst, length = dst[order].tolist(), lengths.ravel()[order].tolist()
+        rm._adj = [dict(zip(dst[ptr[i]:ptr[i + 1]], length[ptr[i]:ptr[i + 1]])) for i in range(n)]
+        rm._pending = list(range(n))
         return rm
