@@ -77,9 +77,9 @@ def _inputs(domain, problem, scene_path, opt: PlanOptions, backend_options, plan
 class _Collector:
     """Python's cycle collector over one run. Making the inputs and the roadmaps creates objects
     by the hundred thousand that all live through the run, and each full pass of the collector
-    walks all of them: it is paused while they are made (GHTP-5: 100-150 ms of its passes in a
-    1.2 s run, benchmarks/README.md), then what exists is frozen (kept out of its passes) and it
-    resumes for the search and what follows; the run's end thaws it."""
+    walks all of them: it is paused while they are made (GHTP-5: 116-164 ms of its passes went to
+    reading, grounding and loading, benchmarks/README.md), then what exists is frozen (kept out of
+    its passes) and it resumes for the search and what follows; the run's end thaws it."""
 
     def __enter__(self) -> _Collector:
         self.enabled = gc.isenabled()

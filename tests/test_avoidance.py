@@ -86,3 +86,32 @@ def test_checks_count_the_body_always_and_the_carried_object_as_the_rule_says(rm
     static = StaticChecker(rm.scene.workspace, rm.scene.obstacles, rm.checked["r-s/ta"])
     assert config_validity(rm, "r-s/ta", static, avoided(rm, "r-s", placed, {}, Holding("stack-1-3")))(*q[0])
     assert not config_validity(rm, "r-s/ta", static, avoided(rm, "r-s", placed, {}))(*q[0])
+
+
+def test_one_configurations_verdict_is_the_rules_on_every_pair_near_a_stack(rm):
+    """`config_validity` (post-processing's and the bridges' check of one configuration, which
+    asks coal only about the pairs whose contact would block) gives the verdict of `blockers`
+    (every part against every body, then the rule) at configurations around R's grasps of S and M,
+    with the carried object passing above the stack or not, and with another robot's body and just
+    taken load beside it."""
+    rng = np.random.default_rng(7)
+    q2 = tuple(float(v) for v in rm.scene.robot("R2").start.xyyaw())
+    worlds = [({"m": "stack-1-2", "b": "stack-1-1"}, {}, Holding(took_from="stack-1-3")),
+              ({"m": "stack-1-2", "b": "stack-1-1"}, {}, Holding()),
+              ({"b": "stack-1-1"}, {"r2-m": Other("r2-m/ta", q2, 7, took_from="stack-1-2")}, Holding(took_from="stack-1-3")),
+              ({"m": "stack-2-1", "b": "stack-1-1"}, {}, Holding(took_from="stack-1-2", puts_on="stack-2-2"))]
+    centres = [grasp_config(rm, "R", "S", "stack-1-3"), grasp_config(rm, "R", "S", "stack-2-2"),
+               grasp_config(rm, "R", "M", "stack-1-2")]
+    configs = [(c[0] + dx, c[1] + dy, c[2] + dyaw) for c in centres
+               for dx, dy, dyaw in rng.uniform([-0.6, -0.6, -0.8], [0.6, 0.6, 0.8], (120, 3))]
+    checker = rm.context_checker("r-s/ta")
+    static = StaticChecker(rm.scene.workspace, rm.scene.obstacles, rm.checked["r-s/ta"])
+    verdicts = set()
+    for placed, others, holding in worlds:
+        bodies = avoided(rm, "r-s", placed, others, holding)
+        valid = config_validity(rm, "r-s/ta", static, bodies)
+        for q in configs:
+            expected = static.is_valid(*q) and not blockers(checker, np.array([q], dtype=float), bodies)
+            assert valid(*q) == expected, (placed, holding, q)
+            verdicts.add((expected, bool(checker.part_hits(np.array([q]), [(b.name, b.shapes, b.pose) for b in bodies])["held"])))
+    assert {(True, True), (False, True), (True, False), (False, False)} <= verdicts  # held contacts that pass and that block

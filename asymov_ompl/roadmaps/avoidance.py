@@ -124,24 +124,24 @@ def config_validity(rm: RoadmapSet, key: str, static, bodies: list[Avoided]):
 
         return valid_arm
     # every part against every body's shapes by their bounding discs (an arm's geometries by the
-    # discs of their shadows), coal only where the discs meet: blockers() for one configuration
+    # discs of their shadows), coal only where the discs meet: blockers() for one configuration.
+    # Only the pairs whose contact blocks are kept (a carried object passing above a body may
+    # touch it: `blocks` is an "or" of one part's contact each), and the first contact decides.
     table = checker.pair_table([(i, b.shapes, b.pose) for i, b in enumerate(bodies)]) if bodies else []
+    table = [(k, ax, ay, ayaw, kept) for k, part, ax, ay, ayaw, shapes in table
+             if (kept := [(cx, cy, r2, geom, tf) for cx, cy, r2, i, geom, tf in shapes
+                          if bodies[i].blocks(part == "body", part == "held")])]
     touches = checker.touches
 
     def valid(x, y, yaw):
         if not static.is_valid(x, y, yaw):
             return False
         c, s = math.cos(yaw), math.sin(yaw)
-        hit = None
-        for k, part, ax, ay, ayaw, shapes in table:
+        for k, ax, ay, ayaw, shapes in table:
             wx, wy = x + c * ax - s * ay, y + s * ax + c * ay
-            for cx, cy, r2, i, geom, tf in shapes:
-                if (wx - cx) ** 2 + (wy - cy) ** 2 < r2 and (hit is None or (part, i) not in hit) and \
-                        touches(k, wx, wy, yaw + ayaw, geom, tf):
-                    if hit is None:
-                        hit = set()
-                    hit.add((part, i))
-        return hit is None or \
-            not any(b.blocks(("body", i) in hit, ("held", i) in hit) for i, b in enumerate(bodies))
+            for cx, cy, r2, geom, tf in shapes:
+                if (wx - cx) ** 2 + (wy - cy) ** 2 < r2 and touches(k, wx, wy, yaw + ayaw, geom, tf):
+                    return False
+        return True
 
     return valid
