@@ -79,21 +79,25 @@ class _Collector:
     by the hundred thousand that all live through the run, and each full pass of the collector
     walks all of them: it is paused while they are made (GHTP-5: 116-164 ms of its passes went to
     reading, grounding and loading, benchmarks/README.md), then what exists is frozen (kept out of
-    its passes) and it resumes for the search and what follows; the run's end thaws it."""
+    its passes) and it resumes for the search and what follows; the run's end thaws it. A caller
+    that froze objects of its own keeps them frozen, and then nothing of the run is frozen."""
 
     def __enter__(self) -> _Collector:
         self.enabled = gc.isenabled()
+        self.owns_freeze = gc.get_freeze_count() == 0  # (thawing would thaw the caller's too)
         gc.disable()
         return self
 
     def settle(self) -> None:
         """The long-lived objects are made: freeze them, resume collecting."""
-        gc.freeze()
+        if self.owns_freeze:
+            gc.freeze()
         if self.enabled:
             gc.enable()
 
     def __exit__(self, *exc) -> None:
-        gc.unfreeze()
+        if self.owns_freeze:
+            gc.unfreeze()
         if self.enabled:
             gc.enable()
 

@@ -86,7 +86,8 @@ def test_instance1_reuses_the_roadmap_cache(instance1, cache, tmp_path):
 def test_a_run_in_process_gives_the_collector_back_as_it_found_it(instance1, cache, monkeypatch):
     """`run_plan` pauses Python's cycle collector while it makes the inputs and the roadmaps, and
     freezes them for the search, which runs with the collector on; a program calling it gets the
-    collector back as it was: on with nothing frozen, or off if it was off."""
+    collector back as it was: on with nothing frozen, off if it was off, and with what it had
+    frozen itself still frozen (and nothing of the run's added)."""
     import gc
 
     from asymov_ompl.planning import PlanOptions, run_plan
@@ -111,6 +112,18 @@ def test_a_run_in_process_gives_the_collector_back_as_it_found_it(instance1, cac
         assert not gc.isenabled() and gc.get_freeze_count() == 0
     finally:
         gc.enable()
+    # objects the caller froze stay frozen, and none of the run's join them
+    keep = [[] for _ in range(1000)]
+    gc.freeze()
+    try:
+        frozen = gc.get_freeze_count()
+        assert run_plan(DOMAIN, PROBLEM, SCENE1, opt).solved
+        assert seen[4:] == [("build", False, True), ("run", True, True)]
+        # (frozen objects that die on the way leave the count: a few)
+        assert gc.isenabled() and frozen - len(keep) < gc.get_freeze_count() <= frozen
+    finally:
+        gc.unfreeze()
+    del keep
 
 
 def test_a_partly_cached_run_gives_the_plan_of_a_cold_one(instance1, cache, tmp_path):
