@@ -114,6 +114,47 @@ def test_a_load_raised_to_be_put_waits_for_its_own_put_only(world, r_holds_s):
     assert marks(state) == {mark(PICKED, "r2-b"): ("picked", "stack-1-1")}
 
 
+def test_what_a_motion_finds_touching_a_parked_robot_the_next_motion_past_it_knows(world, r_holds_s, monkeypatch):
+    """A robot parked where it stands blocks the same roadmap edges for every motion past it, as a
+    placed object does: the edges one validation found touching it are skipped by the next one's
+    searches from the start (before 2026-12-25 each validation found them again, one candidate
+    path at a time: 12.6 A* searches a motion on two fork-lifts with the instance-(3) walls).
+    The answers are the same, with fewer searches."""
+    from asymov_ompl.roadmaps.roadmap import Roadmap
+
+    task, layer = world
+    sym, geo = r_holds_s
+    motions = [(a, task.effect(a)) for a in task.applicable(sym) if a.name in ("transit", "transfer")]
+    searches = []
+    astar = Roadmap._astar
+    monkeypatch.setattr(Roadmap, "_astar", lambda self, *a, **k: searches.append(1) or astar(self, *a, **k))
+
+    def validate_all(fresh: GeometricLayer):
+        searches.clear()
+        out = [fresh.apply(geo, sym, a, m) for a, m in motions]
+        return [(o.ok, o.motion.nodes if o.ok else o.reason) for o in out], len(searches)
+
+    def new_layer():
+        return GeometricLayer(layer.scene, task, layer.rm, ObjectContacts(layer.rm, layer.scene))
+
+    warm = new_layer()
+    first, cold_searches = validate_all(warm)
+    touching = {key: found for key, found in warm._moving_known.items() if found[0]}
+    assert touching  # a parked robot (R-S, just after its take) is in the way of some of R2's paths
+    again, warm_searches = validate_all(warm)
+    assert again == first  # the same paths and the same failures
+    assert warm_searches < cold_searches
+    # a motion on that roadmap starts with the edges found touching the parked robot, named by it
+    (key, tag), (edges, _) = next(iter(touching.items()))
+    a, m = next((a, m) for a, m in motions if layer.rm.key_of(m.entity) == key)
+    mc = warm._setup(dict(geo), m)
+    body = next(b for b in mc.bodies if b.tag == tag)
+    expected = {e for e, hits in edges.items() if body.blocks(*hits)}
+    assert expected and {e for e, names in mc.avoid_by.items() if body.name in names} == expected
+    # ... and a fresh layer (nothing known) gives the same answers
+    assert validate_all(new_layer())[0] == first
+
+
 def test_held_apart_is_one_column_two_levels(world):
     task, layer = world
     site = {p.name: p for p in layer.scene.placements}

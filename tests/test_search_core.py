@@ -34,10 +34,11 @@ def task():
 class FakeOracle:
     """Instances are integers; `blocked(geo, motion)` scripts failures: None or (reason, blockers)."""
 
-    def __init__(self, task, blocked=None, unreached=()):
+    def __init__(self, task, blocked=None, unreached=(), refuse_take=None):
         self.task, self.blocked = task, blocked or (lambda geo, m: None)
         self.unreached = set(unreached)  # positions no roadmap path reaches until an expansion
-        self.version, self.expanded, self.applied = 0, [], []
+        self.refuse_take = refuse_take or (lambda geo, c: None)  # None or (reason, blockers)
+        self.version, self.expanded, self.applied, self.takes = 0, [], [], []
 
     def initial(self):
         geo = {}
@@ -60,6 +61,10 @@ class FakeOracle:
             return Outcome(True, tuple(sorted(g.items())),
                            motion=MotionRecord(effect.entity, effect.roadmap, effect.entity, (1, end), None))
         if isinstance(effect, Compose):
+            self.takes.append(geo)
+            why = self.refuse_take(g, effect)
+            if why is not None:
+                return Outcome(False, reason=why[0], blocking=why[1])
             inst = g.pop(effect.robot)[2]
             g.pop(effect.obj)
             g[effect.composite] = ("node", effect.composite_pos, inst)
@@ -167,6 +172,20 @@ def test_a_state_the_task_planner_proves_dead_is_never_extended(task):
     result = search(task, oracle, max_steps=2000)
     assert not result.solved and "exhausted" in result.reason
     assert all(f["action"].startswith("(TRANSFER") for f in result.failures)
+
+
+def test_a_take_that_failed_is_not_tried_again_and_calls_for_no_expansion(task):
+    """A take is checked at the configurations its state holds, so its answer depends on that
+    state alone: no roadmap expansion can change it. It is tried once per state, and its failure
+    does not make the expansion action the state's best choice (before 2026-12-25 it did: two
+    fork-lifts on GHTP-3 (3), seed 2, alternated a failed take and an expansion of 0.2-0.4 s
+    about 100 times)."""
+    oracle = FakeOracle(task, refuse_take=lambda geo, c: ("taking D collides with R2", ()))
+    result = search(task, oracle, expansion=True, max_steps=3000, **GREEDY)
+    assert not result.solved and "exhausted" in result.reason
+    assert result.stats.expansions == 0 and oracle.expanded == []
+    assert oracle.takes and len(oracle.takes) == len(set(oracle.takes))  # once per state
+    assert result.failures[0]["reason"] == "taking D collides with R2"
 
 
 def test_every_action_keeps_a_floor_of_probability():

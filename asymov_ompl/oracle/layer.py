@@ -65,6 +65,9 @@ class GeometricLayer:
         self.vocab = task.vocabulary
         self._edge_cache: dict[tuple, tuple[bool, bool]] = {}
         self._node_cache: dict[tuple, tuple[bool, bool]] = {}
+        # (key, tag of another robot where it stands) -> (edges, nodes) found touching it, as
+        # ObjectContacts keeps them for a placed object: a later motion past it skips them
+        self._moving_known: dict[tuple, tuple[dict, dict]] = {}
         self._questions: set[tuple] = set()
 
     # --- instantiation -------------------------------------------------------------------------
@@ -206,6 +209,12 @@ class GeometricLayer:
                 parts = checker.part_hits(states, [(b.name, b.shapes, b.pose)])
                 res = (bool(parts.get("body")), bool(parts.get("held")))
                 cache[ck] = res
+                if res[0] or res[1]:
+                    edges, nodes = self._moving_known.setdefault((key, b.tag), ({}, {}))
+                    if what[0] == "e":
+                        edges[what[1:]] = res
+                    else:
+                        nodes[what[1]] = res
             if b.blocks(*res) and b.name not in hit:
                 hit.append(b.name)  # (a robot's body and its load are two entries of one name)
         self._lazy_time += time.perf_counter() - t0
@@ -228,16 +237,19 @@ class GeometricLayer:
         # search; the others are checked lazily, only on candidate paths, once per object and site
         placed = [b for b in bodies if b.kind == "site"]
         moving = [b for b in bodies if b.kind != "site"]
-        avoid_by: dict[tuple[int, int], set[str]] = {}  # edges known blocked, by which objects
-        avoid_nodes: dict[int, set[str]] = {}  # nodes known blocked, by which objects
+        avoid_by: dict[tuple[int, int], set[str]] = {}  # edges known blocked, by which bodies
+        avoid_nodes: dict[int, set[str]] = {}  # nodes known blocked, by which bodies
         for b in bodies:
             if b.kind == "site":
-                for e, hits in self.ctx.known_edges(key, b.name, b.site).items():
-                    if b.blocks(*hits):
-                        avoid_by.setdefault(e, set()).add(b.name)
-                for n, hits in self.ctx.known_nodes(key, b.name, b.site).items():
-                    if b.blocks(*hits):
-                        avoid_nodes.setdefault(n, set()).add(b.name)
+                edges, nodes = self.ctx.known_edges(key, b.name, b.site), self.ctx.known_nodes(key, b.name, b.site)
+            else:  # another robot where it stands: what earlier motions found touching it there
+                edges, nodes = self._moving_known.get((key, b.tag), ({}, {}))
+            for e, hits in edges.items():
+                if b.blocks(*hits):
+                    avoid_by.setdefault(e, set()).add(b.name)
+            for n, hits in nodes.items():
+                if b.blocks(*hits):
+                    avoid_nodes.setdefault(n, set()).add(b.name)
         return _MotionContext(key, self.rm.roadmaps[key], bodies, placed, moving, p2.site, avoid_by, avoid_nodes)
 
     def _free_nodes(self, mc: _MotionContext, nodes) -> tuple[set[int], set[str]]:
