@@ -74,11 +74,15 @@ class FakeOracle:
             g[effect.obj] = ("site", self.task.vocabulary.positions[effect.obj_pos].site)
         return Outcome(True, tuple(sorted(g.items())))
 
-    def alternative_starts(self, geo, motion):
+    def alternative_starts(self, geo, effect):
         g = dict(geo)
-        other = 3 - g[motion.entity][2]
-        trial = {**g, motion.entity: ("node", motion.start, other)}
-        return [(float(other),)] if self.blocked(trial, motion) is None else []
+        if isinstance(effect, Compose):  # the taker's other instance, if the take passes there
+            other = 3 - g[effect.robot][2]
+            trial = {**g, effect.robot: ("node", effect.robot_pos, other)}
+            return [(float(other),)] if self.refuse_take(trial, effect) is None else []
+        other = 3 - g[effect.entity][2]
+        trial = {**g, effect.entity: ("node", effect.start, other)}
+        return [(float(other),)] if self.blocked(trial, effect) is None else []
 
     def goal_instances(self, motion, configs=None):
         return {1, 2} if configs is None else {int(c[0]) for c in configs} & {1, 2}
@@ -186,6 +190,23 @@ def test_a_take_that_failed_is_not_tried_again_and_calls_for_no_expansion(task):
     assert result.stats.expansions == 0 and oracle.expanded == []
     assert oracle.takes and len(oracle.takes) == len(set(oracle.takes))  # once per state
     assert result.failures[0]["reason"] == "taking D collides with R2"
+
+
+def test_a_take_that_collides_is_reinstantiated_at_another_grasp(task):
+    """The take of D collides at the grasp instance R's transit chose (1) and not at the other
+    (2): the transit is validated again, told to end at instance 2, and the take passes (paper
+    4.2's re-instantiation, for a take: another approach to the object)."""
+    oracle = FakeOracle(task, refuse_take=lambda geo, c: ("taking D collides with the wall", ())
+                        if geo[c.robot][2] == 1 else None)
+    result = search(task, oracle, **GREEDY)
+    assert result.solved and names(result) == PLAN and result.stats.reinstantiations == 1
+    assert ("transit", frozenset({2})) in oracle.applied
+    assert dict(result.steps[1][1].geo)["r-d"][2] == 2  # R holds D from the other grasp
+    assert result.stats.validations_failed == 1
+    # without re-instantiation only a detour gives R the other instance: no plan of 6 actions
+    result = search(task, FakeOracle(task, refuse_take=oracle.refuse_take), reinstantiation=False,
+                    max_steps=100, **GREEDY)
+    assert not result.solved or len(result.steps) > len(PLAN)
 
 
 def test_every_action_keeps_a_floor_of_probability():

@@ -269,13 +269,17 @@ class GeometricLayer:
                 free.add(n)
         return free, blocked_by
 
-    def alternative_starts(self, geo: Geo, m: Motion) -> list[Config]:
+    def alternative_starts(self, geo: Geo, m: Motion | Compose) -> list[Config]:
         """The configurations of the other nodes of the motion's start position, free in this
         context, from which the motion would be valid here: the instances its start could have
         been given instead, the nearest to the current one first. Only starts that reach a free
         goal node around the edges known to be blocked are tried (each try is a motion
-        validated), and what a failed try finds blocked narrows the next."""
+        validated), and what a failed try finds blocked narrows the next. For a take: the other
+        nodes of the robot's position from which the take would be valid here (another grasp
+        of the object, clear of what stands around it)."""
         g = dict(geo)
+        if isinstance(m, Compose):
+            return self._alternative_grasps(g, m)
         cur = g.get(m.entity)
         if cur is None or cur[0] != "node":
             return []
@@ -299,6 +303,20 @@ class GeometricLayer:
                 out.append(tuple(float(v) for v in states[n]))
             else:  # the edges it found blocked are known now: fewer starts can reach a goal
                 mc, region = self._setup(g, m), None
+        return out
+
+    def _alternative_grasps(self, g: dict, c: Compose) -> list[Config]:
+        cur = g.get(c.robot)
+        if cur is None or cur[0] != "node":
+            return []
+        states = self.rm.roadmaps[cur[1]].states
+        here = states[cur[2]]
+        space = self.rm.roadmaps[cur[1]].space
+        out = []
+        for n in sorted(self.rm.position_nodes(c.robot_pos) - {cur[2]},
+                        key=lambda n: (space.distance(here, states[n]), n)):
+            if self._compose({**g, c.robot: ("node", cur[1], n)}, c).ok:
+                out.append(tuple(float(v) for v in states[n]))
         return out
 
     def _motion(self, g: dict, m: Motion, goal_nodes: frozenset[int] | None = None,

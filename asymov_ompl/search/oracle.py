@@ -11,7 +11,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Protocol
 
-from ..symbolic.effects import GeometricEffect, Motion
+from ..symbolic.effects import Compose, GeometricEffect, Motion
 from ..symbolic.grounding import GroundAction
 from ..symbolic.state import SymbolicState
 
@@ -51,9 +51,9 @@ class GeometryOracle(Protocol):
     def refused(self, geo: Geo, effect: GeometricEffect) -> str:
         """Why the collision rule refuses the effect in `geo` whatever the geometry ('' if not)."""
 
-    def alternative_starts(self, geo: Geo, motion: Motion) -> list[Config]:
-        """Configurations the mover's current instance could have had instead (same position),
-        from which `motion` would be valid in this context."""
+    def alternative_starts(self, geo: Geo, effect: Motion | Compose) -> list[Config]:
+        """Configurations the mover's current instance (a take: its robot's) could have had
+        instead (same position), from which the motion or take would be valid in this context."""
 
     def goal_instances(self, motion: Motion, configs: Iterable[Config] | None = None) -> set[int]:
         """The instances of the motion's target position, or those of them at `configs`."""

@@ -317,7 +317,7 @@ class HybridSearch:
                 # ... or a bet that the robots in the way block it where they stand
                 if self.knowledge.bet(effect, outcome.blocking, node.sym) or changed:
                     self.heuristic.knowledge_changed()
-            if self.opt.reinstantiation and isinstance(effect, Motion):
+            if self.opt.reinstantiation and isinstance(effect, (Motion, Compose)):
                 return self._reinstantiate(node, a, effect, outcome, score)
             return []
         return [Node(succ, outcome.geo, node.g + 1, score - 1, node, a, outcome, epoch=self.heuristic.epoch)]
@@ -346,9 +346,11 @@ class HybridSearch:
                                                or self.knowledge.separated_here(effect, node.geo))
 
     # --- re-instantiation (paper 4.2) ------------------------------------------------------------
-    def _reinstantiate(self, node: Node, a: GroundAction, m: Motion, outcome: Outcome, score: float) -> list[Node]:
-        """The motion `a` failed from `node`. If the instance an earlier action chose is at fault
-        (another node of the mover's start position would let it pass, or a robot parked in the
+    def _reinstantiate(self, node: Node, a: GroundAction, m: Motion | Compose, outcome: Outcome,
+                       score: float) -> list[Node]:
+        """The motion (or take) `a` failed from `node`. If the instance an earlier action chose
+        is at fault (another node of the mover's start position would let it pass, another grasp
+        of the taker would be clear of what stands around the object, or a robot parked in the
         way could stand at another node of its position), validate that earlier motion again with
         another node of its target, then every action after it and `a`: the symbolic plan stays,
         its geometric instantiation changes. Returns the new chain of states (empty if none)."""
@@ -360,7 +362,7 @@ class HybridSearch:
         targets: list[tuple[str, frozenset[int] | None]] = []
         starts = self.geometry.alternative_starts(node.geo, m)
         if starts:
-            targets.append((m.entity, frozenset(starts)))
+            targets.append((m.robot if isinstance(m, Compose) else m.entity, frozenset(starts)))
         for b in outcome.blocking:
             if b in geo and geo[b][0] == "node":  # a robot in the way: anywhere else in its position
                 targets.append((b, None))
