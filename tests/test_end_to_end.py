@@ -213,7 +213,7 @@ def test_version_lists_the_platform_and_the_backends(tmp_path):
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     assert lines[0].startswith("asymov 0.1.0 on Linux " + platform.machine())
-    assert "  auto (default): state-space for a classical task of at most 200,000 reachable states, " \
+    assert "  auto (default): state-space for a classical task of at most 1,000,000 reachable states, " \
            "kairos for a numeric or larger one" in lines
     assert "  kairos: kairos-planner 1.0.6 (in process)" in lines
     assert any(l.startswith("  state-space: ") for l in lines)

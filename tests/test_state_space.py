@@ -228,6 +228,46 @@ def test_auto_switches_to_kairos_on_a_task_beyond_the_bound(task):
         PlanLengthHeuristic(task, named).value(task.init)
 
 
+class FailingPlanner:
+    """A text backend that gives up on every call (as Kairos does at its own timeout)."""
+
+    name, numeric, grounded, binary = "failing", True, False, "failing"
+
+    def prepare(self, domain, problem):
+        pass
+
+    def solve(self, state, timeout_s=None):
+        raise BackendError("failing: no plan within 30 s")
+
+    def close(self):
+        pass
+
+
+def test_the_alternatives_failure_says_why_it_ran(task):
+    """A user who left the choice to `auto` learns that state-space refused the task, and why,
+    when the backend it switched to fails in turn (before 2026-12-25 only Kairos' own message:
+    GHTP-4 with two fork-lifts, 276,783 states, above the bound of 200,000 then)."""
+    planner = CachedTaskPlanner(StateSpacePlanner(max_states=100), alternative=FailingPlanner,
+                                choice="auto: a classical task")
+    with pytest.raises(BackendError, match=r"^failing: no plan within 30 s \(the run switched to failing because "
+                                           r"state-space: the task has more than 100 reachable states"):
+        PlanLengthHeuristic(task, planner).value(task.init)
+    with pytest.raises(BackendError, match=r"^failing: no plan within 30 s$"):  # chosen by name: as it is
+        CachedTaskPlanner(FailingPlanner()).solve(task.init)
+
+
+def test_ghtp4_with_two_fork_lifts_is_within_the_bound():
+    """domains/ghtp4-two: 276,783 reachable states, above the bound of 200,000 that held until
+    2026-12-25; then auto ran Kairos, which found no plan in 30 s a call. It is explored here
+    (about 3 s), and its shortest relaxed plan is the 24 actions the planner returns."""
+    g = DOMAINS / "ghtp4-two"
+    task = load_task(DOMAINS / "ghtp3" / "domain.pddl", g / "problem.pddl", load_scene(g / "scene.yaml"))
+    planner = open_task_planner(AUTO, task)
+    assert PlanLengthHeuristic(task, planner).value(task.init) == 24
+    assert planner.name == "state-space" and planner.switched is None
+    assert planner.backend.states == 276_783
+
+
 def test_the_default_chooses_by_the_task(task):
     assert DEFAULT_BACKEND == AUTO
     classical = open_task_planner(AUTO, task)

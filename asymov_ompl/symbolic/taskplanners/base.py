@@ -11,6 +11,7 @@ import abc
 import re
 import time
 
+from ...errors import BackendError
 from ..numeric import fluent_text, number_text
 from ..state import SymbolicState
 
@@ -83,8 +84,16 @@ class CachedTaskPlanner(TaskPlanner):
         start = time.perf_counter()
         try:
             self.backend.prepare(domain_text, problem_text)
+        except BackendError as e:
+            raise self._after_switch(e) from e
         finally:
             self.prepare_s += time.perf_counter() - start
+
+    def _after_switch(self, error: BackendError) -> BackendError:
+        """The alternative backend's error, saying why it runs instead of the one chosen."""
+        if self.switched is None:
+            return error
+        return type(error)(f"{error} (the run switched to {self.name} because {self.switched})")
 
     def prepare_task(self, task, allows=None, restricted=()) -> None:
         self._cache.clear()
@@ -135,6 +144,8 @@ class CachedTaskPlanner(TaskPlanner):
             start = time.perf_counter()
             try:
                 plan = self.backend.solve(key, timeout_s)
+            except BackendError as e:
+                raise self._after_switch(e) from e
             finally:
                 self.calls += 1
                 self.time_s += time.perf_counter() - start

@@ -37,7 +37,9 @@ from ..state import SymbolicState
 from .base import Plan, TaskPlanner
 from .move_families import move_families
 
-MAX_STATES = 200_000  # about 10 s of exploration on a 2-core Xeon; GHTP-5 with walls: 19,101
+# about 10 s of exploration and 650 MB on a 2-core Xeon (2026-12-25: GHTP-4 with two fork-lifts,
+# 276,783 states, 2.5 s and 400 MB for the whole run; GHTP-5 with two, refused after 9.6 s at 650 MB)
+MAX_STATES = 1_000_000
 
 
 class StateSpaceTooLarge(BackendError):
