@@ -250,7 +250,8 @@ def test_the_alternatives_failure_says_why_it_ran(task):
     planner = CachedTaskPlanner(StateSpacePlanner(max_states=100), alternative=FailingPlanner,
                                 choice="auto: a classical task")
     with pytest.raises(BackendError, match=r"^failing: no plan within 30 s \(the run switched to failing because "
-                                           r"state-space: the task has more than 100 reachable states"):
+                                           r"state-space: the task has more than 100 reachable states "
+                                           r"\(explored in [0-9.]+ s\)\)$"):  # (no advice to name the one that failed)
         PlanLengthHeuristic(task, planner).value(task.init)
     with pytest.raises(BackendError, match=r"^failing: no plan within 30 s$"):  # chosen by name: as it is
         CachedTaskPlanner(FailingPlanner()).solve(task.init)

@@ -99,7 +99,7 @@ class PlanLengthHeuristic:
                 self.planner.prepare_task(self.task, self._allows if restricted else None, restricted)
                 return
             except StateSpaceTooLarge as e:
-                if not self.planner.switch(str(e)):
+                if not self.planner.switch(e.reason):
                     raise
         measured = self._constants()
         if k and facts:

@@ -43,7 +43,12 @@ MAX_STATES = 1_000_000
 
 
 class StateSpaceTooLarge(BackendError):
-    """The task has more reachable states than the backend's bound."""
+    """The task has more reachable states than the backend's bound. `reason` is the fact alone,
+    without the advice to name another backend (what a run that switches by itself reports)."""
+
+    def __init__(self, reason: str):
+        super().__init__(f"{reason}; use --task-planner kairos")
+        self.reason = reason
 
 
 class StateSpacePlanner(TaskPlanner):
@@ -216,7 +221,7 @@ class StateSpacePlanner(TaskPlanner):
                 if len(states) >= self.max_states:
                     raise StateSpaceTooLarge(
                         f"state-space: the task has more than {self.max_states:,} reachable states "
-                        f"(explored in {time.perf_counter() - t0:.1f} s); use --task-planner kairos")
+                        f"(explored in {time.perf_counter() - t0:.1f} s)")
                 m = index[t] = len(states)
                 states.append(t)
                 queue.append(t)
