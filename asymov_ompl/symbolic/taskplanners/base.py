@@ -93,7 +93,7 @@ class CachedTaskPlanner(TaskPlanner):
         """The alternative backend's error, saying why it runs instead of the one chosen."""
         if self.switched is None:
             return error
-        return type(error)(f"{error} (the run switched to {self.name} because {self.switched})")
+        return BackendError(f"{error} (the run switched to {self.name} because {self.switched})")
 
     def prepare_task(self, task, allows=None, restricted=()) -> None:
         self._cache.clear()
