@@ -34,6 +34,7 @@ class PlanOptions:
     max_steps: int = 5000
     task_planner: str = DEFAULT_BACKEND
     task_planner_options: dict | None = None  # None: RUN_OPTIONS of that backend
+    max_states: int | None = None  # state-space's bound (auto's too); None: MAX_STATES
     roadmap_cache: str | None = "auto"  # 'auto': beside the scene; None: no cache; else a folder
     precompute: bool | None = None  # None: the scene's planner.precompute
     expansion: bool | None = None  # None: the scene's planner.expansion
@@ -69,6 +70,7 @@ def _inputs(domain, problem, scene_path, opt: PlanOptions, backend_options, plan
     choice = planner.choice if planner.switched is None else f"{planner.choice}; switched: {planner.switched}"
     return {"domain": str(domain), "problem": str(problem), "scene": str(scene_path), "seed": opt.seed,
             "task_planner": opt.task_planner, "task_planner_options": backend_options,
+            **({} if opt.max_states is None else {"max_states": opt.max_states}),
             "task_planner_runs": f"{planner.name}: {planner.backend.binary}", "task_planner_choice": choice,
             "platform": platform_name(), "precompute": precompute,
             "expansion": expansion, "reinstantiation": opt.reinstantiation, "postprocess": opt.postprocess}
@@ -128,7 +130,7 @@ def _run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, o
     expansion = scene.planner.expansion if opt.expansion is None else opt.expansion
     backend_options = RUN_OPTIONS.get(opt.task_planner, {}) if opt.task_planner_options is None \
         else opt.task_planner_options
-    planner = open_task_planner(opt.task_planner, task, **backend_options)
+    planner = open_task_planner(opt.task_planner, task, opt.max_states, **backend_options)
     lap("inputs")
     try:
         stats = SearchStats()

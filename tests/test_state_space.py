@@ -251,10 +251,36 @@ def test_the_alternatives_failure_says_why_it_ran(task):
                                 choice="auto: a classical task")
     with pytest.raises(BackendError, match=r"^failing: no plan within 30 s \(the run switched to failing because "
                                            r"state-space: the task has more than 100 reachable states "
-                                           r"\(explored in [0-9.]+ s\)\)$"):  # (no advice to name the one that failed)
+                                           r"\(explored in [0-9.]+ s\) \(a larger --max-states keeps state-space\)\)$"):
         PlanLengthHeuristic(task, planner).value(task.init)
     with pytest.raises(BackendError, match=r"^failing: no plan within 30 s$"):  # chosen by name: as it is
         CachedTaskPlanner(FailingPlanner()).solve(task.init)
+
+
+def test_the_bound_is_the_users_to_set(task, tmp_path):
+    """--max-states bounds state-space (and auto's use of it): a smaller one sends auto to Kairos
+    and says so (check and the plan's JSON), a bound given to another backend is refused (exit 3)."""
+    import json
+
+    from support import ROOT, asymov
+
+    g = ROOT / "domains" / "ghtp3"
+    files = [str(g / "domain.pddl"), str(g / "problem.pddl"), str(g / "scene-1.yaml")]
+    r = asymov("check", *files, "--max-states", "500")
+    assert r.returncode == 0, r.stderr
+    assert "kairos (the task has more than 500 reachable states)" in r.stdout
+    assert "state-space (a classical task of 813 reachable states)" in asymov("check", *files).stdout
+    r = asymov("plan", *files, "--max-states", "10", "--task-planner", "kairos")
+    assert r.returncode == 3 and "--max-states bounds the state-space backend" in r.stderr
+    assert open_task_planner(AUTO, task, 500).backend.max_states == 500
+    assert open_task_planner("state-space", task, 900).backend.max_states == 900
+    out = tmp_path / "plan.json"
+    r = asymov("plan", *files, "--seed", "1", "--max-states", "500", "--max-steps", "3", "--roadmap-cache",
+               str(tmp_path / "cache"), "--json", str(out))
+    doc = json.loads(out.read_text())
+    assert doc["inputs"]["max_states"] == 500
+    assert doc["inputs"]["task_planner_choice"].startswith("auto: a classical task; switched: state-space: the task "
+                                                           "has more than 500 reachable states")
 
 
 def test_ghtp4_with_two_fork_lifts_is_within_the_bound():

@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 
 from ..errors import EXIT_BACKEND, EXIT_BAD_INPUT, AsymovError, InputError
-from ..symbolic.taskplanners import BACKEND_NAMES, DEFAULT_BACKEND
+from ..symbolic.taskplanners import BACKEND_NAMES, DEFAULT_BACKEND, MAX_STATES
 from .common import EXIT_REJECTED, MAX_SEED, Seconds, fail as _fail
 
 
@@ -24,6 +24,10 @@ from .common import EXIT_REJECTED, MAX_SEED, Seconds, fail as _fail
               help="Limit on extend-state steps.")
 @click.option("--task-planner", type=click.Choice(BACKEND_NAMES), default=DEFAULT_BACKEND,
               show_default=True, help="Task planner giving the heuristic.")
+@click.option("--max-states", type=click.IntRange(min=1), default=None,
+              help=f"The state-space backend's bound on the task's reachable states (auto's too: above it auto "
+                   f"runs Kairos) [default: {MAX_STATES:,}, about 10 s and 650 MB to explore; each million more "
+                   f"about 10 s and 600 MB].")
 @click.option("--improve", type=Seconds(zero=True), default=0.0, show_default=True,
               help="After the first plan, search this many seconds more for a shorter one and return the "
                    "best (each better length on stderr); 0 = off. --time-limit and --max-steps still bound it. "
@@ -47,7 +51,7 @@ from .common import EXIT_REJECTED, MAX_SEED, Seconds, fail as _fail
               help="Draw the plan: .png (one panel per motion), .gif or .mp4 (animation).")
 @click.option("--quiet", is_flag=True, help="Print only the plan.")
 @click.option("--verbose", is_flag=True, help="Show search progress on stderr.")
-def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, improve, json_path, roadmap_cache,
+def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, max_states, improve, json_path, roadmap_cache,
          precompute, expansion, no_reinstantiation, no_postprocess, plan_file, trajectories_csv, render_path, quiet,
          verbose):
     """Plan: print the plan (one action a line) and a summary; exit 0 if found, 1 if not."""
@@ -56,6 +60,7 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, impr
     from ..plan.plan_io import plan_text, schedule_text
 
     opt = PlanOptions(seed=seed, time_limit_s=time_limit, max_steps=max_steps, task_planner=task_planner,
+                      max_states=max_states,
                       roadmap_cache=None if roadmap_cache == "off" else roadmap_cache,
                       precompute=precompute, expansion=expansion, verbose=verbose,
                       postprocess=not no_postprocess, reinstantiation=not no_reinstantiation,
@@ -164,7 +169,9 @@ def _write_outputs(doc: dict, run, outputs: dict) -> list[str]:
 @click.option("--json", "as_json", is_flag=True, help="Print the derived vocabulary as JSON.")
 @click.option("--task-planner", type=click.Choice(BACKEND_NAMES), default=DEFAULT_BACKEND,
               show_default=True, help="The backend whose availability to report.")
-def check(domain, problem, scene, as_json, task_planner):
+@click.option("--max-states", type=click.IntRange(min=1), default=None,
+              help=f"The bound auto explores the state space up to, as `plan --max-states` [default: {MAX_STATES:,}].")
+def check(domain, problem, scene, as_json, task_planner, max_states):
     """Lint the three files together; list the derived symbolic positions and facts."""
     from ..scene.loader import load_scene
     from ..symbolic.task import load_task
@@ -184,7 +191,7 @@ def check(domain, problem, scene, as_json, task_planner):
     backend = {"name": task_planner, "usable": usable, ("runs" if usable else "problem"): what,
                "platform": platform_name()}
     if task_planner == AUTO:
-        chosen, why = auto_choice(task)
+        chosen, why = auto_choice(task, max_states)
         backend["chooses"] = {"name": chosen, "because": why}
         what = f"{chosen} ({why}); auto: {what}"
     if as_json:

@@ -71,13 +71,16 @@ def make_task_planner(name: str = "kairos", **options) -> TaskPlanner:
     return cls(**options)
 
 
-def open_task_planner(name: str, task, **options) -> CachedTaskPlanner:
+def open_task_planner(name: str, task, max_states: int | None = None, **options) -> CachedTaskPlanner:
     """The run's task planner for `task`; its `choice` says why it is that one (the JSON and the
     summary). `auto`: state-space for a classical task (switched to Kairos if the task's state
     space turns out larger than state-space's bound: CachedTaskPlanner.switch), Kairos for a
-    numeric task."""
+    numeric task. `max_states`: state-space's bound (None: MAX_STATES), for auto and state-space."""
+    if max_states is not None and name not in (AUTO, "state-space"):
+        raise BackendError(f"--max-states bounds the state-space backend (and auto's use of it), not {name}")
+    bound = {} if max_states is None else {"max_states": max_states}
     if name != AUTO:
-        backend = make_task_planner(name, **options)
+        backend = make_task_planner(name, **options, **bound)
         if task.numeric and not backend.numeric:
             raise BackendError(f"{name} plans classical PDDL only, and the domain has numeric fluents "
                                "(:functions): use --task-planner auto (the default), kairos or metric-ff")
@@ -86,20 +89,20 @@ def open_task_planner(name: str, task, **options) -> CachedTaskPlanner:
         raise BackendError(f"auto takes no options (it chooses the backend): {', '.join(options)}")
     if task.numeric:
         return CachedTaskPlanner(make_task_planner("kairos"), choice="auto: the task has numeric fluents")
-    return CachedTaskPlanner(StateSpacePlanner(), alternative=lambda: make_task_planner("kairos"),
+    return CachedTaskPlanner(StateSpacePlanner(**bound), alternative=lambda: make_task_planner("kairos"),
                              choice="auto: a classical task")
 
 
-def auto_choice(task) -> tuple[str, str]:
-    """What `auto` runs on `task` and why, found as a run finds it (by exploring the state space;
-    for `asymov check`)."""
+def auto_choice(task, max_states: int | None = None) -> tuple[str, str]:
+    """What `auto` runs on `task` and why, found as a run finds it (by exploring the state space,
+    up to `max_states`, None: MAX_STATES; for `asymov check`)."""
     if task.numeric:
         return "kairos", "the task has numeric fluents"
-    planner = StateSpacePlanner()
+    planner = StateSpacePlanner(MAX_STATES if max_states is None else max_states)
     try:
         planner.prepare_task(task)
     except StateSpaceTooLarge:
-        return "kairos", f"the task has more than {MAX_STATES:,} reachable states"
+        return "kairos", f"the task has more than {planner.max_states:,} reachable states"
     return "state-space", f"a classical task of {planner.states:,} reachable states"
 
 

@@ -43,12 +43,13 @@ MAX_STATES = 1_000_000
 
 
 class StateSpaceTooLarge(BackendError):
-    """The task has more reachable states than the backend's bound. `reason` is the fact alone,
-    without the advice to name another backend (what a run that switches by itself reports)."""
+    """The task has more reachable states than the backend's bound. `reason` is what a run that
+    switches to Kairos by itself reports: the fact and how to keep state-space, without the
+    advice to name Kairos."""
 
-    def __init__(self, reason: str):
-        super().__init__(f"{reason}; use --task-planner kairos")
-        self.reason = reason
+    def __init__(self, fact: str):
+        super().__init__(f"{fact}; use --task-planner kairos, or a larger --max-states")
+        self.reason = f"{fact} (a larger --max-states keeps state-space)"
 
 
 class StateSpacePlanner(TaskPlanner):
