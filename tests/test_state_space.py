@@ -272,6 +272,8 @@ def test_the_bound_is_the_users_to_set(task, tmp_path):
     assert "state-space (a classical task of 813 reachable states)" in asymov("check", *files).stdout
     r = asymov("plan", *files, "--max-states", "10", "--task-planner", "kairos")
     assert r.returncode == 3 and "--max-states bounds the state-space backend" in r.stderr
+    r = asymov("check", *files, "--max-states", "10", "--task-planner", "kairos")  # check refuses it alike
+    assert r.returncode == 3 and "--max-states bounds the state-space backend" in r.stderr
     assert open_task_planner(AUTO, task, 500).backend.max_states == 500
     assert open_task_planner("state-space", task, 900).backend.max_states == 900
     out = tmp_path / "plan.json"

@@ -175,9 +175,10 @@ def check(domain, problem, scene, as_json, task_planner, max_states):
     """Lint the three files together; list the derived symbolic positions and facts."""
     from ..scene.loader import load_scene
     from ..symbolic.task import load_task
-    from ..symbolic.taskplanners import AUTO, auto_choice, backend_report, platform_name
+    from ..symbolic.taskplanners import AUTO, auto_choice, backend_report, platform_name, state_space_bound
 
     try:
+        state_space_bound(task_planner, max_states)  # as `plan` refuses it for another backend
         sc = load_scene(scene)
         task = load_task(domain, problem, sc)
         from ..roadmaps.roadmap_set import RoadmapSet

@@ -46,6 +46,14 @@ def holder_of(effect: GeometricEffect) -> str | None:
     return None
 
 
+def _nearest_first(roadmap, node: int, nodes) -> list[int]:
+    """`nodes` by their distance from `node` on the roadmap (ties: by id): the instances a
+    re-instantiation or a bridge tries first."""
+    states, space = roadmap.states, roadmap.space
+    here = states[node]
+    return sorted(nodes, key=lambda n: (space.distance(here, states[n]), n))
+
+
 @dataclass
 class _MotionContext:
     key: str  # the mover's roadmap
@@ -164,11 +172,11 @@ class GeometricLayer:
         goals, _ = self._free_nodes(mc, self.rm.position_nodes(m.goal))
         if not goals:
             return False
-        states, space = mc.roadmap.states, mc.roadmap.space
-        start = tuple(float(v) for v in states[cur[2]])
-        goal = min(goals, key=lambda n: (space.distance(start, states[n]), n))
+        states = mc.roadmap.states
+        goal = _nearest_first(mc.roadmap, cur[2], goals)[0]
         valid = config_validity(self.rm, mc.key, self.rm.static_checker(mc.key), mc.bodies)
-        return self.rm.bridge(mc.key, valid, start, tuple(float(v) for v in states[goal]))
+        return self.rm.bridge(mc.key, valid, tuple(float(v) for v in states[cur[2]]),
+                              tuple(float(v) for v in states[goal]))
 
     def sites(self, geo: Geo) -> dict[str, str]:
         return {e: v[1] for e, v in geo if v[0] == "site"}
@@ -287,10 +295,9 @@ class GeometricLayer:
         goals, _ = self._free_nodes(mc, self.rm.position_nodes(m.goal))
         if not goals:
             return []
-        states, space = mc.roadmap.states, mc.roadmap.space
-        here = states[cur[2]]
+        states = mc.roadmap.states
         starts, _ = self._free_nodes(mc, self.rm.position_nodes(m.start) - {cur[2]})
-        order = sorted(starts, key=lambda n: (space.distance(here, states[n]), n))
+        order = _nearest_first(mc.roadmap, cur[2], starts)
         out: list[Config] = []
         region = None
         for n in order:
@@ -309,12 +316,10 @@ class GeometricLayer:
         cur = g.get(c.robot)
         if cur is None or cur[0] != "node":
             return []
-        states = self.rm.roadmaps[cur[1]].states
-        here = states[cur[2]]
-        space = self.rm.roadmaps[cur[1]].space
+        roadmap = self.rm.roadmaps[cur[1]]
+        states = roadmap.states
         out = []
-        for n in sorted(self.rm.position_nodes(c.robot_pos) - {cur[2]},
-                        key=lambda n: (space.distance(here, states[n]), n)):
+        for n in _nearest_first(roadmap, cur[2], self.rm.position_nodes(c.robot_pos) - {cur[2]}):
             if self._compose({**g, c.robot: ("node", cur[1], n)}, c).ok:
                 out.append(tuple(float(v) for v in states[n]))
         return out

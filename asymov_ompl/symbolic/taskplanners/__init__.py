@@ -31,7 +31,7 @@ RUN_OPTIONS = {"fast-downward": {"search": "eager_wastar([ff()], w=2)"}}
 
 __all__ = ["Action", "Atom", "BACKEND_NAMES", "CachedTaskPlanner", "DEFAULT_BACKEND",
            "KairosPlanner", "MAX_STATES", "Plan", "RUN_OPTIONS", "StateSpacePlanner",
-           "StateSpaceTooLarge", "auto_choice", "open_task_planner", "TaskPlanner", "available_backends",
+           "StateSpaceTooLarge", "auto_choice", "state_space_bound", "open_task_planner", "TaskPlanner", "available_backends",
            "backend_class", "backend_report", "init_atoms", "make_task_planner",
            "platform_name", "problem_with_init"]
 
@@ -76,9 +76,7 @@ def open_task_planner(name: str, task, max_states: int | None = None, **options)
     summary). `auto`: state-space for a classical task (switched to Kairos if the task's state
     space turns out larger than state-space's bound: CachedTaskPlanner.switch), Kairos for a
     numeric task. `max_states`: state-space's bound (None: MAX_STATES), for auto and state-space."""
-    if max_states is not None and name not in (AUTO, "state-space"):
-        raise BackendError(f"--max-states bounds the state-space backend (and auto's use of it), not {name}")
-    bound = {} if max_states is None else {"max_states": max_states}
+    bound = state_space_bound(name, max_states)
     if name != AUTO:
         backend = make_task_planner(name, **options, **bound)
         if task.numeric and not backend.numeric:
@@ -93,12 +91,22 @@ def open_task_planner(name: str, task, max_states: int | None = None, **options)
                              choice="auto: a classical task")
 
 
+def state_space_bound(name: str, max_states: int | None) -> dict:
+    """The option that bounds state-space (`--max-states`), for the backend `name`: none when
+    not given; refused (BackendError) for a backend other than auto or state-space."""
+    if max_states is None:
+        return {}
+    if name not in (AUTO, "state-space"):
+        raise BackendError(f"--max-states bounds the state-space backend (and auto's use of it), not {name}")
+    return {"max_states": max_states}
+
+
 def auto_choice(task, max_states: int | None = None) -> tuple[str, str]:
     """What `auto` runs on `task` and why, found as a run finds it (by exploring the state space,
     up to `max_states`, None: MAX_STATES; for `asymov check`)."""
     if task.numeric:
         return "kairos", "the task has numeric fluents"
-    planner = StateSpacePlanner(MAX_STATES if max_states is None else max_states)
+    planner = StateSpacePlanner(**state_space_bound(AUTO, max_states))
     try:
         planner.prepare_task(task)
     except StateSpaceTooLarge:
