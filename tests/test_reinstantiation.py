@@ -7,6 +7,7 @@ same either way. Each run is a fresh process (OMPL's seed only takes effect befo
 import json
 
 import numpy as np
+import pytest
 
 from asymov_ompl.checker import clearance as C
 from asymov_ompl.scene.loader import load_scene
@@ -130,3 +131,66 @@ def test_passing_claims_the_disk_shuts_the_room_and_a_robot_in_the_door_closes_i
     site = scene.placement("stack-c-1").pose
     r2 = Obstacle("R2", scene.robot("R2").footprint, Pose(site.x - reach, site.y, 0.0))
     assert not connected(dataclasses.replace(scene, obstacles=scene.obstacles + (r2,)), {"D": "stack-c-1"})
+
+
+@pytest.fixture(scope="module")
+def passing_world():
+    """domains/passing's layer on its own roadmaps (seed 1), as the search drives it."""
+    from asymov_ompl.oracle.layer import GeometricLayer
+    from asymov_ompl.roadmaps.context import ObjectContacts
+    from asymov_ompl.roadmaps.roadmap import set_seed
+    from asymov_ompl.roadmaps.roadmap_set import RoadmapSet
+    from asymov_ompl.symbolic.task import load_task
+
+    set_seed(1)
+    scene = load_scene(PASSING / "scene.yaml")
+    task = load_task(DOMAIN, PASSING / "problem.pddl", scene)
+    roadmaps = RoadmapSet(scene, task.vocabulary, 0, None)
+    roadmaps.build(precompute=True)
+    return task, GeometricLayer(scene, task, roadmaps, ObjectContacts(roadmaps, scene))
+
+
+def _act(world, state, name, *args):
+    task, layer = world
+    sym, geo = state
+    a = next(a for a in task.applicable(sym) if a.name == name and all(x in a.args for x in args))
+    out = layer.apply(geo, sym, a, task.effect(a))
+    assert out.ok, (name, out.reason)
+    return a.apply(sym), out.geo
+
+
+def _r_to_dock(world, state):
+    task, layer = world
+    a = next(a for a in task.applicable(state[0]) if a.name == "transit" and a.args[0] == "r")
+    return a, task.effect(a), layer.apply(state[1], state[0], a, task.effect(a))
+
+
+def test_where_a_robot_in_the_way_could_stand_instead(passing_world):
+    """R2 has put D at stack-c from its nearest grasp, in the door: R's transit to the dock fails
+    with R2 in the way. The layer names other nodes of R2's position from which R passes (each
+    checked here by validating the transit with R2 there), the nearest first; with D still in
+    the door no node of R2's can help, and it names none (re-instantiation then replays nothing)."""
+    task, layer = passing_world
+    state = (task.init, layer.initial())
+    state = _act(passing_world, state, "transit", "r2", "p-r2-ti-ta-d-stack-a-1")
+    a, m, out = _r_to_dock(passing_world, state)
+    assert not out.ok and "d" in out.blocking
+    assert layer.alternative_parkings(state[1], m, "r2", "p-r2-ti-ta-d-stack-a-1", 3) == []  # D shuts R in
+    for name, args in (("take_from", ("r2-d", "p-d-pl-stack-a-1")), ("transfer", ("r2-d", "p-r2-d-ta-ti-stack-c-1")),
+                       ("stack_on", ("r2-d", "p-d-pl-stack-c-1"))):
+        state = _act(passing_world, state, name, *args)
+    sym, geo = state
+    a, m, out = _r_to_dock(passing_world, state)
+    assert not out.ok and "r2" in out.blocking, out.reason
+    position = "p-r2-ti-ta-d-stack-c-1"
+    parkings = layer.alternative_parkings(geo, m, "r2", position, 3)
+    assert 1 <= len(parkings) <= 3
+    key, here = dict(geo)["r2"][1:]
+    nodes = [layer.rm.node_of(key, q) for q in parkings]
+    assert here not in nodes and set(nodes) <= layer.rm.position_nodes(position)
+    roadmap = layer.rm.roadmaps[key]
+    far = [roadmap.space.distance(roadmap.states[here], roadmap.states[n]) for n in nodes]
+    assert far == sorted(far)
+    for n in nodes:  # R passes with R2 at each of them, all else as it is
+        moved = tuple(sorted({**dict(geo), "r2": ("node", key, n)}.items()))
+        assert layer.apply(moved, sym, a, m).ok

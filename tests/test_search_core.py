@@ -38,7 +38,7 @@ class FakeOracle:
         self.task, self.blocked = task, blocked or (lambda geo, m: None)
         self.unreached = set(unreached)  # positions no roadmap path reaches until an expansion
         self.refuse_take = refuse_take or (lambda geo, c: None)  # None or (reason, blockers)
-        self.version, self.expanded, self.applied, self.takes = 0, [], [], []
+        self.version, self.expanded, self.applied, self.takes, self.parkings = 0, [], [], [], []
 
     def initial(self):
         geo = {}
@@ -83,6 +83,18 @@ class FakeOracle:
         other = 3 - g[effect.entity][2]
         trial = {**g, effect.entity: ("node", effect.start, other)}
         return [(float(other),)] if self.blocked(trial, effect) is None else []
+
+    def alternative_parkings(self, geo, effect, blocker, position, wanted):
+        """The blocker's other instance (3 - its own), if the action passes with it there; none
+        if the action fails even with the blocker gone."""
+        g = dict(geo)
+        self.parkings.append((blocker, position))
+        fails = (lambda t: self.blocked(t, effect) is not None) if isinstance(effect, Motion) else \
+            (lambda t: self.refuse_take(t, effect) is not None)
+        if fails({k: v for k, v in g.items() if k != blocker}):
+            return []
+        other = 3 - g[blocker][2]
+        return [(float(other),)] if not fails({**g, blocker: ("node", position, other)}) else []
 
     def goal_instances(self, motion, configs=None):
         return {1, 2} if configs is None else {int(c[0]) for c in configs} & {1, 2}
@@ -207,6 +219,57 @@ def test_a_take_that_collides_is_reinstantiated_at_another_grasp(task):
     result = search(task, FakeOracle(task, refuse_take=oracle.refuse_take), reinstantiation=False,
                     max_steps=100, **GREEDY)
     assert not result.solved or len(result.steps) > len(PLAN)
+
+
+PASSING = ROOT / "domains" / "passing"
+
+
+@pytest.fixture(scope="module")
+def passing():
+    """Two robots: R2 carries D out of the door to stack-c, then R passes the door to the dock."""
+    return load_task(DOORWAY / "domain.pddl", PASSING / "problem.pddl", load_scene(PASSING / "scene.yaml"))
+
+
+def r2_at_stack_c(instances):
+    """R's motions are blocked by D in the door (at stack-a, or held there by R2), and by R2
+    (with D or without) while it stands at one of `instances` of a stack-c position."""
+    def blocked(geo, m):
+        if m.entity != "r":
+            return None
+        if geo.get("d", ("", ""))[1].startswith("stack-a"):
+            return ("every path to the dock is blocked by D", ("d",))
+        for k in ("r2-d", "r2"):
+            v = geo.get(k)
+            if v is not None and ("stack-a" in v[1] or ("stack-c" in v[1] and v[2] in instances)):
+                return (f"every path to the dock is blocked by {k.upper()}", (k,))
+        return None
+    return blocked
+
+
+def test_a_robot_in_the_way_is_moved_to_where_the_motion_passes(passing):
+    """R2 puts D at stack-c from instance 1 of its grasp, where it stands in R's way, and not
+    from instance 2: asked where else R2 could stand, the layer answers instance 2; R2's transfer
+    is validated again, told to end there, and R passes (paper 4.2, for a robot in the way)."""
+    oracle = FakeOracle(passing, r2_at_stack_c({1}))
+    result = search(passing, oracle, **GREEDY)
+    assert result.solved and len(result.steps) == 6 and result.stats.reinstantiations == 1
+    assert oracle.parkings
+    assert ("transfer", frozenset({2})) in oracle.applied  # the only motion told where to end
+    assert [goals for _, goals in oracle.applied if goals] == [frozenset({2})]
+    assert result.stats.reinstantiation_attempts == 1
+
+
+def test_a_robot_in_the_way_wherever_it_stands_there_is_not_reinstantiated(passing):
+    """With R2 in R's way at every instance of its position, no other node of it can help: the
+    search asks where else R2 could stand, hears nowhere, and replays none of R2's motions
+    (before 2026-12-25 it re-validated R2's transfer to each other instance and the actions
+    after it, each time to fail again: on two fork-lifts in GHTP-3 (3), 2,854 attempts over 16
+    seeds for 106 re-instantiations)."""
+    oracle = FakeOracle(passing, r2_at_stack_c({1, 2}))
+    result = search(passing, oracle, max_steps=60, **GREEDY)
+    assert oracle.parkings
+    assert result.stats.reinstantiation_attempts == 0 and result.stats.reinstantiations == 0
+    assert not any(goals for _, goals in oracle.applied)  # no motion told where to end
 
 
 def test_every_action_keeps_a_floor_of_probability():

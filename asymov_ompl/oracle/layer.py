@@ -54,6 +54,12 @@ def _nearest_first(roadmap, node: int, nodes) -> list[int]:
     return sorted(nodes, key=lambda n: (space.distance(here, states[n]), n))
 
 
+# a robot in the way of a failed action: how many of the nearest other nodes of its position are
+# tried as where it could have stood instead (each a validation of that action; benchmarks/README.md,
+# "Two fork-lifts: where the robot in the way could stand")
+PARKINGS_CHECKED = 8
+
+
 @dataclass
 class _MotionContext:
     key: str  # the mover's roadmap
@@ -232,15 +238,8 @@ class GeometricLayer:
     def _setup(self, g: dict, m: Motion) -> _MotionContext:
         """What a motion of `m.entity` from where it is now must avoid."""
         key = g[m.entity][1]
-        p1, p2 = self.vocab.positions[m.start], self.vocab.positions[m.goal]
-        holding = Holding()
-        if m.roadmap == "ta":
-            # the collision rule: held above the stack it was just taken from, and raised above the
-            # stack it is brought to only to be put there (then its put must follow); the marks are
-            # the mover's own, whatever the other robots did since
-            picked = g.get(mark(PICKED, m.entity))
-            holding = Holding(p1.site if picked is not None and picked[1] == p1.site else None, p2.site)
-        bodies = self._avoided(g, m.entity, holding)
+        p2 = self.vocab.positions[m.goal]
+        bodies = self._avoided(g, m.entity, self._holding(g, m))
         # placed objects: edges already found blocked by an object at its site are skipped by the
         # search; the others are checked lazily, only on candidate paths, once per object and site
         placed = [b for b in bodies if b.kind == "site"]
@@ -259,6 +258,16 @@ class GeometricLayer:
                 if b.blocks(*hits):
                     avoid_nodes.setdefault(n, set()).add(b.name)
         return _MotionContext(key, self.rm.roadmaps[key], bodies, placed, moving, p2.site, avoid_by, avoid_nodes)
+
+    def _holding(self, g: dict, m: Motion) -> Holding:
+        """The collision rule for what a moving holder carries: held above the stack it was just
+        taken from, and raised above the stack it is brought to only to be put there (then its
+        put must follow); the marks are the mover's own, whatever the other robots did since."""
+        if m.roadmap != "ta":
+            return Holding()
+        p1, p2 = self.vocab.positions[m.start], self.vocab.positions[m.goal]
+        picked = g.get(mark(PICKED, m.entity))
+        return Holding(p1.site if picked is not None and picked[1] == p1.site else None, p2.site)
 
     def _free_nodes(self, mc: _MotionContext, nodes) -> tuple[set[int], set[str]]:
         """The nodes where the mover is free in the context, and the objects that block the others."""
@@ -311,6 +320,54 @@ class GeometricLayer:
             else:  # the edges it found blocked are known now: fewer starts can reach a goal
                 mc, region = self._setup(g, m), None
         return out
+
+    def alternative_parkings(self, geo: Geo, m: Motion | Compose, blocker: str, position: str,
+                             wanted: int) -> list[Config]:
+        """The configurations of other nodes of `position`, where the robot `blocker` stands in
+        the way, at which the motion or take would be valid here, all else as it is: the
+        instances a re-instantiation of the blocker's own motion can aim at (at most `wanted`,
+        nearest first, of the PARKINGS_CHECKED nodes nearest to where it stands). None if the
+        action fails even with the blocker gone. For a motion: the path it takes with the blocker
+        gone, where the blocker at the node does not touch it (then the motion is valid with the
+        blocker there; a node that touches it is not tried further). For a take: the take
+        checked with the blocker there."""
+        g = dict(geo)
+        cur = g.get(blocker)
+        if cur is None or cur[0] != "node":
+            return []
+        without = {k: v for k, v in g.items() if k != blocker}
+        free = self._motion(without, m) if isinstance(m, Motion) else self._compose(without, m)
+        if not free.ok:
+            return []
+        roadmap = self.rm.roadmaps[cur[1]]
+        out: list[Config] = []
+        for n in _nearest_first(roadmap, cur[2], self.rm.position_nodes(position) - {cur[2]})[:PARKINGS_CHECKED]:
+            there = {**g, blocker: ("node", cur[1], n)}
+            if isinstance(m, Motion):
+                bodies = [b for b in self._avoided(there, m.entity, self._holding(there, m)) if b.name == blocker]
+                clear = not self._touches(g[m.entity][1], free.motion.path, bodies)
+            else:
+                clear = self._compose(there, m).ok
+            if clear:
+                out.append(tuple(float(v) for v in roadmap.states[n]))
+                if len(out) >= wanted:
+                    break
+        return out
+
+    def _touches(self, key: str, path: np.ndarray, bodies: list[Avoided]) -> bool:
+        """Whether the mover on roadmap `key`, along `path`, is blocked by one of `bodies` (by
+        the collision rule of each)."""
+        t0 = time.perf_counter()
+        checker = self.rm.context_checker(key)
+        try:
+            for b in bodies:
+                self._lazy_checks += 1
+                parts = checker.part_hits(path, [(b.name, b.shapes, b.pose)])
+                if b.blocks(bool(parts.get("body")), bool(parts.get("held"))):
+                    return True
+            return False
+        finally:
+            self._lazy_time += time.perf_counter() - t0
 
     def _alternative_grasps(self, g: dict, c: Compose) -> list[Config]:
         cur = g.get(c.robot)

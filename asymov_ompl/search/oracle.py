@@ -55,6 +55,12 @@ class GeometryOracle(Protocol):
         """Configurations the mover's current instance (a take: its robot's) could have had
         instead (same position), from which the motion or take would be valid in this context."""
 
+    def alternative_parkings(self, geo: Geo, effect: Motion | Compose, blocker: str, position: str,
+                             wanted: int) -> list[Config]:
+        """Configurations of `blocker`, a robot in the way standing at `position`, at other
+        instances of that position where the motion or take would be valid in this context, all
+        else as it is (at most `wanted`; none if it fails even with the blocker gone)."""
+
     def goal_instances(self, motion: Motion, configs: Iterable[Config] | None = None) -> set[int]:
         """The instances of the motion's target position, or those of them at `configs`."""
 

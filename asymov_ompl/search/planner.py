@@ -351,22 +351,28 @@ class HybridSearch:
         """The motion (or take) `a` failed from `node`. If the instance an earlier action chose
         is at fault (another node of the mover's start position would let it pass, another grasp
         of the taker would be clear of what stands around the object, or a robot parked in the
-        way could stand at another node of its position), validate that earlier motion again with
-        another node of its target, then every action after it and `a`: the symbolic plan stays,
-        its geometric instantiation changes. Returns the new chain of states (empty if none)."""
+        way could stand at another node of its position where `a` would pass, all else equal),
+        validate that earlier motion again with another node of its target, then every action
+        after it and `a`: the symbolic plan stays, its geometric instantiation changes. Returns
+        the new chain of states (empty if none)."""
         memo = (node, a, self.geometry.version)
         if memo in self._reinstantiated:
             return []
         self._reinstantiated.add(memo)
         geo = dict(node.geo)
-        targets: list[tuple[str, frozenset[int] | None]] = []
-        starts = self.geometry.alternative_starts(node.geo, m)
-        if starts:
-            targets.append((m.robot if isinstance(m, Compose) else m.entity, frozenset(starts)))
-        for b in outcome.blocking:
-            if b in geo and geo[b][0] == "node":  # a robot in the way: anywhere else in its position
-                targets.append((b, None))
-        for entity, wanted in targets:
+
+        def targets():  # (entity, the configurations its re-instantiated motion may end at), lazily
+            starts = self.geometry.alternative_starts(node.geo, m)
+            if starts:
+                yield (m.robot if isinstance(m, Compose) else m.entity), frozenset(starts)
+            for b in outcome.blocking:  # a robot in the way: where else in its position `a` would pass
+                at = next((x[2] for x in node.sym.atoms if x[0] == "on" and x[1] == b), None)
+                if at is not None and b in geo and geo[b][0] == "node":
+                    parkings = self.geometry.alternative_parkings(node.geo, m, b, at, REINSTANTIATION_TRIES)
+                    if parkings:
+                        yield b, frozenset(parkings)
+
+        for entity, wanted in targets():
             chain = self._revalidate(node, entity, wanted, a, score)
             if chain:
                 self.stats.reinstantiations += 1
