@@ -54,8 +54,8 @@ class FakeOracle:
             if effect.goal in self.unreached:
                 return Outcome(False, reason="not connected")
             why = self.blocked(g, effect)
-            if why is not None:
-                return Outcome(False, reason=why[0], blocking=why[1])
+            if why is not None:  # (reason, blockers) or (reason, blockers, final)
+                return Outcome(False, reason=why[0], blocking=why[1], final=why[2] if len(why) > 2 else False)
             end = min(goal_instances) if goal_instances else 1
             g[effect.entity] = ("node", effect.goal, end)
             return Outcome(True, tuple(sorted(g.items())),
@@ -202,6 +202,33 @@ def test_a_take_that_failed_is_not_tried_again_and_calls_for_no_expansion(task):
     assert result.stats.expansions == 0 and oracle.expanded == []
     assert oracle.takes and len(oracle.takes) == len(set(oracle.takes))  # once per state
     assert result.failures[0]["reason"] == "taking D collides with R2"
+
+
+def test_a_motion_whose_every_goal_node_is_blocked_calls_for_no_expansion(task):
+    """Every node of the grasp position is blocked by what stands around it: expansion adds no
+    node to a position, so no expansion can change that answer. The motion is tried once per
+    state and calls for no expansion (before 2026-12-25 it did, as any failed motion: two
+    fork-lifts on GHTP-4 with the instance-(3) walls spent 600 s and 603 expansions, 286 s of
+    roadmap growth, on a put beside the other robot's load)."""
+    tries = []
+
+    def crowded(geo, m):
+        if m.goal.startswith("p-r-ti-ta-d-stack-a"):
+            tries.append((tuple(sorted(geo.items())), m.goal))
+            return ("every node of the grasp is blocked by R2", ("r2",), True)
+        return None
+
+    oracle = FakeOracle(task, crowded)
+    result = search(task, oracle, expansion=True, reinstantiation=False, max_steps=3000, **GREEDY)
+    assert not result.solved and "exhausted" in result.reason
+    assert result.stats.expansions == 0 and oracle.expanded == []
+    assert tries and result.stats.validations_failed == len(tries)  # each a validation of its own state
+    assert result.failures[0]["reason"] == "every node of the grasp is blocked by R2"
+    # the same failure, not final, keeps calling for expansions (and retrying) until the step limit
+    result = search(task, FakeOracle(task, lambda geo, m: (crowded(geo, m) or (None, None))[:2] if
+                                     m.goal.startswith("p-r-ti-ta-d-stack-a") else None),
+                    expansion=True, reinstantiation=False, max_steps=300, **GREEDY)
+    assert not result.solved and result.stats.expansions > 0
 
 
 def test_a_take_that_collides_is_reinstantiated_at_another_grasp(task):

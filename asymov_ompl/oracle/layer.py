@@ -398,7 +398,7 @@ class GeometricLayer:
         if not goals:
             why = f"every node of {m.goal.upper()} is blocked by {', '.join(sorted(blocked_goals)).upper()}" \
                 if blocked_goals else f"{m.goal.upper()} has no node in the roadmap yet"
-            return Outcome(False, reason=why, blocking=tuple(sorted(blocked_goals)))
+            return Outcome(False, reason=why, blocking=tuple(sorted(blocked_goals)), final=bool(blocked_goals))
         found_by: dict[tuple[int, int], set[str]] = {}  # edges found blocked by this search
 
         def edge_ok(i: int, j: int) -> bool:

@@ -26,6 +26,10 @@ def bridge(roadmap: Roadmap, valid: Callable[..., bool], start: Sequence[float],
     world and the bodies it avoids), added to `roadmap` as milestones joined in order; its node
     ids, or None when none was found within `iterations`."""
     space = roadmap.space
+    if not (valid(*start) and valid(*goal)):
+        # an end in contact with the context (the mover parked closer to a body than the margin
+        # the check adds): no planner can leave it, and OMPL's would say so in an error message
+        return None
     asked = [0]
 
     def stop() -> bool:

@@ -36,6 +36,9 @@ class Outcome:
     reason: str = ""
     motion: MotionRecord | None = None
     blocking: tuple[str, ...] = ()  # objects or robots found in the way
+    # a failure no roadmap expansion can change: it depends on the state alone (every node of the
+    # motion's target position is blocked by the bodies around it: expansion adds no node to a position)
+    final: bool = False
 
 
 class GeometryOracle(Protocol):

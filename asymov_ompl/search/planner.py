@@ -302,14 +302,16 @@ class HybridSearch:
         if not outcome.ok:
             self.stats.validations_failed += 1
             node.failures += 1
-            if isinstance(effect, Motion):  # a roadmap expansion may give it a path: retried after one
+            if isinstance(effect, Motion) and not outcome.final:
+                # a roadmap expansion may give it a path: retried after one
                 node.pending.append(a)
                 node.pending_scores.append(score)
                 if self.opt.expansion:  # keep the state in sight
                     node.next_score = min(node.next_score, score - EXPANSION_PER_FAILURE + EXPANSION_BASE)
-            # else a take, a put or a symbolic action: checked at the configurations the state
-            # holds, its answer depends on the state alone, so no expansion can change it (it
-            # neither calls for one nor is retried after one)
+            # else a take, a put or a symbolic action (checked at the configurations the state
+            # holds), or a motion whose every goal node is blocked where it stands: its answer
+            # depends on the state alone, so no expansion can change it (it neither calls for one
+            # nor is retried after one)
             self.failure_reasons[(a.text(self.task.show), outcome.reason)] += 1
             if outcome.blocking and self.knowledge is not None and isinstance(effect, Motion):
                 self.knowledge.observe(effect, outcome.blocking, self.geometry.sites(node.geo), node.sym)
