@@ -149,6 +149,50 @@ def test_plans_obey_the_knowledge_rule_and_a_rule_that_cuts_every_path_proves_no
     assert len(planner.solve(task.init)) == 28
 
 
+def test_a_restriction_whose_knowledge_is_unchanged_is_not_worked_out_again(task):
+    """`depends(action)` says what the rule reads of the knowledge for that action: the refusals
+    of an action (and of a move family's entries) are asked of `allows` again only when it
+    changed. The distances are those of a planner that asks everything each time (before
+    2026-12-25 every change of the knowledge asked all of them again: two fork-lifts on GHTP-4
+    with the instance-(3) walls spent 34 s of 89 in a profiled run doing so)."""
+    transits = [a for a in task.actions if a.name == "transit"]
+    into_2 = [a for a in transits if "stack-2" in a.args[-1]]
+    into_3 = [a for a in transits if "stack-3" in a.args[-1]]
+    on_s = next(x for x in task.init.atoms if x[0] == "on" and x[1] == "s")
+    on_m = next(x for x in task.init.atoms if x[0] == "on" and x[1] == "m")
+    blockers = {}  # the knowledge: stack -> the atom while which motions into it are refused
+    asked = []
+
+    def allows(a, s):
+        asked.append(a)
+        b = next((atom for stack, atom in blockers.items() if stack in a.args[-1]), None)
+        return b is None or b not in s.atoms
+
+    def depends(a):
+        return next((atom for stack, atom in blockers.items() if stack in a.args[-1]), None)
+
+    cached, fresh = StateSpacePlanner(), StateSpacePlanner()
+    blockers["stack-2"] = on_s
+    cached.prepare_task(task, allows, into_2, depends)
+    assert asked and all(a in into_2 for a in asked)
+    asked.clear()
+    cached.prepare_task(task, allows, into_2, depends)  # nothing new: nothing asked
+    assert asked == []
+    blockers["stack-3"] = on_m  # a new blocker: only the motions it concerns are asked
+    cached.prepare_task(task, allows, into_2 + into_3, depends)
+    assert asked and all(a in into_3 for a in asked)
+    blockers["stack-2"] = on_m  # a blocker changed for stack 2: those asked again, stack 3's not
+    asked.clear()
+    cached.prepare_task(task, allows, into_2 + into_3, depends)
+    assert asked and all(a in into_2 for a in asked)
+    fresh.prepare_task(task, allows, into_2 + into_3)
+    rule = set(into_2 + into_3)
+    reference = reference_distances(task, lambda a, s: a not in rule or allows(a, s))
+    for state, d in reference.items():
+        assert cached.distance(state) == fresh.distance(state) == d
+    assert cached.solve(task.init) == fresh.solve(task.init)
+
+
 def test_a_robots_transits_are_one_move_family_and_cost_far_fewer_edges(task):
     # GHTP-3's transits (the robot alone, from any of its positions to any other) form one
     # complete family; the graph keeps a hub per arrangement of the disks instead of a clique

@@ -254,6 +254,13 @@ class GeometricKnowledge:
         b = self.blocked.get(key)
         return key not in self.apart and not (b and b & state.atoms)
 
+    def depends(self, motion: Motion):
+        """What `allows(motion, state)` reads of this knowledge: while it stays equal, so do the
+        answers in every state (the state-space backend works a motion's refusals out again
+        only when it changed)."""
+        key = (motion.entity, motion.start, motion.goal)
+        return key in self.apart, self.blocked.get(key)
+
     def restricted(self) -> set[tuple[str, str, str]]:
         """The motions (entity, p1, p2) that `allows` refuses in some state; it allows the rest
         everywhere."""
@@ -390,6 +397,10 @@ class ProvenView:
         key = (motion.entity, motion.start, motion.goal)
         b = self.k.proven.get(key)
         return key not in self.k.apart and not (b and b & state.atoms)
+
+    def depends(self, motion: Motion):
+        key = (motion.entity, motion.start, motion.goal)
+        return key in self.k.apart, self.k.proven.get(key)
 
     def restricted(self) -> set[tuple[str, str, str]]:
         return set(self.k.proven) | set(self.k.apart)

@@ -96,7 +96,8 @@ class PlanLengthHeuristic:
             keys = k.restricted() if k and facts else set()
             restricted = [a for a in self.task.actions if self._motion_key(a) in keys] if keys else []
             try:
-                self.planner.prepare_task(self.task, self._allows if restricted else None, restricted)
+                self.planner.prepare_task(self.task, self._allows if restricted else None, restricted,
+                                          self._depends if hasattr(k, "depends") else None)
                 return
             except StateSpaceTooLarge as e:
                 if not self.planner.switch(e.reason):
@@ -114,6 +115,9 @@ class PlanLengthHeuristic:
 
     def _allows(self, action: GroundAction, state: State) -> bool:
         return self.knowledge.allows(self.task.effect(action), state)
+
+    def _depends(self, action: GroundAction):
+        return self.knowledge.depends(self.task.effect(action))
 
     # --- measured quantities ---------------------------------------------------------------------
     def _constants(self) -> dict:

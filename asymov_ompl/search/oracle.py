@@ -120,6 +120,9 @@ class Knowledge(Protocol):
 
     def allows(self, motion: Motion, state: SymbolicState) -> bool: ...
 
+    def depends(self, motion: Motion) -> object:
+        """What `allows(motion, ·)` reads of the knowledge (hashable): equal values, equal answers."""
+
     def restricted(self) -> set[tuple[str, str, str]]:
         """The motions (entity, p1, p2) that `allows` refuses in some state."""
 

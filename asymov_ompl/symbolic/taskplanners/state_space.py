@@ -27,7 +27,7 @@ explored for minutes; `asymov plan` then names the backend to use instead.
 from __future__ import annotations
 
 import time
-from typing import Callable, Iterable
+from typing import Callable, Hashable, Iterable
 
 import numpy as np
 
@@ -73,14 +73,18 @@ class StateSpacePlanner(TaskPlanner):
         raise BackendError("state-space plans from the grounded task (prepare_task), not from PDDL text")
 
     def prepare_task(self, task, allows: Callable[[GroundAction, SymbolicState], bool] | None = None,
-                     restricted: Iterable[GroundAction] = ()) -> None:
+                     restricted: Iterable[GroundAction] = (),
+                     depends: Callable[[GroundAction], Hashable] | None = None) -> None:
         """Take the task (its ground actions, initial state and goal) and the knowledge: the
         transitions by an action of `restricted` are kept where `allows(action, state)` holds;
-        every other transition is allowed."""
+        every other transition is allowed. `depends(action)`, if given, is what `allows` reads
+        of the knowledge for that action (equal values: equal answers in every state): an
+        action's refusals are then worked out again only when it changed since the last call."""
         if task.numeric:
             raise BackendError("state-space plans classical tasks only, and this one has numeric fluents")
         if task is not self._task:
             self._build(task)
+        self._depends = depends
         self._restrict(allows, set(restricted))
         self._swept = False  # swept when a plan is asked for: the knowledge may change again first
 
@@ -143,6 +147,7 @@ class StateSpacePlanner(TaskPlanner):
         self._out_dst: list[int] = []
         self._allowed_fn = None
         self._restricted: set = set()
+        self._depends = None
         self._explore([self._bits(task.init)])
 
     def _families(self) -> set[int]:
@@ -312,6 +317,10 @@ class StateSpacePlanner(TaskPlanner):
         self._goals = np.flatnonzero(goal)
         self._allowed = np.ones(len(self._f_src), dtype=bool)
         self._i_allowed = np.ones(len(self._i_src), dtype=bool)
+        by_act = np.argsort(self._f_act, kind="stable")  # forward transitions by action, for restrictions
+        self._a_edge = by_act
+        self._a_ptr = np.searchsorted(self._f_act[by_act], np.arange(len(self._actions) + 1)).tolist()
+        self._refusals: dict[tuple, tuple] = {}  # restrictions worked out, by action or (family, x): see _restrict
         self._extra_arrays()
         self._f_ptr_list = self._f_ptr.tolist()
 
@@ -335,10 +344,15 @@ class StateSpacePlanner(TaskPlanner):
             return s
 
         ids = {i for a in restricted for i in self._ids_of.get((a.name, a.args), ()) if actions[i] == a}
-        edges = np.flatnonzero(np.isin(self._f_act, sorted(ids)))
-        for e, n, i in zip(edges.tolist(), self._f_src[edges].tolist(), self._f_act[edges].tolist()):
-            if not allows(actions[i], state(n)):
-                self._allowed[e] = False
+        depends, known = self._depends, self._refusals
+        for i in sorted(ids):  # transitions refused, per action
+            sig = depends(actions[i]) if depends is not None else None
+            hit = known.get(("a", i))
+            if hit is None or depends is None or hit[0] != sig:
+                edges = self._a_edge[self._a_ptr[i]:self._a_ptr[i + 1]].tolist()
+                hit = known[("a", i)] = (sig, [e for e, n in zip(edges, self._f_src[edges].tolist())
+                                               if not allows(actions[i], state(n))])
+            self._allowed[hit[1]] = False
         touched: dict[tuple[int, int], dict[int, tuple[int, ...]]] = {}  # (family, x) -> {y: ids}
         for i in sorted(ids):
             m = self._member_of.get(i)
@@ -348,17 +362,26 @@ class StateSpacePlanner(TaskPlanner):
         disabled: list[int] = []  # hub entries refused somewhere
         amend: list[tuple[int, int, int]] = []  # (which of them, y, the action instead or -1)
         for fk, pairs in touched.items():
-            e = self._ent_of[fk]
-            for edge in self._ie_edge[self._ie_ptr[e]:self._ie_ptr[e + 1]].tolist():
-                s = state(int(self._i_src[edge]))
-                refused = [(y, m_ids) for y, m_ids in sorted(pairs.items())
-                           if m_ids[0] in ids and not allows(actions[m_ids[0]], s)]
-                if not refused:
-                    continue  # the hub's own choice (the first action of each pair) is allowed
-                for y, m_ids in refused:
-                    alt = -1 if len(m_ids) == 1 else \
-                        next((i for i in m_ids[1:] if i not in ids or allows(actions[i], s)), -1)
-                    amend.append((len(disabled), y, alt))
+            e, entries, per_y = self._ent_of[fk], None, []  # per_y: (y, {entry refused: the action instead or -1})
+            for y, m_ids in sorted(pairs.items()):
+                if m_ids[0] not in ids:
+                    continue  # the hub's own choice (the first action of the pair) is allowed
+                sig = tuple(depends(actions[j]) if j in ids else None for j in m_ids) if depends is not None else None
+                hit = known.get(("h", fk, y))
+                if hit is None or depends is None or hit[0] != sig:
+                    if entries is None:
+                        entries = [(edge, state(int(self._i_src[edge])))
+                                   for edge in self._ie_edge[self._ie_ptr[e]:self._ie_ptr[e + 1]].tolist()]
+                    hit = known[("h", fk, y)] = (sig, {
+                        edge: -1 if len(m_ids) == 1 else next(
+                            (i for i in m_ids[1:] if i not in ids or allows(actions[i], st)), -1)
+                        for edge, st in entries if not allows(actions[m_ids[0]], st)})
+                if hit[1]:
+                    per_y.append((y, hit[1]))
+            for edge in sorted(set().union(*(found for _, found in per_y))):  # (the entries' order)
+                for y, found in per_y:
+                    if edge in found:
+                        amend.append((len(disabled), y, found[edge]))
                 disabled.append(edge)
         self._i_allowed[disabled] = False
         self._extra_arrays(disabled, amend)
