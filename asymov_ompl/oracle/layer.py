@@ -55,8 +55,9 @@ def _nearest_first(roadmap, node: int, nodes) -> list[int]:
 
 
 # a robot in the way of a failed action: how many of the nearest other nodes of its position are
-# tried as where it could have stood instead (each a validation of that action; benchmarks/README.md,
-# "Two fork-lifts: where the robot in the way could stand")
+# tried as where it could have stood instead (each a check of its body against the action's path
+# without it, or of the take with it there; benchmarks/README.md, "Two fork-lifts: where the robot
+# in the way could stand")
 PARKINGS_CHECKED = 8
 
 
