@@ -220,10 +220,7 @@ class GeometricLayer:
             ck = (key, what, b.tag)
             res = cache.get(ck)
             if res is None:
-                self._lazy_checks += 1
-                parts = checker.part_hits(states, [(b.name, b.shapes, b.pose)])
-                res = (bool(parts.get("body")), bool(parts.get("held")))
-                cache[ck] = res
+                res = cache[ck] = self._contact(checker, states, b)
                 if res[0] or res[1]:
                     edges, nodes = self._moving_known.setdefault((key, b.tag), ({}, {}))
                     if what[0] == "e":
@@ -361,14 +358,15 @@ class GeometricLayer:
         t0 = time.perf_counter()
         checker = self.rm.context_checker(key)
         try:
-            for b in bodies:
-                self._lazy_checks += 1
-                parts = checker.part_hits(path, [(b.name, b.shapes, b.pose)])
-                if b.blocks(bool(parts.get("body")), bool(parts.get("held"))):
-                    return True
-            return False
+            return any(b.blocks(*self._contact(checker, path, b)) for b in bodies)
         finally:
             self._lazy_time += time.perf_counter() - t0
+
+    def _contact(self, checker, states: np.ndarray, b: Avoided) -> tuple[bool, bool]:
+        """Whether the mover's body, and what it holds, touch the body b at any of `states`."""
+        self._lazy_checks += 1
+        parts = checker.part_hits(states, [(b.name, b.shapes, b.pose)])
+        return bool(parts.get("body")), bool(parts.get("held"))
 
     def _alternative_grasps(self, g: dict, c: Compose) -> list[Config]:
         cur = g.get(c.robot)
