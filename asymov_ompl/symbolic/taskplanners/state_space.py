@@ -320,7 +320,7 @@ class StateSpacePlanner(TaskPlanner):
         by_act = np.argsort(self._f_act, kind="stable")  # forward transitions by action, for restrictions
         self._a_edge = by_act
         self._a_ptr = np.searchsorted(self._f_act[by_act], np.arange(len(self._actions) + 1)).tolist()
-        self._refusals: dict[tuple, tuple] = {}  # restrictions worked out, by action or (family, x): see _restrict
+        self._refusals: dict[tuple, tuple] = {}  # restrictions worked out, by action or (family, x, y): see _restrict
         self._extra_arrays()
         self._f_ptr_list = self._f_ptr.tolist()
 
@@ -345,14 +345,24 @@ class StateSpacePlanner(TaskPlanner):
 
         ids = {i for a in restricted for i in self._ids_of.get((a.name, a.args), ()) if actions[i] == a}
         depends, known = self._depends, self._refusals
+
+        def refusals(key: tuple, of: tuple[int, ...], work: Callable[[], object]):
+            """What `work` finds for the actions `of`, kept while what the rule reads of the
+            knowledge for them stays the same (without `depends`: worked out each time)."""
+            if depends is None:
+                return work()
+            sig = tuple(depends(actions[j]) if j in ids else None for j in of)
+            hit = known.get(key)
+            if hit is None or hit[0] != sig:
+                hit = known[key] = (sig, work())
+            return hit[1]
+
+        def refused_by(i: int) -> list[int]:
+            edges = self._a_edge[self._a_ptr[i]:self._a_ptr[i + 1]].tolist()
+            return [e for e, n in zip(edges, self._f_src[edges].tolist()) if not allows(actions[i], state(n))]
+
         for i in sorted(ids):  # transitions refused, per action
-            sig = depends(actions[i]) if depends is not None else None
-            hit = known.get(("a", i))
-            if hit is None or depends is None or hit[0] != sig:
-                edges = self._a_edge[self._a_ptr[i]:self._a_ptr[i + 1]].tolist()
-                hit = known[("a", i)] = (sig, [e for e, n in zip(edges, self._f_src[edges].tolist())
-                                               if not allows(actions[i], state(n))])
-            self._allowed[hit[1]] = False
+            self._allowed[refusals(("a", i), (i,), lambda: refused_by(i))] = False
         touched: dict[tuple[int, int], dict[int, tuple[int, ...]]] = {}  # (family, x) -> {y: ids}
         for i in sorted(ids):
             m = self._member_of.get(i)
@@ -362,22 +372,24 @@ class StateSpacePlanner(TaskPlanner):
         disabled: list[int] = []  # hub entries refused somewhere
         amend: list[tuple[int, int, int]] = []  # (which of them, y, the action instead or -1)
         for fk, pairs in touched.items():
-            e, entries, per_y = self._ent_of[fk], None, []  # per_y: (y, {entry refused: the action instead or -1})
+            e = self._ent_of[fk]
+            entries: list[tuple[int, SymbolicState]] = []  # the hub's entries and their states, once asked
+
+            def entry_refusals(m_ids: tuple[int, ...]) -> dict[int, int]:
+                """{entry refused for the pair: the pair's first allowed other action, or -1}."""
+                if not entries:
+                    entries.extend((edge, state(int(self._i_src[edge])))
+                                   for edge in self._ie_edge[self._ie_ptr[e]:self._ie_ptr[e + 1]].tolist())
+                return {edge: next((i for i in m_ids[1:] if i not in ids or allows(actions[i], st)), -1)
+                        for edge, st in entries if not allows(actions[m_ids[0]], st)}
+
+            per_y = []  # (y, {entry refused: the action instead or -1})
             for y, m_ids in sorted(pairs.items()):
                 if m_ids[0] not in ids:
                     continue  # the hub's own choice (the first action of the pair) is allowed
-                sig = tuple(depends(actions[j]) if j in ids else None for j in m_ids) if depends is not None else None
-                hit = known.get(("h", fk, y))
-                if hit is None or depends is None or hit[0] != sig:
-                    if entries is None:
-                        entries = [(edge, state(int(self._i_src[edge])))
-                                   for edge in self._ie_edge[self._ie_ptr[e]:self._ie_ptr[e + 1]].tolist()]
-                    hit = known[("h", fk, y)] = (sig, {
-                        edge: -1 if len(m_ids) == 1 else next(
-                            (i for i in m_ids[1:] if i not in ids or allows(actions[i], st)), -1)
-                        for edge, st in entries if not allows(actions[m_ids[0]], st)})
-                if hit[1]:
-                    per_y.append((y, hit[1]))
+                found = refusals(("h", fk, y), m_ids, lambda: entry_refusals(m_ids))
+                if found:
+                    per_y.append((y, found))
             for edge in sorted(set().union(*(found for _, found in per_y))):  # (the entries' order)
                 for y, found in per_y:
                     if edge in found:
