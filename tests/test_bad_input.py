@@ -207,3 +207,20 @@ def test_pddl_nested_too_deep_is_bad_input_at_its_line(tmp_path, which):
     bad = d if which == "domain" else p
     line = next(i for i, l in enumerate(bad.read_text().splitlines(), 1) if "(and (and (and" in l)
     assert f"{bad}:{line}: parentheses nested deeper than 64 levels" in r.stderr
+
+
+def test_a_variable_named_as_a_constant_is_explained_at_its_line(tmp_path):
+    """The PDDL parser takes ?pl and the constant PL for one name typed twice; the message says
+    so, and what to do, at the line of the variable (it named the first quoted type's line)."""
+    root = ROOT / "domains" / "warehouse"
+    text = (root / "domain.pddl").read_text()
+    old = "?b - drum ?spot - position\n                 ?slot - position_type)\n    :precondition (and (composed ?rb ?r ?b)\n                       (on ?r ?p) (on ?b ?spot)"
+    assert old in text
+    bad = tmp_path / "domain.pddl"
+    bad.write_text(text.replace(old, old.replace("?spot", "?pl")).replace(
+        "(belongs-to ?spot ?b PL) (belongs-to ?g ?rb TA)", "(belongs-to ?pl ?b PL) (belongs-to ?g ?rb TA)", 1))
+    line = next(i for i, t in enumerate(bad.read_text().splitlines(), 1) if "?pl - position" in t)
+    r = asymov("check", bad, root / "problem.pddl", root / "scene.yaml")
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert f"domain.pddl:{line}: " in r.stderr and "?pl and the constant PL" in r.stderr
+    assert "rename the variable" in r.stderr and "Traceback" not in r.stderr

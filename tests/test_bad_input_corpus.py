@@ -214,9 +214,10 @@ scene("placement-outside", OBSTACLES, "placements:\n  - name: table\n    x: 100.
       "placements.table", "(100, 1) is outside the workspace", "- name: table")
 # found while the search starts (so `plan`, with a short time limit; refused in under a second)
 scene("start-in-collision-plan", OBSTACLES, WALL.replace("x: 1.0, y: 1.0", "x: 6.0, y: 1.2"), "robots.R.start",
-      "the start configuration of robot R (6, 1.2, 0) is in collision", "- name: R", cmd="plan")
+      "the start configuration of robot R (6, 1.2, 0) is in collision with the static obstacle(s) wall",
+      "start: {x: 6.0", cmd="plan")
 scene("start-in-collision-check", OBSTACLES, WALL.replace("x: 1.0, y: 1.0", "x: 6.0, y: 1.2"), "robots.R.start",
-      "is in collision", "- name: R")
+      "is in collision with the static obstacle(s) wall", "start: {x: 6.0")
 # the messages' hints
 scene("exponent-without-sign", "reach: 1.8", "reach: 1.0e308", "grasps[0].radial.reach", "1.0e+308")
 scene("base-start-with-q", START, "    start: {x: 6.0, y: 1.2, yaw: 0.0, q: [1.0], purposes: [initial]}",
@@ -266,7 +267,8 @@ for cmd in ("plan", "check"):  # a mobile base on an arm's base: the arm's start
          + (PLAN_QUICK if cmd == "plan" else []),
          files=[("scene.yaml", edit(FETCH / "scene.yaml", ("start: {x: 1.5, y: 0.0, yaw: 3.14159,",
                                                            "start: {x: 0.0, y: 0.0, yaw: 3.14159,")))],
-         words=("robots.P.start", "in collision with robot(s) F at their starts"), at=("scene.yaml", "- name: P"))
+         words=("robots.P.start", "in collision with robot(s) F at their starts"),
+         at=("scene.yaml", "start: {q:"))  # (the arm P is what the check is about)
 scene("top-grasp-on-base", "version: 1", "version: 2", "grasps[0].top",
       "a top grasp is for an arm; robot 'R' is a mobile base (use radial)", "top:",
       more=[(GRASP, "    top: {height: 0.1}")])

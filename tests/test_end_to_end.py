@@ -177,16 +177,20 @@ def test_unknown_scene_key_exits_2_naming_the_key_path(tmp_path):
     assert "Traceback" not in r.stderr
 
 
-@pytest.mark.parametrize("start, what", [("{x: 0.1, y: 1.2, yaw: 0.0}", "static obstacle or outside the workspace"),
-                                         ("{x: 1.2, y: 4.0, yaw: 0.0}", "object(s) B")])
-def test_start_in_collision_is_reported(tmp_path, start, what):
+@pytest.mark.parametrize("scene, start, what", [
+    (1, "{x: 0.1, y: 1.2, yaw: 0.0}", "the workspace border"),
+    (1, "{x: 1.2, y: 4.0, yaw: 0.0}", "object(s) B"),
+    (3, "{x: 6.0, y: 1.2, yaw: 0.0}", "the static obstacle(s) wall-south")])
+def test_start_in_collision_is_reported(tmp_path, scene, start, what):
+    """The message names what the start collides with, and the line of `start:`."""
     s = tmp_path / "scene.yaml"
-    s.write_text(SCENE1.read_text().replace("start: {x: 6.0, y: 1.2, yaw: 0.0, purposes: [initial]}",
-                                            f"start: {start[:-1]}, purposes: [initial]}}"))
+    text = (SCENE1.parent / f"scene-{scene}.yaml").read_text()
+    line = next(i for i, t in enumerate(text.splitlines(), 1) if t.strip().startswith("start:"))
+    s.write_text(re.sub(r"start: \{x: [0-9.]+, y: [0-9.]+, yaw: 0.0,", f"start: {start[:-1]},", text))
     r = asymov("plan", DOMAIN, PROBLEM, s, "--roadmap-cache", "off")
     assert r.returncode == 2, r.stdout + r.stderr
     assert "start configuration of robot R" in r.stderr and what in r.stderr
-    assert "robots.R.start" in r.stderr
+    assert f"scene.yaml:{line}: robots.R.start" in r.stderr, r.stderr
 
 
 def test_check_lists_positions_and_facts():
@@ -267,9 +271,19 @@ def test_the_cache_does_not_change_the_plan_of_a_scene_that_grows_its_roadmaps(t
     docs = []
     for i, cache in enumerate([tmp_path / "cache", tmp_path / "cache", "off"]):
         out = tmp_path / f"out{i}.json"
-        r = asymov("plan", *where, "--seed", 1, "--json", out, "--roadmap-cache", cache, "--quiet", timeout=300)
+        quiet = ("--quiet",) if i < 2 else ()
+        r = asymov("plan", *where, "--seed", 1, "--json", out, "--roadmap-cache", cache, *quiet, timeout=300)
         assert r.returncode == 0, r.stderr
         docs.append(json.loads(out.read_text()))
+    # the summary counts the growth during the search once: in the search's time, not the roadmaps'
+    st = docs[2]["stats"]
+    summary = re.search(r"; search ([0-9.]+) s CPU \(of which growing roadmaps ([0-9.]+) s\), roadmaps ([0-9.]+) s "
+                        r"\(built\)", r.stdout)
+    assert summary, r.stdout
+    grown, built = float(summary[2]), float(summary[3])
+    assert 0 < st["roadmap_growth_s"] < st["roadmap_time_s"]
+    assert grown == pytest.approx(st["roadmap_growth_s"], abs=0.01)
+    assert built + grown == pytest.approx(st["roadmap_time_s"], abs=0.02)
     assert [bool(d["stats"]["roadmaps_from_cache"]) for d in docs] == [False, True, False]
     assert all(d["stats"]["expansions"] >= 1 for d in docs)
     assert docs[0]["plan"] == docs[1]["plan"] == docs[2]["plan"]

@@ -210,3 +210,38 @@ def test_a_mover_beside_the_disk_in_the_door_is_separated_from_the_dock_the_far_
     assert all(k.separated_here(m, at(n, "stack-door-1")) for n in near)
     assert not any(k.separated_here(m, at(n, "stack-door-1")) for n in far)
     assert not any(k.separated_here(m, at(n, "stack-aside-1")) for n in near)
+
+
+def test_a_mover_cut_off_where_it_stands_is_bet_cut_off_from_every_position_while_the_object_stays():
+    """domains/door-block, as above: R beside D in the door, on the near side, is cut off from
+    the dock. Knowing only that the grasp position of D (nodes on both sides) is not cut off as a
+    whole, the task planner would send R there and on to the dock. The bet (`bet_side`): while D
+    stands in the door, R reaches the dock from none of its positions, the grasp position of D
+    included; a bet, told to the task planner (`allows`) but not to the improvement phase
+    (ProvenView), nor the search's proof (`proven_impossible`). From the far side nothing is bet."""
+    root = GHTP3.parent / "door-block"
+    scene = load_scene(root / "scene.yaml")
+    task = load_task(GHTP3.parent / "doorway" / "domain.pddl", root / "problem.pddl", scene)
+    rset = RoadmapSet(scene, task.vocabulary, 0, None)
+    rset.build(precompute=False)
+    k = GeometricKnowledge(task, rset)
+    split = "p-r-ti-ta-d-stack-door-1"
+    m = Motion("r", "p-r-ti-start", "p-r-ti-dock", "ti")
+    k.observe(Motion("r", split, "p-r-ti-dock", "ti"), ("d",), {"d": "stack-door-1"})
+    k.refresh()
+    key = rset.key_of("r")
+    nodes = sorted(rset.position_nodes(split))
+    xs = rset.roadmaps[key].states[nodes, 0]
+    near, far = [n for n, x in zip(nodes, xs) if x < 7.8][0], [n for n, x in zip(nodes, xs) if x > 8.2][0]
+    at = lambda n: (("d", ("site", "stack-door-1")), ("r", ("node", key, n)))  # noqa: E731
+    door = SymbolicState({("on", "d", "p-d-pl-stack-door-1")})
+    aside = SymbolicState({("on", "d", "p-d-pl-stack-aside-1")})
+    onward = Motion("r", split, "p-r-ti-dock", "ti")
+    assert k.allows(onward, door)  # before: the grasp position of D joins the dock
+    assert not k.bet_side(Motion("r", split, "p-r-ti-dock", "ti"), at(far))  # the far side: not cut off
+    assert k.bet_side(Motion("r", split, "p-r-ti-dock", "ti"), at(near))
+    assert not k.allows(onward, door) and not k.allows(m, door)  # from every position, D in the door
+    assert k.allows(onward, aside) and k.allows(m, aside)  # D elsewhere: nothing bet
+    assert not k.proven_impossible(onward, door)  # not a proof: the search still may try it
+    assert k.proven_only().allows(onward, door)  # the improvement phase's view leaves it out
+    assert not k.bet_side(Motion("r", split, "p-r-ti-dock", "ti"), at(near))  # once: nothing new

@@ -168,9 +168,23 @@ def test_shapes_list_and_shape_pose(tmp_path):
                 "    shapes:\n"
                 "      - {cylinder: {radius: 0.2, height: 0.15, z: 0.1}}\n"
                 "      - {box: {size: [0.1, 0.1, 0.1], at: [0.3, 0.0], yaw: 0.5}}\n")
+    text = text.replace("grasps:\n  - robot: R\n    radial: {reach: 1.6}\n", "")  # (a radial grasp holds S no more)
     s = load_scene(write(tmp_path, text)).object("S")
     assert [x.kind for x in s.shapes] == ["cylinder", "box"]
     assert s.shapes[0].at.z == 0.1 and s.shapes[1].at.xyyaw() == (0.3, 0.0, 0.5)
+
+
+@pytest.mark.parametrize("shape, what", [("{box: {size: [0.4, 0.4, 0.2]}}", "a box at (0, 0)"),
+                                         ("{cylinder: {radius: 0.2, height: 0.15, at: [0.1, 0.0]}}",
+                                          "a cylinder at (0.1, 0)")])
+def test_a_radial_grasp_of_an_object_that_would_turn_as_it_is_taken_is_refused(tmp_path, shape, what):
+    """A held object turns with the robot (its frame at `reach` ahead, on the robot's axis): an
+    object that is not symmetric about its own vertical axis would jump to the robot's heading as
+    it is taken. Refused at the grasp's line, as for an arm's top grasp."""
+    text = edit("    shape: {cylinder: {radius: 0.2, height: 0.15}}\n", f"    shape: {shape}\n")
+    e = fails(tmp_path, text)
+    assert (e.key, e.line) == ("grasps[0]", line_of(text, "  - robot: R"))
+    assert "symmetric about their vertical axis" in e.message and f"object 'S' has {what}" in e.message
 
 
 def test_yaw_pi_is_wrapped(tmp_path):

@@ -8,6 +8,7 @@ roadmaps do not connect yet. So each rule of the search is checked on its own, w
 """
 from __future__ import annotations
 
+import math
 import random
 
 import pytest
@@ -188,6 +189,44 @@ def test_a_state_the_task_planner_proves_dead_is_never_extended(task):
     result = search(task, oracle, max_steps=2000)
     assert not result.solved and "exhausted" in result.reason
     assert all(f["action"].startswith("(TRANSFER") for f in result.failures)
+
+
+class NoPlanAnywhere:
+    """A heuristic whose task planner finds no plan from any state (the goal cut off by motions
+    known impossible, as with expansion off and a roadmap that joins nothing)."""
+    epoch, deadline, knowledge = 0, None, None
+
+    def value(self, state, parent=None):
+        return math.inf
+
+    def values_after(self, state, actions):
+        return [math.inf for _ in actions]
+
+
+def test_a_search_with_nothing_worth_trying_says_the_task_planner_found_no_plan(task):
+    """Nothing validated, nothing failed: the reason is the task planner's (it read "no
+    applicable action can be validated", and no failure was listed to say why)."""
+    class Apart:  # what a knowledge of fixed roadmaps holds: two motions whose ends no roadmap joins
+        apart = frozenset({("r", "p-r-ti-start", "p-r-ti-dock"), ("r", "p-r-ti-dock", "p-r-ti-start")})
+
+        def proven_impossible(self, motion, state):
+            return (motion.entity, motion.start, motion.goal) in self.apart
+
+        def separated_here(self, motion, geo):
+            return False
+
+        def bet_side(self, motion, geo):
+            return False
+
+    for knowledge, words in ((None, ""), (Apart(), " with the 2 motions whose ends no roadmap component joins left "
+                                                   "out (roadmap expansion is off")):
+        oracle = FakeOracle(task)
+        result = HybridSearch(task, oracle, NoPlanAnywhere(), SearchOptions(expansion=False), random.Random(0),
+                              SearchStats(), knowledge).run()
+        assert not result.solved and result.stats.validations == 0 and oracle.applied == []
+        assert result.reason.startswith("the search space is exhausted: the task planner finds no plan from the "
+                                        "initial state" + words), result.reason
+        assert ("roadmap" in result.reason) == bool(words)
 
 
 def test_a_take_that_failed_is_not_tried_again_and_calls_for_no_expansion(task):

@@ -104,7 +104,10 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, max_
                        f"{st['heuristic_calls']} task-planner calls ({doc['inputs']['task_planner_runs'].split(':')[0]}, "
                        f"{st['task_planner_time_s']:.2f} s), {st['expansions']} roadmap expansions, "
                        f"{st['reinstantiations']} re-instantiations")
-            click.echo(f"; search {st['cpu_time_s']:.3f} s CPU, roadmaps {st['roadmap_time_s']:.2f} s "
+            grown = st.get("roadmap_growth_s", 0.0)  # (inside the search's time: not counted twice)
+            click.echo(f"; search {st['cpu_time_s']:.3f} s CPU"
+                       + (f" (of which growing roadmaps {grown:.2f} s)" if grown >= 0.005 else "")
+                       + f", roadmaps {st['roadmap_time_s'] - grown:.2f} s "
                        f"({'cache' if st['roadmaps_from_cache'] else 'built'}), total {st['total_time_s']:.2f} s; "
                        f"validated")
             if st.get("improve"):
@@ -187,7 +190,7 @@ def check(domain, problem, scene, as_json, task_planner, max_states):
     except AsymovError as exc:
         _fail(exc)
     v = task.vocabulary
-    show = task.show
+    show = task.display
     usable, what = backend_report()[task_planner]
     backend = {"name": task_planner, "usable": usable, ("runs" if usable else "problem"): what,
                "platform": platform_name()}
@@ -215,7 +218,7 @@ def check(domain, problem, scene, as_json, task_planner, max_states):
                        + (f" ({extra})" if extra else ""))
         click.echo("derived facts:")
         for a in sorted(v.facts | v.initial_on):
-            click.echo(f"  ({' '.join(x.upper() if x in v.new_objects else show(x) for x in a)})")
+            click.echo(f"  ({' '.join(show(x) for x in a)})")
     if not usable:
         click.echo(f"asymov: error: {what}", err=True)
         sys.exit(EXIT_BACKEND)

@@ -11,10 +11,11 @@ and the motion actions the precondition "no object is where it blocks this motio
 (the heuristic) avoid motions that geometry forbids. A sparse roadmap never produces such a fact:
 an unproven blocker (a narrow passage not sampled yet, a body that cannot turn) stays the search's
 business, and the search itself never forbids an action (every applicable action keeps a chance
-to be tried: probabilistic completeness). Two kinds of fact are bets instead, told to the task
+to be tried: probabilistic completeness). Three kinds of fact are bets instead, told to the task
 planner but not to the improvement phase (ProvenView): a passage narrower than the roadmap's
-resolution that the roadmap failed to find for a while, and another robot's body that blocked a
-motion from where it stands (a body differs from node to node: nothing is proven of it).
+resolution that the roadmap failed to find for a while, another robot's body that blocked a
+motion from where it stands (a body differs from node to node: nothing is proven of it), and the
+far side of an object that cuts a mover off where it stands, from any of its positions (`bet_side`).
 """
 from __future__ import annotations
 
@@ -69,6 +70,7 @@ class GeometricKnowledge:
         self._admitted: set[tuple[str, str, str]] = set()  # narrow ones the roadmap failed long enough
         self._bets: set[Atom] = set()  # another robot's body in the way where it stands (`bet`)
         self._new_bets = False
+        self._sides: set[tuple] = set()  # (mover, roadmap, node, object, site) whose side was bet on (`bet_side`)
         self._grids: dict[tuple, SeparationGrid] = {}
         self._labels: dict[tuple, set[int]] = {}
         self._node_label_cache: dict[tuple, tuple] = {}  # (key, node, held, obj, site) -> `_node_labels`
@@ -282,23 +284,63 @@ class GeometricKnowledge:
         whole, but the side the mover is on may be. The proof is the one of the facts (a disc
         inside the mover, the conservative grid of the static world plus that object), for the
         mover's own node; nothing is claimed when the grid cannot place the mover."""
+        return self._separating(motion, geo) is not None
+
+    def bet_side(self, motion: Motion, geo) -> bool:
+        """The motion is separated from where its mover stands (`separated_here`): bet that, while
+        the object that separates it stays, the mover reaches from none of its positions those
+        whose every node lies on the far side of that object. The task planner knew only that
+        the position the mover stands at is not cut off as a whole: its plans led the mover to
+        another position with nodes on both sides (a grasp of another object at the same
+        placement, the same nodes) and on from there, and the search tried every such detour
+        (domains/warehouse, an alcove whose mouth a drum fills: 1,361 steps for a 12-action
+        plan, docs/search.md). Not proven for a mover on the far side already (a body there
+        stays there), so a bet: the improvement phase leaves it out, and the search never skips
+        a motion for it. Returns whether the facts changed."""
+        found = self._separating(motion, geo)
+        if found is None:
+            return False
+        key, node, obj, site = found
+        if (motion.entity, key, node, obj, site) in self._sides:
+            return False
+        self._sides.add((motion.entity, key, node, obj, site))
+        placement = self.rset.scene.placement(site)
+        positions = sorted(p for p, pos in self.vocab.positions.items()
+                           if pos.owner == motion.entity and pos.roadmap in ("ti", "ta"))
+        exempt = {p: self._exempt(placement, p, p) for p in positions}  # (as _facts_for: per end)
+        far = {held: {p for p in positions if self._cut_off(key, node, held, obj, site, p)} for held in (True, False)}
+        opos = position_name(obj, "pl", site)
+        new = {(BLOCKED, motion.entity, p1, p2, obj, opos) for p1 in positions for p2 in positions
+               if p1 != p2 and p2 in far[not (exempt[p1] or exempt[p2])]} - self._bets
+        if not new:
+            return False
+        self._bets |= new
+        self._new_bets = True
+        return self.refresh()
+
+    def _separating(self, motion: Motion, geo) -> tuple[str, int, str, str] | None:
+        """(roadmap, node, object, site) of the first observed blocker, where it stands in `geo`,
+        that cuts the mover off from the motion's goal where it stands; None if none does."""
         g = dict(geo)
         here = g.get(motion.entity)
         if here is None or here[0] != "node" or self.rset.is_arm(here[1]):
-            return False
+            return None
         key, node = here[1], here[2]
         for (ck, obj, site), c in self.candidates.items():
             if ck != key or c.position is not None or g.get(obj) != ("site", site):
                 continue
             held = not self._exempt(self.rset.scene.placement(site), motion.start, motion.goal)
-            disc, mine, free = self._node_labels(key, node, held, obj, site)
-            if disc[0] <= 0:
-                continue
-            if not mine or not (free & self._position_labels(key, motion.goal, disc, None, None)):
-                continue  # the grid cannot place the mover, or the static world alone separates
-            if not (mine & self._position_labels(key, motion.goal, disc, obj, site)):
-                return True
-        return False
+            if self._cut_off(key, node, held, obj, site, motion.goal):
+                return key, node, obj, site
+        return None
+
+    def _cut_off(self, key: str, node: int, held: bool, obj: str, site: str, position: str) -> bool:
+        """Whether the object at the site provably cuts the mover at `node` off from every node of
+        `position` (its disc, with the held part if `held`), where the static world alone does not."""
+        disc, mine, free = self._node_labels(key, node, held, obj, site)
+        if disc[0] <= 0 or not mine or not (free & self._position_labels(key, position, disc, None, None)):
+            return False  # the grid cannot place the mover, or the static world alone separates
+        return not (mine & self._position_labels(key, position, disc, obj, site))
 
     def _node_labels(self, key: str, node: int, held: bool, obj: str, site: str) -> tuple:
         """(the mover's disc, its grid labels with the object at the site, without it) at one
@@ -392,6 +434,10 @@ class ProvenView:
     @property
     def version(self) -> int:
         return self.k.version
+
+    @property
+    def apart(self) -> frozenset:
+        return self.k.apart
 
     def allows(self, motion: Motion, state: SymbolicState) -> bool:
         key = (motion.entity, motion.start, motion.goal)

@@ -194,7 +194,8 @@ class GeometricLayer:
                 "collision_checks": self.ctx.checks + self._lazy_checks,
                 "collision_bounded": self.ctx.bounded,
                 "collision_time_s": self.ctx.time_s + self._lazy_time,
-                "roadmap_time_s": self.rm.build_time_s + self.rm.grow_time_s}
+                "roadmap_time_s": self.rm.build_time_s + self.rm.grow_time_s,
+                "roadmap_growth_s": self.rm.grow_time_s}
 
     # --- context --------------------------------------------------------------------------------
     def _avoided(self, g: dict, mover: str, holding: Holding = Holding()) -> list[Avoided]:

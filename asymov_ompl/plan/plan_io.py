@@ -28,7 +28,7 @@ def plan_steps(result, task: SymbolicTask) -> list[dict]:
 
 def show_arg(task: SymbolicTask, name: str) -> str:
     """Derived names (positions, compositions) print upper-case like the paper's; others as written."""
-    return name.upper() if name in task.vocabulary.new_objects else task.show(name)
+    return task.display(name)
 
 
 def plan_text(steps: list[dict]) -> str:

@@ -434,12 +434,15 @@ class RoadmapSet:
             if r.arm is not None:
                 continue
             key = self._key[r.pddl_name.lower()]
-            where = dict(file=self.scene.path, key=f"robots.{r.name}.start", line=self.scene.lines.get(f"robots.{r.name}"))
+            where = self._start_line(r)
             exact = StaticChecker(self.scene.workspace, self.scene.obstacles, self.footprints[key])
             if not exact.is_valid(*r.start.xyyaw()):
+                static = [(o.name, o.shapes, o.pose) for o in self.scene.obstacles]
+                hits = ContextChecker(self.footprints[key]).part_hits(np.array([r.start.xyyaw()]), static)["body"]
+                what = (f"the static obstacle(s) {', '.join(sorted(hits))}" if hits else
+                        "the workspace border (it is not wholly inside the workspace)")
                 raise InputError(f"the start configuration of robot {r.name} ({r.start.x:g}, {r.start.y:g}, "
-                                 f"{r.start.yaw:g}) is in collision with a static obstacle or outside the workspace",
-                                 **where)
+                                 f"{r.start.yaw:g}) is in collision with {what}", **where)
             if not self._static[key].is_valid(*r.start.xyyaw()):
                 margin = 0.5 * self.scene.transit.resolution
                 raise InputError(f"the start configuration of robot {r.name} is closer than {margin:g} m (half "
@@ -450,8 +453,7 @@ class RoadmapSet:
             hits = checker.part_hits(np.array([r.start.xyyaw()]), others)["body"]
             if hits:
                 raise InputError(f"the start configuration of robot {r.name} is in collision with object(s) "
-                                 f"{', '.join(sorted(hits))} at their initial placements", file=self.scene.path,
-                                 key=f"robots.{r.name}.start", line=self.scene.lines.get(f"robots.{r.name}"))
+                                 f"{', '.join(sorted(hits))} at their initial placements", **where)
             arms = [(o.name, *self.placed(self._key[o.pddl_name.lower()], o.start_config()))
                     for o in self.scene.robots if o.arm is not None]
             hits = checker.part_hits(np.array([r.start.xyyaw()]), arms)["body"]
@@ -459,6 +461,13 @@ class RoadmapSet:
                 raise InputError(f"the start configuration of robot {r.name} is in collision with arm(s) "
                                  f"{', '.join(sorted(hits))} at their starts (an arm's links, seen from above)",
                                  **where)
+
+    def _start_line(self, robot) -> dict:
+        """Where a robot's start is written: the file, the key and the line of `start:` (of the
+        robot's entry if the loader did not record it)."""
+        lines = self.scene.lines
+        return dict(file=self.scene.path, key=f"robots.{robot.name}.start",
+                    line=lines.get(f"robots.{robot.name}.start", lines.get(f"robots.{robot.name}")))
 
     def _check_arm_start(self) -> None:
         """The arm's start, and the objects at their initial placements, clear of the static world
@@ -468,7 +477,7 @@ class RoadmapSet:
             if r.arm is None:
                 continue
             key = self._key[r.pddl_name.lower()]
-            where = dict(file=scene.path, key=f"robots.{r.name}.start", line=scene.lines.get(f"robots.{r.name}"))
+            where = self._start_line(r)
             if not self._exact[key].is_valid(*r.start_q):
                 raise InputError(f"the start configuration of arm {r.name} is in collision (with itself or a "
                                  f"static obstacle)", **where)

@@ -204,7 +204,7 @@ class _Builder:
         placements += [self.placement(k, e, object_names) for k, e in self.entries("placements")]
         self.check_initial({p.name: p for p in placements})
         robot_names = {r.name for r in robots}
-        grasps = tuple(self.grasp(k, e, robot_names, object_names)
+        grasps = tuple(self.grasp(k, e, robot_names, objects)
                        for k, e in self.entries("grasps"))
         poses = tuple(self.pose(k, e, robot_names) for k, e in self.entries("poses"))
         for where, what in ([(f"robots.{r.name}.start", r.start) for r in robots]
@@ -391,10 +391,11 @@ class _Builder:
                 raise self.error(f"placement '{where}' already holds object '{taken[where]}'", k)
             taken[where] = e["name"]
 
-    def grasp(self, key: str, e: dict, robots: set[str], objects: tuple[str, ...]) -> GraspFamily:
+    def grasp(self, key: str, e: dict, robots: set[str], movable: tuple[MovableObject, ...]) -> GraspFamily:
         robot = e["robot"]
         if robot not in robots:
             raise self.error(f"unknown robot '{robot}'", f"{key}.robot")
+        objects = tuple(o.name for o in movable)
         held = tuple(e.get("objects", objects))
         for i, o in enumerate(held):
             k = f"{key}.objects[{i}]" if "objects" in e else key
@@ -414,6 +415,15 @@ class _Builder:
         if arm:
             raise self.error(f"a radial grasp is for a mobile base; robot '{robot}' is an arm (use top)", f"{key}.radial")
         radial = e["radial"]
+        for i, o in enumerate(held):  # (as a top grasp: geometry/arm_body.py `holding`)
+            sh = next((sh for sh in next(m for m in movable if m.name == o).shapes
+                       if sh.kind not in ("cylinder", "sphere") or abs(sh.at.x) > 1e-12 or abs(sh.at.y) > 1e-12), None)
+            if sh is not None:
+                raise self.error(f"a radial grasp holds objects symmetric about their vertical axis (cylinders "
+                                 f"and spheres centred on it): a held object turns with the robot, so one of "
+                                 f"another shape would turn as it is taken and put down; object '{o}' has a "
+                                 f"{sh.kind} at ({sh.at.x:g}, {sh.at.y:g})",
+                                 f"{key}.objects[{i}]" if "objects" in e else key)
         return GraspFamily(robot=robot, objects=held, kind="radial", reach=float(radial["reach"]),
                            samples=int(radial.get("samples", 16)))
 

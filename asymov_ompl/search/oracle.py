@@ -97,6 +97,7 @@ class Knowledge(Protocol):
 
     facts: frozenset  # (asymov-blocked ...) atoms for the task planner
     blocked: dict  # (entity, p1, p2) -> the `on` atoms that block that motion
+    apart: frozenset  # (entity, p1, p2) of the motions whose ends no roadmap joins, with fixed roadmaps
     version: int
 
     def observe(self, motion: Motion, blockers: tuple[str, ...], sites: dict[str, str],
@@ -117,6 +118,11 @@ class Knowledge(Protocol):
         """Whether an object where it stands in `geo` provably separates the mover, where it is,
         from the motion's goal (a proof, as proven_impossible's)."""
         ...
+
+    def bet_side(self, motion: Motion, geo: Geo) -> bool:
+        """The motion is separated where its mover stands (separated_here): tell the task planner
+        that the mover reaches nothing on the far side of that object while it stays (not
+        proven); whether the facts changed."""
 
     def allows(self, motion: Motion, state: SymbolicState) -> bool: ...
 

@@ -147,7 +147,7 @@ class HybridSearch:
         reason = ""
         while goal is None or improving:
             if not front:
-                reason = "the search space is exhausted: no applicable action can be validated"
+                reason = self._exhausted(root)
                 break
             if self.stats.steps >= self.opt.max_steps:
                 reason = f"step limit reached ({self.opt.max_steps} steps)"
@@ -182,6 +182,18 @@ class HybridSearch:
         if goal is not None and improving:
             self._improvement_stopped(end)
         return goal, reason
+
+    def _exhausted(self, root: Node) -> str:
+        """Why an empty front ended the search: the actions tried all failed, or none was worth
+        trying (the task planner finds no plan from the start with what geometry rules out)."""
+        if self.stats.validations or math.isfinite(root.h):
+            return "the search space is exhausted: no applicable action can be validated"
+        why = "the search space is exhausted: the task planner finds no plan from the initial state"
+        apart = len(self.knowledge.apart) if self.knowledge is not None else 0
+        if apart:
+            why += (f" with the {apart} motions whose ends no roadmap component joins left out (roadmap expansion "
+                    f"is off; with it, or with larger roadmaps, they may be joined)")
+        return why
 
     # --- anytime improvement -------------------------------------------------------------------
     def _improved(self, goal: Node, t0: float, end: float) -> None:
@@ -266,8 +278,12 @@ class HybridSearch:
     def _extend(self, node: Node, front: list[Node]) -> list[Node]:
         """One extend-state step; returns the new states (none, a successor, or the chain of
         states a re-instantiation re-validated)."""
-        candidates = [a for a in self.task.applicable(node.sym)
-                      if a not in node.tried and not self._proven_impossible(node, a)]
+        candidates, refused = [], []
+        for a in self.task.applicable(node.sym):
+            if a not in node.tried:
+                (refused if self._proven_impossible(node, a) else candidates).append(a)
+        if refused and self.knowledge is not None and self._bet_sides(node, refused):
+            self.heuristic.knowledge_changed()  # scored below with what the bet tells
         scores = [1 + v for v in self.heuristic.values_after(node.sym, candidates)]
         expand = self.opt.expansion and bool(candidates or node.pending)
         if expand:
@@ -312,7 +328,7 @@ class HybridSearch:
             # holds), or a motion whose every goal node is blocked where it stands: its answer
             # depends on the state alone, so no expansion can change it (it neither calls for one
             # nor is retried after one)
-            self.failure_reasons[(a.text(self.task.show), outcome.reason)] += 1
+            self.failure_reasons[(a.text(self.task.display), outcome.reason)] += 1
             if outcome.blocking and self.knowledge is not None and isinstance(effect, Motion):
                 self.knowledge.observe(effect, outcome.blocking, self.geometry.sites(node.geo), node.sym)
                 changed = self.knowledge.refresh()  # a proven separation: the heuristic's plans change
@@ -346,6 +362,19 @@ class HybridSearch:
             return False
         return isinstance(effect, Motion) and (self.knowledge.proven_impossible(effect, node.sym)
                                                or self.knowledge.separated_here(effect, node.geo))
+
+    def _bet_sides(self, node: Node, refused) -> bool:
+        """The motions refused here because an object cuts their mover off from their goal where
+        it stands (`separated_here`): the knowledge bets that the mover reaches nothing on the
+        far side of that object from any of its positions while it stays (`bet_side`), so that
+        the task planner's plans stop sending it on through another position with nodes on both
+        sides. Whether the facts changed."""
+        changed = False
+        for a in refused:
+            m = self.task.effect(a)
+            if isinstance(m, Motion) and self.knowledge.bet_side(m, node.geo):
+                changed = True
+        return changed
 
     # --- re-instantiation (paper 4.2) ------------------------------------------------------------
     def _reinstantiate(self, node: Node, a: GroundAction, m: Motion | Compose, outcome: Outcome,

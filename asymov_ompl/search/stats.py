@@ -37,6 +37,7 @@ class SearchStats:
     collision_bounded: int = 0  # ... of which answered by a clearance bound (no coal)
     collision_time_s: float = 0.0
     roadmap_time_s: float = 0.0  # growing roadmaps (precompute + during search)
+    roadmap_growth_s: float = 0.0  # ... of which during the search (expansions, bridges; inside cpu_time_s)
     roadmap_nodes: dict[str, int] = field(default_factory=dict)
     states_generated: int = 0
     front_size: int = 0

@@ -107,7 +107,27 @@ def _parse(path: Path, text: str, make_parser):
     except Exception as exc:  # the pddl package raises plain exceptions for semantic errors
         make_parser.cache_clear()  # a failed parse leaves the parser "in an unexpected state"
         message = _sorted_sets(str(exc))
+        clash = _name_clash(text, message)
+        if clash is not None:
+            raise InputError(clash[0], file=path, line=clash[1]) from None
         raise InputError(f"PDDL error: {message}", file=path, line=_line_of_message(text, message)) from None
+
+
+def _name_clash(text: str, message: str) -> tuple[str, int | None] | None:
+    """The package's "Term X has inconsistent type tags" when a variable ?x and a constant X meet
+    in one action (it compares names without the '?' and case): what to do, at the variable's
+    first line (None if the message is another one)."""
+    m = re.match(r"Term (\S+) has inconsistent type tags: previous type tags \[(.*?)\], new type tags \[(.*?)\]",
+                 message)
+    if m is None:
+        return None
+    name, before, after = m[1], m[2].replace("'", ""), m[3].replace("'", "")
+    line = next((i for i, t in enumerate(text.splitlines(), 1)
+                 if re.search(rf"\?{re.escape(name)}(?![\w-])", t.split(";")[0], re.IGNORECASE)), None)
+    why = (f"PDDL error: the name {name} is typed both {before} and {after} in one action: a variable "
+           f"?{name.lower()} and the constant {name} count as one name for the PDDL parser (it compares "
+           f"names without the '?' and ignores case); rename the variable")
+    return why, line if line is not None else _line_of_message(text, message)
 
 
 def _sorted_sets(message: str) -> str:

@@ -144,6 +144,11 @@ class SymbolicTask:
     def show(self, name: str) -> str:
         return self.lifted.names.show(name)
 
+    def display(self, name: str) -> str:
+        """How a plan, a failure or a message prints a name: derived ones (positions,
+        compositions) upper-case like the paper's, the others as the files write them."""
+        return name.upper() if name in self.vocabulary.new_objects else self.show(name)
+
     def action(self, name: str, args: tuple[str, ...]) -> GroundAction | None:
         return self._by_key.get((name.lower(), tuple(a.lower() for a in args)))
 
