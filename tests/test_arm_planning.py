@@ -14,6 +14,7 @@ from asymov_ompl.geometry.arm_body import (ArmChecks, ee_object_transform, holdi
                                            load_arm, pose_matrix, solid, top_grasps)
 from asymov_ompl.roadmaps.spaces import JointSpace, make_space
 from asymov_ompl.scene.loader import load_scene
+from asymov_ompl.scene.model import Pose, Shape
 
 ROOT = Path(__file__).resolve().parent.parent
 ARM = ROOT / "domains" / "arm-hanoi"
@@ -213,13 +214,21 @@ def test_an_arm_scene_that_cannot_start_is_bad_input_before_any_roadmap(tmp_path
 
 
 @pytest.mark.parametrize("margin", [0.0, 0.01, 0.05])
-def test_the_broad_phase_gives_the_pairwise_verdict_margin_included(scene, body, margin):
-    """The static check's broad phase (an AABB tree) must not skip a pair closer than the margin."""
+@pytest.mark.parametrize("extra", [(), ("post", "shelf")])
+def test_the_broad_phase_gives_the_pairwise_verdict_margin_included(scene, body, margin, extra):
+    """The static check's broad phase (an AABB tree) must not skip a pair closer than the margin,
+    with one obstacle (the table) or several: pinocchio's DynamicAABBTreeArrayCollisionManager,
+    used before, answered right on its first call only once there were two (252 of 3,000
+    configurations called free that collide with a post beside the table; arm-hanoi with that
+    post planned a motion through it, which the validator refused)."""
     held = holding(body, scene.object("B"), scene.grasps[0])
-    table = [solid(sh, pose_matrix(o.pose)) for o in scene.obstacles for sh in o.shapes]
-    checks = ArmChecks(held, table, margin)
+    more = {"post": (Shape("box", (0.06, 0.06, 0.4)), Pose(0.45, -0.15, 0.0, 0.2)),
+            "shelf": (Shape("box", (0.3, 0.6, 0.02)), Pose(0.5, 0.25, 0.0, 0.35))}
+    world = [solid(sh, pose_matrix(o.pose)) for o in scene.obstacles for sh in o.shapes]
+    world += [solid(more[name][0], pose_matrix(more[name][1])) for name in extra]
+    checks = ArmChecks(held, world, margin)
     qs = held.random_configurations(np.random.default_rng(7), 3000)
     fast = np.array([checks.is_valid(*q) for q in qs])
     slow = np.array([checks.is_valid_pairwise(*q) for q in qs])
     assert 0.3 < fast.mean() < 0.95  # both verdicts occur
-    assert (fast == slow).all()
+    assert (fast == slow).all(), f"{int((fast != slow).sum())} configurations differ"

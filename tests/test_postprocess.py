@@ -178,3 +178,35 @@ def test_the_result_does_not_depend_on_the_rng_history(plans, world, processed):
         ou.RNG().uniform01()
     again, _ = pp.postprocess(plans[2], task, scene)
     assert again["plan"] == processed[2][0]["plan"]
+
+
+def test_shortening_stops_at_its_budget_and_the_later_motions_keep_their_paths(plans, processed, world):
+    """One OMPL call shortens a path and nothing stops it midway; a very small turning radius made
+    post-processing run for minutes under any --time-limit. Past its budget, the motions left keep
+    the search's paths (counted), and the plan is still validated."""
+    scene, task = world
+    before = plans[1]
+    after, stats = pp.postprocess(before, task, scene, budget_s=0.0)
+    n = len(motions(before))
+    assert stats["unsmoothed_motions"] == n and stats["smoothed_motions"] == 0 and not stats["fallback"]
+    assert [s["motion"]["path"] for _, s in motions(after)] == [s["motion"]["path"] for _, s in motions(before)]
+    assert validate_plan(after, load_inputs(DOMAIN, PROBLEM, scene)).valid
+    assert processed[1][1]["unsmoothed_motions"] == 0  # the default budget: GHTP-3 is far from it
+
+
+def test_a_path_of_many_states_is_shortened_from_a_thinned_copy(plans, world, monkeypatch):
+    """The simplifier's vertex collapsing costs the square of the states it is given: a path
+    longer than MAX_SIMPLIFY_STATES is given every k-th state (ends kept). Shortened so, the plan
+    is still valid, its paths no longer, their ends where they were."""
+    scene, task = world
+    monkeypatch.setattr(pp, "MAX_SIMPLIFY_STATES", 20)
+    given = []
+    real = pp._thinned
+    monkeypatch.setattr(pp, "_thinned", lambda path, most: given.append(len(real(path, most))) or real(path, most))
+    before = plans[2]
+    after, stats = pp.postprocess(before, task, scene)
+    assert given and max(given) <= 20 and stats["smoothed_motions"] > 0
+    assert validate_plan(after, load_inputs(DOMAIN, PROBLEM, scene)).valid
+    for (_, a), (_, b) in zip(motions(before), motions(after)):
+        assert b["motion"]["path"][0] == a["motion"]["path"][0] and b["motion"]["path"][-1] == a["motion"]["path"][-1]
+        assert pp.path_length(b["motion"]["path"]) <= pp.path_length(a["motion"]["path"]) + 1e-9

@@ -297,6 +297,16 @@ def test_cache_round_trip_and_digest(tmp_path, caplog):
     assert "duplicate states" in caplog.text
 
 
+@pytest.mark.parametrize("grasps", [[[], []], [[(0.1, 0.2), (0.3, 0.4)], []]])
+def test_an_arms_grasps_round_trip_the_cache_even_when_none_was_found(tmp_path, grasps):
+    """An object no grasp reaches at any site (a shelf over the stacks) is cached as such; it
+    crashed the run ("cannot reshape array of size 0") before."""
+    approaches = [[None] * len(qs) for qs in grasps]
+    cache.save_grasps(tmp_path, "arm/grasps-b", "k1", ["s1", "s2"], grasps, approaches, {"seed": 1})
+    got = cache.load_grasps(tmp_path, "arm/grasps-b", "k1", ["s1", "s2"])
+    assert got == ([list(qs) for qs in grasps], approaches, {"seed": 1})
+
+
 @pytest.mark.parametrize("kind", ["reeds-shepp", "dubins", "se2"])
 def test_the_a_star_bound_is_a_consistent_lower_bound_of_the_distance(kind):
     """A* keeps its first path to a node: the bound must never exceed OMPL's distance (the edge

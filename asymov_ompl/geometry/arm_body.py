@@ -200,9 +200,11 @@ class ArmChecks:
             gm.addCollisionPair(pin.CollisionPair(i, j))
         self._static = (gm, self._data_of(gm))
         # pinocchio's broad phase (a dynamic AABB tree over the geometries) decides the static
-        # check about 2.4x faster than pair by pair; it honours the security margin (same verdicts
-        # on every configuration tried: tests/test_arm_planning.py)
-        self._broad = pin.BroadPhaseManager_DynamicAABBTreeArrayCollisionManager(self.model, *self._static)
+        # check about 2x faster than pair by pair; it honours the security margin (same verdicts
+        # on every configuration tried: tests/test_arm_planning.py). Not the tree's "Array"
+        # variant: with two obstacles or more it answers right on its first call only (pinocchio
+        # 4.1.0: 70 of 1,500 configurations beside a post called free)
+        self._broad = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(self.model, *self._static)
         self._contexts: dict[tuple, tuple] = {}
         # a sphere about each moving geometry's frame origin holding it (the context checks' broad phase)
         self._joint_reach = joint_reach(body)

@@ -39,6 +39,15 @@ from .plan_io import path_length, show_arg, unscheduled
 SAME_TOL = 1e-6  # m and rad: "the same configuration" (the validator's endpoint tolerance)
 GAIN_TOL = 1e-6  # m: a smoothed path must be shorter by more than this to be kept
 SIMPLIFY_ROUNDS = 8  # rope shortcut + collapse rounds at most (each is deterministic)
+# states of a motion's path given to the simplifier at most: its vertex collapsing costs the square
+# of their number, inside one OMPL call that neither the time limit nor a signal can stop (a
+# turning radius of 0.01 m: paths of 14,658 states, over 15 min). A longer path is given every
+# k-th state (its ends kept); the search paths of GHTP-3 (3), (4), two fork-lifts and the
+# warehouse stay under it (at most 750 states)
+MAX_SIMPLIFY_STATES = 1500
+# s: paths are shortened for this long at most (one motion's shortening runs to its end; the later
+# motions keep the search's paths). GHTP-3: 0.5-4 s; a turning radius of 0.01 m: 197 s without it
+SMOOTH_BUDGET_S = 30.0
 
 
 def plan_path_length(doc: dict, joints: bool = False) -> float:
@@ -46,9 +55,10 @@ def plan_path_length(doc: dict, joints: bool = False) -> float:
 
 
 def postprocess(doc: dict, task: SymbolicTask, scene: Scene, roadmaps: RoadmapSet | None = None,
-                check: CheckInputs | None = None) -> tuple[dict, dict]:
+                check: CheckInputs | None = None, budget_s: float = SMOOTH_BUDGET_S) -> tuple[dict, dict]:
     """A new, validated plan document (sequential, format 1: with a `postprocess` stats entry)
-    and the stats. `roadmaps`
+    and the stats. Paths are shortened for `budget_s` seconds at most (the motion under way
+    finishes; the later ones keep their paths: `unsmoothed_motions`). `roadmaps`
     (the planner's, built or not) gives the footprints and check steps the planner used; without
     it, an unbuilt RoadmapSet of the scene does. `check` is what the independent validator reads
     (checker/validate.py); without it, it is read from the files the document names."""
@@ -68,7 +78,7 @@ def postprocess(doc: dict, task: SymbolicTask, scene: Scene, roadmaps: RoadmapSe
     originals = [s["motion"]["path"] if s["motion"] else None for s in steps]
     if roadmaps is None:
         roadmaps = RoadmapSet(scene, task.vocabulary, doc["inputs"]["seed"], None)  # footprints only: no OMPL
-    steps, smoothed = _smooth(steps, task, scene, roadmaps)
+    steps, smoothed, late = _smooth(steps, task, scene, roadmaps, t0 + budget_s)
     new = copy.deepcopy({k: v for k, v in doc.items() if k != "plan"})
     new["plan"] = steps
     reverted = 0
@@ -84,7 +94,8 @@ def postprocess(doc: dict, task: SymbolicTask, scene: Scene, roadmaps: RoadmapSe
         return _unchanged(doc, stats, report.violations[0].message, t0)
     stats.update({"plan_length_after": len(steps), "path_length_after": plan_path_length(new, joints),
                   "removed_actions": removed, "merged_motions": merged, "smoothed_motions": smoothed - reverted,
-                  "reverted_motions": reverted, "fallback": False, "time_s": time.perf_counter() - t0})
+                  "reverted_motions": reverted, "unsmoothed_motions": late, "fallback": False,
+                  "time_s": time.perf_counter() - t0})
     new["stats"] = dict(new.get("stats", {}), plan_length=len(steps))
     new["postprocess"] = stats
     return new, stats
@@ -218,12 +229,18 @@ def advance(step: dict, eff, config: dict, site: dict, task: SymbolicTask) -> No
         site[eff.obj] = task.vocabulary.positions[eff.obj_pos].site
 
 
-def _smooth(steps: list[dict], task: SymbolicTask, scene: Scene, roadmaps: RoadmapSet) -> tuple[list[dict], int]:
-    """Shorten each motion in its context (the world replayed up to it)."""
+def _smooth(steps: list[dict], task: SymbolicTask, scene: Scene, roadmaps: RoadmapSet,
+            until: float = math.inf) -> tuple[list[dict], int, int]:
+    """Shorten each motion in its context (the world replayed up to it), while the clock
+    (perf_counter) is before `until`: (steps, motions shortened, motions left as they were for
+    lack of time)."""
     replay = list(world_replay(steps, task, scene))
-    smoothed, statics = 0, {}  # one StaticChecker per roadmap (its clearance grid takes a while)
+    smoothed, late, statics = 0, 0, {}  # one StaticChecker per roadmap (its clearance grid takes a while)
     for i, step, eff, config, site in replay:
         if isinstance(eff, Motion):
+            if time.perf_counter() > until:
+                late += 1
+                continue
             earlier = replay[i - 1::-1] if i > 0 else []
             before = _holders_step(earlier, eff.entity)
             after = _holders_step(replay[i + 1:], eff.entity)
@@ -237,7 +254,7 @@ def _smooth(steps: list[dict], task: SymbolicTask, scene: Scene, roadmaps: Roadm
             if path is not None:
                 step["motion"] = dict(step["motion"], path=path)  # same ends: the replay goes on
                 smoothed += 1
-    return steps, smoothed
+    return steps, smoothed, late
 
 
 def _holders_step(replay, entity: str):
@@ -289,6 +306,15 @@ def footprint_of(entity: str, task: SymbolicTask, scene: Scene) -> tuple[Robot, 
     return robot, Footprint({"body": robot.footprint})
 
 
+def _thinned(path: list, most: int) -> list:
+    """At most `most` states of the path, every k-th one and its last (the simplifier's input;
+    what it returns is checked again by the validator, a motion that fails keeps its path)."""
+    if len(path) <= most:
+        return path
+    k = -(-(len(path) - 1) // (most - 1))
+    return path[::k] + ([path[-1]] if (len(path) - 1) % k else [])
+
+
 def _shorten(path, m: Motion, valid, task, scene, roadmaps) -> list | None:
     """The motion's path shortened in its context, or None when no shorter valid path was found.
 
@@ -302,7 +328,7 @@ def _shorten(path, m: Motion, valid, task, scene, roadmaps) -> list | None:
     si = space.space_information(valid, resolution)
     si.setup()
     geometric = og.PathGeometric(si)
-    for q in path:
+    for q in _thinned(path, MAX_SIMPLIFY_STATES):
         geometric.append(space.to_state(q))
     simplifier, best = og.PathSimplifier(si), geometric.length()
     level = ou.getLogLevel()

@@ -145,7 +145,8 @@ def save_grasps(directory: str | Path, name: str, key: str, sites: list[str], gr
         with os.fdopen(fd, "wb") as f:
             np.savez(f, digest=np.array(key), name=np.array(name), format=np.array(GRASPS_FORMAT),
                      sites=np.array(sites, dtype=str), counts=np.array([len(qs) for qs in grasps], dtype=np.int64),
-                     grasps=np.array(rows, dtype=float).reshape(-1, dim), approaches=np.array(pre, dtype=float).reshape(-1, dim),
+                     grasps=np.array(rows, dtype=float).reshape(len(rows), dim),  # (none at all: 0 x 0)
+                     approaches=np.array(pre, dtype=float).reshape(len(pre), dim),
                      rng=np.array(json.dumps(rng_after)))
         os.replace(tmp, path)
     except BaseException:

@@ -42,9 +42,9 @@ def _arm():
     return arm_body
 
 GRASP_TOL = 1e-6
-GRASP_IK_VERSION = 1  # bump when the inverse kinematics changes what it returns
+GRASP_IK_VERSION = 2  # bump when the inverse kinematics changes what it returns (2: the arm broad phase mended)
 APPROACH_LIFT = 0.1  # m: an arm's approach node holds the end-effector this far above its grasp
-ROADMAP_VERSION = 2  # bump when building a roadmap from the same inputs gives another graph (cache keys)
+ROADMAP_VERSION = 3  # bump when building a roadmap from the same inputs gives another graph (cache keys; 3: the arm broad phase mended, arm_body.py)
 BRIDGE_ITERATIONS = 10  # per milestone of an expansion: the budget of a path sought for one motion (bridge.py)
 
 
