@@ -232,3 +232,30 @@ def test_the_broad_phase_gives_the_pairwise_verdict_margin_included(scene, body,
     slow = np.array([checks.is_valid_pairwise(*q) for q in qs])
     assert 0.3 < fast.mean() < 0.95  # both verdicts occur
     assert (fast == slow).all(), f"{int((fast != slow).sum())} configurations differ"
+
+
+def test_an_object_no_grasp_reaches_anywhere_is_named_before_the_search(monkeypatch, caplog):
+    """A shelf over the stacks left no collision-free top grasp of a disk at any site: the run
+    said only that the task planner found no plan (972 motions whose ends nothing joins). Now the
+    object and its sites are named as the grasps are made."""
+    import logging
+
+    from asymov_ompl.geometry import arm_body
+    from asymov_ompl.roadmaps.roadmap_set import RoadmapSet
+    from asymov_ompl.symbolic.task import load_task
+
+    sc = load_scene(ARM / "scene.yaml")
+    real, calls = arm_body.top_grasps, []
+    first = len(sc.placements_for("S"))  # the first object's sites: none of them gives a grasp
+
+    def fewer(*a, **k):
+        calls.append(1)
+        return [] if len(calls) <= first else real(*a, **k)
+
+    monkeypatch.setattr(arm_body, "top_grasps", fewer)
+    rs = RoadmapSet(sc, load_task(ARM / "domain.pddl", ARM / "problem.pddl", sc).vocabulary, 1, None)
+    with caplog.at_level(logging.WARNING):
+        rs.build(precompute=False)
+    named = [r.getMessage() for r in caplog.records if "has no grasp of object" in r.getMessage()]
+    assert len(named) == 1 and named[0].startswith("asymov: warning: arm R has no grasp of object "), named
+    assert "stack-1-1" in named[0] and "cannot exist" in named[0]

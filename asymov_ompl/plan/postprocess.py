@@ -44,7 +44,7 @@ SIMPLIFY_ROUNDS = 8  # rope shortcut + collapse rounds at most (each is determin
 # turning radius of 0.01 m: paths of 14,658 states, over 15 min). A longer path is given every
 # k-th state (its ends kept); the search paths of GHTP-3 (3), (4), two fork-lifts and the
 # warehouse stay under it (at most 750 states)
-MAX_SIMPLIFY_STATES = 1500
+MAX_SIMPLIFY_STATES = 1000
 # s: paths are shortened for this long at most (one motion's shortening runs to its end; the later
 # motions keep the search's paths). GHTP-3: 0.5-4 s; a turning radius of 0.01 m: 197 s without it
 SMOOTH_BUDGET_S = 30.0

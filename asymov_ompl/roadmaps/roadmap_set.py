@@ -188,6 +188,10 @@ class RoadmapSet:
                     cache.save_grasps(self.cache_dir, name, key, names, grasps, approaches, rng.bit_generator.state)
                 except OSError as e:
                     log.warning("cannot write the grasp cache in %s: %s", self.cache_dir, e)
+        if sites and not any(grasps):
+            log.warning("asymov: warning: arm %s has no grasp of object %s at any of its sites (%s): no "
+                        "collision-free configuration of the top grasp was found; a plan that moves %s "
+                        "cannot exist", robot.name, obj.name, ", ".join(names), obj.name)
         for site, qs, pres in zip(sites, grasps, approaches):
             self._grasps[(robot.name, obj.name, site.name)] = qs
             for pre in pres:
