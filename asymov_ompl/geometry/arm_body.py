@@ -122,11 +122,11 @@ def grasp_target(site: Placement, grasp: GraspFamily) -> Target:
 
 def holding(body: ArticulatedBody, obj: MovableObject, grasp: GraspFamily) -> ArticulatedBody:
     """The arm carrying the object in its top grasp (transfer roadmaps)."""
-    for sh in obj.shapes:
-        if sh.kind not in ("cylinder", "sphere") or abs(sh.at.x) > 1e-12 or abs(sh.at.y) > 1e-12:
-            raise InputError(f"a top grasp holds objects symmetric about their vertical axis (cylinders and "
-                             f"spheres centred on it); object {obj.name} has a {sh.kind} at "
-                             f"({sh.at.x:g}, {sh.at.y:g})")
+    sh = obj.turning_shape()
+    if sh is not None:
+        raise InputError(f"a top grasp holds objects symmetric about their vertical axis (cylinders and "
+                         f"spheres centred on it); object {obj.name} has a {sh.kind} at "
+                         f"({sh.at.x:g}, {sh.at.y:g})")
     T_eo = ee_object_transform(grasp)
     for k, sh in enumerate(obj.shapes):
         geom, T = solid(sh, T_eo)

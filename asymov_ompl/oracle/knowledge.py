@@ -104,7 +104,7 @@ class GeometricKnowledge:
         """Whether the object a composed robot holds is discs about its own axis (the same shape
         whatever the grasp's approach angle)."""
         obj = self.rset.scene.object(self.vocab.entity_of[self.vocab.composed[composed][1]])
-        return all(s.kind in ("cylinder", "sphere") and (s.at.x, s.at.y) == (0.0, 0.0) for s in obj.shapes)
+        return obj.turning_shape() is None
 
     def _shapes(self, obj: str):
         """The shapes that block: an object's, or the load of a composed robot."""

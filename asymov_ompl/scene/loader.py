@@ -416,8 +416,7 @@ class _Builder:
             raise self.error(f"a radial grasp is for a mobile base; robot '{robot}' is an arm (use top)", f"{key}.radial")
         radial = e["radial"]
         for i, o in enumerate(held):  # (as a top grasp: geometry/arm_body.py `holding`)
-            sh = next((sh for sh in next(m for m in movable if m.name == o).shapes
-                       if sh.kind not in ("cylinder", "sphere") or abs(sh.at.x) > 1e-12 or abs(sh.at.y) > 1e-12), None)
+            sh = next(m for m in movable if m.name == o).turning_shape()
             if sh is not None:
                 raise self.error(f"a radial grasp holds objects symmetric about their vertical axis (cylinders "
                                  f"and spheres centred on it): a held object turns with the robot, so one of "

@@ -143,6 +143,13 @@ class MovableObject:
     def radius(self) -> float:
         return max(s.bounding_radius() for s in self.shapes)
 
+    def turning_shape(self) -> Shape | None:
+        """The first of its shapes that is not symmetric about the object's vertical axis (a
+        cylinder or a sphere centred on it): such an object looks different from each approach
+        angle, and would turn as a holder takes it. None for an object round about its axis."""
+        return next((s for s in self.shapes if s.kind not in ("cylinder", "sphere")
+                     or abs(s.at.x) > 1e-12 or abs(s.at.y) > 1e-12), None)
+
 
 @dataclass(frozen=True)
 class Placement:
