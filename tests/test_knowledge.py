@@ -186,24 +186,34 @@ def test_all_connected_holds_only_where_every_motion_is_connected(knowledge):
     assert all(rset.connected(m.start, m.goal) for m in motions)
 
 
-def test_a_mover_beside_the_disk_in_the_door_is_separated_from_the_dock_the_far_side_is_not():
-    """domains/door-block: the grasp position of D in the door has nodes on both sides of the wall,
-    so D separates no pair of positions as a whole; the side the robot stands on is proven cut
-    from the dock (issue 14 part 1), the far side is not, and D elsewhere cuts nothing."""
+DOOR_GRASP = "p-r-ti-ta-d-stack-door-1"  # domains/door-block: R's grasp of D in the door
+
+
+def door_block_knowledge():
+    """domains/door-block's knowledge once D in the door was seen blocking R's way from its grasp
+    to the dock; R's roadmap, and the nodes of that grasp on the near and the far side."""
     root = GHTP3.parent / "door-block"
     scene = load_scene(root / "scene.yaml")
     task = load_task(GHTP3.parent / "doorway" / "domain.pddl", root / "problem.pddl", scene)
     rset = RoadmapSet(scene, task.vocabulary, 0, None)
     rset.build(precompute=False)
     k = GeometricKnowledge(task, rset)
-    m = Motion("r", "p-r-ti-ta-d-stack-door-1", "p-r-ti-dock", "ti")
-    k.observe(m, ("d",), {"d": "stack-door-1"})
+    k.observe(Motion("r", DOOR_GRASP, "p-r-ti-dock", "ti"), ("d",), {"d": "stack-door-1"})
     k.refresh()
     key = rset.key_of("r")
-    nodes = sorted(rset.position_nodes(m.start))
+    nodes = sorted(rset.position_nodes(DOOR_GRASP))
     xs = rset.roadmaps[key].states[nodes, 0]
     near, far = [n for n, x in zip(nodes, xs) if x < 7.8], [n for n, x in zip(nodes, xs) if x > 8.2]
     assert near and far
+    return k, key, near, far
+
+
+def test_a_mover_beside_the_disk_in_the_door_is_separated_from_the_dock_the_far_side_is_not():
+    """domains/door-block: the grasp position of D in the door has nodes on both sides of the wall,
+    so D separates no pair of positions as a whole; the side the robot stands on is proven cut
+    from the dock (issue 14 part 1), the far side is not, and D elsewhere cuts nothing."""
+    k, key, near, far = door_block_knowledge()
+    m = Motion("r", DOOR_GRASP, "p-r-ti-dock", "ti")
     door = SymbolicState({("on", "d", "p-d-pl-stack-door-1")})
     assert not k.proven_impossible(m, door)  # the position as a whole is not separated
     at = lambda n, site: (("d", ("site", site)), ("r", ("node", key, n)))  # noqa: E731
@@ -219,20 +229,9 @@ def test_a_mover_cut_off_where_it_stands_is_bet_cut_off_from_every_position_whil
     stands in the door, R reaches the dock from none of its positions, the grasp position of D
     included; a bet, told to the task planner (`allows`) but not to the improvement phase
     (ProvenView), nor the search's proof (`proven_impossible`). From the far side nothing is bet."""
-    root = GHTP3.parent / "door-block"
-    scene = load_scene(root / "scene.yaml")
-    task = load_task(GHTP3.parent / "doorway" / "domain.pddl", root / "problem.pddl", scene)
-    rset = RoadmapSet(scene, task.vocabulary, 0, None)
-    rset.build(precompute=False)
-    k = GeometricKnowledge(task, rset)
-    split = "p-r-ti-ta-d-stack-door-1"
+    k, key, near, far = door_block_knowledge()
+    near, far, split = near[0], far[0], DOOR_GRASP
     m = Motion("r", "p-r-ti-start", "p-r-ti-dock", "ti")
-    k.observe(Motion("r", split, "p-r-ti-dock", "ti"), ("d",), {"d": "stack-door-1"})
-    k.refresh()
-    key = rset.key_of("r")
-    nodes = sorted(rset.position_nodes(split))
-    xs = rset.roadmaps[key].states[nodes, 0]
-    near, far = [n for n, x in zip(nodes, xs) if x < 7.8][0], [n for n, x in zip(nodes, xs) if x > 8.2][0]
     at = lambda n: (("d", ("site", "stack-door-1")), ("r", ("node", key, n)))  # noqa: E731
     door = SymbolicState({("on", "d", "p-d-pl-stack-door-1")})
     aside = SymbolicState({("on", "d", "p-d-pl-stack-aside-1")})
