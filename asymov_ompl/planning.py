@@ -140,7 +140,11 @@ def _run_plan(domain: str | Path, problem: str | Path, scene_path: str | Path, o
             roadmaps.build(precompute)
         except TimeLimitReached as e:
             reason = f"time limit reached ({opt.time_limit_s:g} s) {e}"
-            doc = plan_document(False, [], stats.as_dict(), _inputs(domain, problem, scene_path, opt, backend_options,
+            lap("roadmaps")
+            stats.roadmap_time_s = phases["roadmaps"]  # (the time spent building them before the limit)
+            st = stats.as_dict()
+            st.update(total_time_s=time.perf_counter() - t_start, phases_s=dict(phases))
+            doc = plan_document(False, [], st, _inputs(domain, problem, scene_path, opt, backend_options,
                                                                     planner, precompute, expansion),
                                 {"reason": reason, "failures": []})
             return PlanRun(False, doc, scene, task, reason)
