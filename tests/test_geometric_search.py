@@ -77,6 +77,26 @@ def test_no_plan_ends_with_exit_1_and_an_explanation(tmp_path):
     assert doc["solved"] is False and doc["plan"] == []
     assert doc["failures"], doc
     top = doc["failures"][0]
-    assert top["count"] >= 1 and "stack-3" in top["action"].lower()
-    assert "not in the component" in top["reason"] or "blocked" in top["reason"]
+    assert top["count"] >= 1 and ("stack-3" in top["action"].lower() or "stack-2" in top["action"].lower())
+    assert "not in the component" in top["reason"] or "blocked" in top["reason"] \
+        or "none of its configurations is free of the static world" in top["reason"]  # (stack-2 is in the wall)
     assert top["action"] in r.stderr
+
+
+def test_a_carry_the_static_world_forbids_ends_the_search_without_growing_roadmaps(tmp_path):
+    """GHTP-3 (1) with a wall between stack-1 and the others whose gap (1.5 m) the big disk
+    (1.8 m) cannot pass, roadmap expansion on: no plan exists. The search proves the carries
+    apart before growing anything and ends exhausted; it ran to its 5,000-step limit before (and
+    to the time limit when the proof was made but a state without a plan still called for
+    expansions)."""
+    from test_knowledge import WALL_GAP
+
+    scene = tmp_path / "gap.yaml"
+    scene.write_text((GHTP / "scene-1.yaml").read_text().replace("obstacles: []", WALL_GAP))
+    out = tmp_path / "out.json"
+    r = plan(scene, 0, out, "--expansion", "--time-limit", 120)
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "no plan: the search space is exhausted" in r.stderr
+    doc = json.loads(out.read_text())
+    assert doc["stats"]["expansions"] == 0 and doc["stats"]["steps"] < 200, doc["stats"]
+    assert doc["inputs"]["expansion"] is True

@@ -244,3 +244,35 @@ def test_a_mover_cut_off_where_it_stands_is_bet_cut_off_from_every_position_whil
     assert not k.proven_impossible(onward, door)  # not a proof: the search still may try it
     assert k.proven_only().allows(onward, door)  # the improvement phase's view leaves it out
     assert not k.bet_side(Motion("r", split, "p-r-ti-dock", "ti"), at(near))  # once: nothing new
+
+
+WALL_GAP = """obstacles:
+  - name: wall-lo
+    pose: {x: 4.25, y: 1.625}
+    shape: {box: {size: [0.2, 3.25, 1.0]}}
+  - name: wall-hi
+    pose: {x: 4.25, y: 6.375}
+    shape: {box: {size: [0.2, 3.25, 1.0]}}"""  # a wall between stack-1 and the others, a gap of 1.5 m
+
+
+def test_ends_the_static_world_separates_are_apart_for_good_and_only_those(tmp_path):
+    """GHTP-3 (1) with a wall whose gap (1.5 m) the big disk (1.8 m) cannot pass: its carry from
+    stack-1 to stack-3 is proven impossible whatever the roadmaps become (issue 14 part 2); the
+    robot alone and the small disk pass, so nothing is said of them. Each motion is tried once."""
+    scene_file = tmp_path / "scene.yaml"
+    scene_file.write_text((GHTP3 / "scene-1.yaml").read_text().replace("obstacles: []", WALL_GAP))
+    scene = load_scene(scene_file)
+    task = load_task(GHTP3 / "domain.pddl", GHTP3 / "problem.pddl", scene)
+    rset = RoadmapSet(scene, task.vocabulary, 0, None)
+    rset.build(precompute=False)
+    k = GeometricKnowledge(task, rset)
+    big = Motion("r-b", "p-r-b-ta-ti-stack-1-1", "p-r-b-ta-ti-stack-3-1", "ta")
+    small = Motion("r-s", "p-r-s-ta-ti-stack-1-3", "p-r-s-ta-ti-stack-3-1", "ta")
+    alone = Motion("r", "p-r-ti-ta-b-stack-1-1", "p-r-ti-ta-b-stack-3-1", "ti")
+    assert k.settled and k.allows(big, task.init)
+    assert k.prove_apart([small, alone, big])
+    assert k.apart == {("r-b", big.start, big.goal)}
+    assert not k.allows(big, task.init) and k.proven_impossible(big, task.init)
+    assert k.allows(small, task.init) and k.allows(alone, task.init)
+    assert k.settled and k.proven_only().settled
+    assert not k.prove_apart([small, alone, big])  # nothing new

@@ -389,3 +389,44 @@ def test_the_time_limit_stops_a_task_planner_call_in_flight(task):
     assert not result.solved and result.reason == "time limit reached (2 s)"
     assert slow.limits and all(x is not None and x <= 2.0 for x in slow.limits)
     assert time.perf_counter() - t0 < 30  # not the minute the call would have taken
+
+
+def test_a_state_without_a_plan_calls_for_no_expansion_when_the_task_planner_knows_proofs_only(task):
+    """No growth can give a plan to a state the task planner finds none from while each fact it
+    knows is a proof: the state leaves the front. With a bet among the facts (`settled` false),
+    growth may take it back, and the expansion is called for as before."""
+    class Known:
+        def __init__(self, settled):
+            self.settled, self.apart = settled, frozenset()
+
+        def proven_impossible(self, motion, state):
+            return False
+
+        def separated_here(self, motion, geo):
+            return False
+
+        def bet_side(self, motion, geo):
+            return False
+
+        def prove_apart(self, motions):
+            return False
+
+        def observe(self, *a):
+            pass
+
+        def refresh(self):
+            return False
+
+    for settled in (True, False):
+        heuristic = NoPlanAnywhere()
+        heuristic.knowledge = Known(settled)
+        heuristic.plan = lambda state: None
+        heuristic.roadmaps_changed = heuristic.knowledge_changed = lambda: None
+        oracle = FakeOracle(task)
+        result = HybridSearch(task, oracle, heuristic, SearchOptions(expansion=True, max_steps=20),
+                              random.Random(0), SearchStats(), heuristic.knowledge).run()
+        assert not result.solved
+        if settled:
+            assert result.stats.expansions == 0 and "exhausted" in result.reason, result.reason
+        else:
+            assert result.stats.expansions >= 1 and "step limit" in result.reason, result.reason

@@ -71,6 +71,7 @@ class GeometricKnowledge:
         self._bets: set[Atom] = set()  # another robot's body in the way where it stands (`bet`)
         self._new_bets = False
         self._sides: set[tuple] = set()  # (mover, roadmap, node, object, site) whose side was bet on (`bet_side`)
+        self._tried_apart: set[tuple[str, str, str]] = set()  # motions `prove_apart` has tried
         self._grids: dict[tuple, SeparationGrid] = {}
         self._labels: dict[tuple, set[int]] = {}
         self._node_label_cache: dict[tuple, tuple] = {}  # (key, node, held, obj, site) -> `_node_labels`
@@ -157,6 +158,41 @@ class GeometricKnowledge:
         self.blocked, self.proven = _by_motion(facts - self._apart_facts()), _by_motion(proven)
         self.version += 1
         return True
+
+    def prove_apart(self, motions) -> bool:
+        """Those of `motions` whose ends the static world alone provably separates (the facts'
+        proof without an object: the largest disc inside one of the mover's parts cannot go from
+        any node of one end to any node of the other among the obstacles) become apart for good,
+        as with fixed roadmaps: no roadmap growth can join them (issue 14 part 2). Each motion is
+        tried once. Returns whether the facts changed."""
+        new = set()
+        for m in motions:
+            mk = (m.entity, m.start, m.goal)
+            if mk in self.apart or mk in self._tried_apart:
+                continue
+            self._tried_apart.add(mk)
+            key = self.rset.key_of(m.entity)
+            if self.rset.is_arm(key):
+                continue  # (the proofs are planar)
+            parts = self.rset.footprints[key].parts
+            disc = inscribed_disc(parts.get("body", ()) + parts.get("held", ()))
+            if disc[0] <= 0:
+                continue
+            ends = [self._position_labels(key, p, disc, None, None) for p in (m.start, m.goal)]
+            if all(ends) and not ends[0] & ends[1]:  # (no claim where the grid cannot place the mover)
+                new.add(mk)
+        if not new:
+            return False
+        self.apart = self.apart | new
+        self.facts = self.facts | {(APART,) + mk for mk in new}
+        self.version += 1
+        return True
+
+    @property
+    def settled(self) -> bool:
+        """Whether every fact is a proof (no bet, no narrow passage admitted unproven): a state
+        from which the task planner then finds no plan has none, whatever the roadmaps become."""
+        return not self._bets and not self._admitted
 
     def _apart(self) -> frozenset[tuple[str, str, str]]:
         """(entity, p1, p2) of every motion of the task whose positions no component reachable by
@@ -438,6 +474,10 @@ class ProvenView:
     @property
     def apart(self) -> frozenset:
         return self.k.apart
+
+    @property
+    def settled(self) -> bool:
+        return True  # (proofs only)
 
     def allows(self, motion: Motion, state: SymbolicState) -> bool:
         key = (motion.entity, motion.start, motion.goal)

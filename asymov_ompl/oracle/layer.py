@@ -396,9 +396,15 @@ class GeometricLayer:
             targets = targets & goal_nodes
         goals, blocked_goals = self._free_nodes(mc, targets)
         if not goals:
-            why = f"every node of {m.goal.upper()} is blocked by {', '.join(sorted(blocked_goals)).upper()}" \
-                if blocked_goals else f"{m.goal.upper()} has no node in the roadmap yet"
-            return Outcome(False, reason=why, blocking=tuple(sorted(blocked_goals)), final=bool(blocked_goals))
+            none = not self.rm.position_nodes(m.goal)
+            if blocked_goals:
+                why = f"every node of {m.goal.upper()} is blocked by {', '.join(sorted(blocked_goals)).upper()}"
+            elif none:
+                why = f"{m.goal.upper()} has no node: none of its configurations is free of the static world"
+            else:
+                why = f"none of the nodes of {m.goal.upper()} asked for is free"
+            # a position gains no node after the roadmaps are built: those answers stand for good
+            return Outcome(False, reason=why, blocking=tuple(sorted(blocked_goals)), final=bool(blocked_goals) or none)
         found_by: dict[tuple[int, int], set[str]] = {}  # edges found blocked by this search
 
         def edge_ok(i: int, j: int) -> bool:

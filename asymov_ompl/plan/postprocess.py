@@ -42,8 +42,8 @@ SIMPLIFY_ROUNDS = 8  # rope shortcut + collapse rounds at most (each is determin
 # states of a motion's path given to the simplifier at most: its vertex collapsing costs the square
 # of their number, inside one OMPL call that neither the time limit nor a signal can stop (a
 # turning radius of 0.01 m: paths of 14,658 states, over 15 min). A longer path is given every
-# k-th state (its ends kept); the search paths of GHTP-3 (3), (4), two fork-lifts and the
-# warehouse stay under it (at most 750 states)
+# k-th state (its ends kept). Of the 59 reference plans only passing seed 1's transfer is longer:
+# thinned, it was shortened to 1.4 cm less than before (the others have at most 750 states)
 MAX_SIMPLIFY_STATES = 1000
 # s: paths are shortened for this long at most (one motion's shortening runs to its end; the later
 # motions keep the search's paths). GHTP-3: 0.5-4 s; a turning radius of 0.01 m: 197 s without it

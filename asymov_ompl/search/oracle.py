@@ -124,6 +124,12 @@ class Knowledge(Protocol):
         that the mover reaches nothing on the far side of that object while it stays (not
         proven); whether the facts changed."""
 
+    def prove_apart(self, motions) -> bool:
+        """Those of the motions whose ends the static world alone provably separates become
+        impossible for good (`apart`); whether the facts changed."""
+
+    settled: bool  # every fact a proof: no plan from a state then means none ever
+
     def allows(self, motion: Motion, state: SymbolicState) -> bool: ...
 
     def depends(self, motion: Motion) -> object:

@@ -285,7 +285,7 @@ class HybridSearch:
         if refused and self.knowledge is not None and self._bet_sides(node, refused):
             self.heuristic.knowledge_changed()  # scored below with what the bet tells
         scores = [1 + v for v in self.heuristic.values_after(node.sym, candidates)]
-        expand = self.opt.expansion and bool(candidates or node.pending)
+        expand = self.opt.expansion and bool(candidates or node.pending) and not self._dead(scores)
         if expand:
             # failures count for expansion when the action that failed was as good as any left:
             # the roadmaps, not the choice, are what stands in the way
@@ -362,6 +362,14 @@ class HybridSearch:
             return False
         return isinstance(effect, Motion) and (self.knowledge.proven_impossible(effect, node.sym)
                                                or self.knowledge.separated_here(effect, node.geo))
+
+    def _dead(self, scores) -> bool:
+        """Whether no roadmap expansion can help here: the task planner finds no plan after any
+        action, and it knows proofs only (with a bet or a narrow passage admitted unproven among
+        its facts, growth may yet take one back)."""
+        k = self.heuristic.knowledge
+        return bool(scores) and not any(math.isfinite(x) for x in scores) and k is not None \
+            and getattr(k, "settled", False)
 
     def _bet_sides(self, node: Node, refused) -> bool:
         """The motions refused here because an object cuts their mover off from their goal where
@@ -471,6 +479,14 @@ class HybridSearch:
         state's failed actions another chance."""
         plan = self.heuristic.plan(node.sym) or ()
         motions = [m for m in (self.task.effect(a) for a in plan) if isinstance(m, Motion)]
+        failed = [m for a in node.pending if isinstance(m := self.task.effect(a), Motion)]
+        if self.knowledge is not None and self.knowledge.prove_apart(motions + failed):
+            # the static world alone separates the ends of some of them: no growth can help those,
+            # and the task planner is told so before anything grows
+            self.heuristic.knowledge_changed()
+            node.tried.difference_update(node.pending)
+            node.pending, node.pending_scores, node.next_score = [], [], None
+            return
         grow = [m for m in motions if not self.geometry.connected(m)]
         bridged = False  # every failed motion got a path in its own context: no growth needed
         if not grow:
