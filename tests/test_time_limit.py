@@ -25,6 +25,8 @@ def test_a_time_limit_shorter_than_the_roadmap_building_stops_it(tmp_path):
     assert time.perf_counter() - t0 < 60  # the 150,000 milestones would take minutes
     doc = json.loads(out.read_text())  # the document says where the time went (it said 0 s)
     validate_document(doc)
-    assert not doc["solved"] and doc["stats"]["roadmap_time_s"] >= 1.5
-    assert doc["stats"]["phases_s"]["roadmaps"] == doc["stats"]["roadmap_time_s"]
+    phases = doc["stats"]["phases_s"]
+    assert not doc["solved"] and doc["stats"]["roadmap_time_s"] > 0
+    assert phases["roadmaps"] == doc["stats"]["roadmap_time_s"]
+    assert phases["inputs"] + phases["roadmaps"] >= 1.99  # they ran until the 2 s limit stopped them
     assert doc["stats"]["total_time_s"] >= doc["stats"]["roadmap_time_s"]
