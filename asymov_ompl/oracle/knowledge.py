@@ -174,8 +174,7 @@ class GeometricKnowledge:
             key = self.rset.key_of(m.entity)
             if self.rset.is_arm(key):
                 continue  # (the proofs are planar)
-            parts = self.rset.footprints[key].parts
-            disc = inscribed_disc(parts.get("body", ()) + parts.get("held", ()))
+            disc = self._disc(key, True)
             if disc[0] <= 0:
                 continue
             ends = [self._position_labels(key, p, disc, None, None) for p in (m.start, m.goal)]
@@ -237,13 +236,11 @@ class GeometricKnowledge:
     def _facts_for(self, c: Candidate, grow: float) -> set[Atom]:
         """The pairs of the mover's positions that the object at its site provably separates for
         the mover's disc grown by `grow` (0: the mover itself)."""
-        positions = sorted(p for p, pos in self.vocab.positions.items()
-                           if pos.owner == c.entity and pos.roadmap in ("ti", "ta"))
+        positions = self._positions_of(c.entity)
         site = self.rset.scene.placement(c.site)
-        parts = self.rset.footprints[c.key].parts
         discs = {held: (d[0] + grow, d[1], d[2]) for held, d in (
-            (True, inscribed_disc(parts.get("body", ()) + parts.get("held", ()))),
-            (False, inscribed_disc(parts.get("body", ()))))}  # held part exempt (held above the object)
+            (True, self._disc(c.key, True)),
+            (False, self._disc(c.key, False)))}  # held part exempt (held above the object)
         out = set()
         opos = c.position or position_name(c.obj, "pl", c.site)
         # `_exempt` per position, and the labels per (position, disc), looked up once each: the
@@ -341,8 +338,7 @@ class GeometricKnowledge:
             return False
         self._sides.add((motion.entity, key, node, obj, site))
         placement = self.rset.scene.placement(site)
-        positions = sorted(p for p, pos in self.vocab.positions.items()
-                           if pos.owner == motion.entity and pos.roadmap in ("ti", "ta"))
+        positions = self._positions_of(motion.entity)
         exempt = {p: self._exempt(placement, p, p) for p in positions}  # (as _facts_for: per end)
         far = {held: {p for p in positions if self._cut_off(key, node, held, obj, site, p)} for held in (True, False)}
         opos = position_name(obj, "pl", site)
@@ -378,14 +374,23 @@ class GeometricKnowledge:
             return False  # the grid cannot place the mover, or the static world alone separates
         return not (mine & self._position_labels(key, position, disc, obj, site))
 
+    def _disc(self, key: str, held: bool) -> tuple[float, float, float]:
+        """The disc the proofs move for a mover on roadmap `key`: the largest inside one of its
+        body's parts, or of its body's and its load's when the load counts (`held`)."""
+        parts = self.rset.footprints[key].parts
+        return inscribed_disc(parts.get("body", ()) + (parts.get("held", ()) if held else ()))
+
+    def _positions_of(self, entity: str) -> list[str]:
+        """The mover's transit and transfer positions, in name order."""
+        return sorted(p for p, pos in self.vocab.positions.items() if pos.owner == entity and pos.roadmap in ("ti", "ta"))
+
     def _node_labels(self, key: str, node: int, held: bool, obj: str, site: str) -> tuple:
         """(the mover's disc, its grid labels with the object at the site, without it) at one
         node, once each (the search asks for every candidate motion of every state)."""
         nk = (key, node, held, obj, site)
         got = self._node_label_cache.get(nk)
         if got is None:
-            parts = self.rset.footprints[key].parts
-            disc = inscribed_disc(parts.get("body", ()) + (parts.get("held", ()) if held else ()))
+            disc = self._disc(key, held)
             if disc[0] <= 0:
                 got = (disc, set(), set())
             else:

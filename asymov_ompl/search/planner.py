@@ -190,9 +190,11 @@ class HybridSearch:
             return "the search space is exhausted: no applicable action can be validated"
         why = "the search space is exhausted: the task planner finds no plan from the initial state"
         apart = len(self.knowledge.apart) if self.knowledge is not None else 0
-        if apart:
+        if apart and not self.opt.expansion:
             why += (f" with the {apart} motions whose ends no roadmap component joins left out (roadmap expansion "
                     f"is off; with it, or with larger roadmaps, they may be joined)")
+        elif apart:  # (prove_apart: the static world alone separates their ends)
+            why += f" with the {apart} motions whose ends the static world provably separates left out"
         return why
 
     # --- anytime improvement -------------------------------------------------------------------
