@@ -512,3 +512,32 @@ def test_grasps_inserted_together_are_joined_to_the_roadmap_around_them(monkeypa
                 if j < before:
                     assert all(chk.is_valid(*q) for q in rm.edge_states(i, j).tolist())
     assert (stuck == 0) if join else (stuck > 0)
+
+
+def test_a_long_curve_is_refused_after_a_few_checks_with_the_whole_curves_verdict():
+    """A turning radius far larger than the workspace makes most local curves kilometres long
+    and mostly outside it. The coarse-to-fine scan must give exactly the verdict of checking the
+    whole sampled curve (cusps included), and refuse such a curve after a few checks, without
+    sampling it whole."""
+    box = Obstacle("box", (Shape("box", (1.0, 1.0, 1.0)),), Pose(6.0, 4.0))
+    for radius in (1000.0, 0.8):
+        rm, chk = make_roadmap(forklift(radius=radius), [box])
+        calls, sampled = [], []
+        rm._valid = lambda *q: calls.append(q) or chk.is_valid(*q)  # noqa: E731
+        whole_curve = rm.space.interpolate_batch
+        rng = np.random.default_rng(1)
+        long_refused = 0
+        for _ in range(150):
+            a = (rng.uniform(1, 11), rng.uniform(1, 7), rng.uniform(-math.pi, math.pi))
+            b = (rng.uniform(1, 11), rng.uniform(1, 7), rng.uniform(-math.pi, math.pi))
+            a, b = rm.space.normalize(a), rm.space.normalize(b)
+            whole = all(chk.is_valid(*q) for q in whole_curve(a, b, rm.resolution).tolist())
+            calls.clear(), sampled.clear()
+            rm.space.interpolate_batch = lambda *args: sampled.append(args) or whole_curve(*args)  # noqa: E731
+            assert rm._curve_free(a, b) == whole, (radius, a, b)
+            del rm.space.interpolate_batch
+            if not whole and rm.space.steps(a, b, rm.resolution) > 10_000:
+                assert not sampled and len(calls) <= 1000, (radius, a, b, len(calls))
+                long_refused += 1
+        if radius == 1000.0:
+            assert long_refused >= 50

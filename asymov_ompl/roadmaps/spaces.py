@@ -105,6 +105,30 @@ class ConfigSpace:
     def distance(self, a: Sequence[float], b: Sequence[float]) -> float:
         return self.space.distance(self.to_state(a, self._a), self.to_state(b, self._b))
 
+    def steps(self, a: Sequence[float], b: Sequence[float], step: float) -> int:
+        """How many steps `interpolate_batch(a, b, step)` samples the local path in (before cusps)."""
+        return max(1, math.ceil(self.distance(a, b) / step))
+
+    def coarse_to_fine(self, a: Sequence[float], b: Sequence[float], step: float):
+        """The plain samples of `interpolate_batch(a, b, step)` (the same floats; not its cusps),
+        every 2^m-th first, then the halves between: a check that stops at its first invalid
+        state finds a curve that leaves the free space after a few of them, however long."""
+        k = self.steps(a, b, step)
+        sa, sb = self.to_state(a), self.to_state(b)
+        out = self.space.allocState()
+        stride = 1 << (k.bit_length() - 1)
+        order = [range(0, k + 1, stride)] + [range(s // 2, k + 1, s) for s in (stride >> j for j in range(
+            stride.bit_length() - 1))]
+        for indices in order:
+            for i in indices:
+                if i == 0:
+                    yield self.from_state(sa)
+                elif i == k:
+                    yield self.from_state(sb)
+                else:
+                    self.space.interpolate(sa, sb, i / k, out)
+                    yield self.from_state(out)
+
     def interpolate_batch(self, a: Sequence[float], b: Sequence[float], step: float) -> np.ndarray:
         """The local path a -> b (e.g. a Reeds-Shepp curve) sampled every <= step of path length,
         both ends included: shape (K, dim), K >= 2."""
