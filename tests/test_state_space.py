@@ -369,3 +369,22 @@ def test_check_says_what_auto_would_run():
     r = asymov("check", b / "domain.pddl", b / "problem.pddl", b / "scene.yaml")
     assert r.returncode == 0, r.stderr
     assert "kairos (the task has numeric fluents)" in r.stdout
+
+
+def test_the_exploration_stops_at_the_runs_deadline_and_starts_again_after(monkeypatch):
+    """A large task's exploration takes seconds: it must stop at the run's time limit (it ran on
+    to its end, 2-4 s past a limit of 1 s), and a half-explored graph must not be kept. A fake
+    clock stands for the time: one tick per look at it, the deadline a few ticks away."""
+    from asymov_ompl.symbolic.taskplanners import state_space
+    from asymov_ompl.symbolic.taskplanners.base import DeadlineReached
+
+    g = DOMAINS / "ghtp4"
+    task4 = load_task(DOMAINS / "ghtp3" / "domain.pddl", g / "problem.pddl", load_scene(g / "scene.yaml"))
+    ticks = iter(range(10**6))
+    monkeypatch.setattr(state_space.time, "perf_counter", lambda: float(next(ticks)))
+    planner = StateSpacePlanner()
+    with pytest.raises(DeadlineReached):
+        planner.prepare_task(task4, deadline=3.0)
+    assert 0 < planner.states < 4164  # stopped inside the exploration, not before or after it
+    planner.prepare_task(task4, deadline=None)
+    assert planner.states == 4164 and planner.distance(task4.init) == 60

@@ -82,6 +82,9 @@ class PlanLengthHeuristic:
         t0, c0 = time.perf_counter(), process_cpu_s()
         try:
             self._prepare()
+        except DeadlineReached:
+            self._prepared = False  # (stopped half-way: prepared again if asked again)
+            raise
         finally:
             self.time_s += time.perf_counter() - t0
             self.cpu_s += process_cpu_s() - c0
@@ -97,7 +100,8 @@ class PlanLengthHeuristic:
             restricted = [a for a in self.task.actions if self._motion_key(a) in keys] if keys else []
             try:
                 self.planner.prepare_task(self.task, self._allows if restricted else None, restricted,
-                                          self._depends if hasattr(k, "depends") else None)
+                                          self._depends if hasattr(k, "depends") else None,
+                                          deadline=self.deadline)
                 return
             except StateSpaceTooLarge as e:
                 if not self.planner.switch(e.reason):

@@ -95,11 +95,11 @@ class CachedTaskPlanner(TaskPlanner):
             return error
         return BackendError(f"{error} (the run switched to {self.name} because {self.switched})")
 
-    def prepare_task(self, task, allows=None, restricted=(), depends=None) -> None:
+    def prepare_task(self, task, allows=None, restricted=(), depends=None, deadline=None) -> None:
         self._cache.clear()
         start = time.perf_counter()
         try:
-            self.backend.prepare_task(task, allows, restricted, depends)
+            self.backend.prepare_task(task, allows, restricted, depends, deadline=deadline)
         finally:
             self.prepare_s += time.perf_counter() - start
 

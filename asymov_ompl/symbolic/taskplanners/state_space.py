@@ -34,7 +34,7 @@ import numpy as np
 from ...errors import BackendError
 from ..grounding import GroundAction
 from ..state import SymbolicState
-from .base import Plan, TaskPlanner
+from .base import DeadlineReached, Plan, TaskPlanner
 from .move_families import move_families
 
 # about 10 s of exploration and 650 MB on a 2-core Xeon (2026-12-25: GHTP-4 with two fork-lifts,
@@ -65,6 +65,7 @@ class StateSpacePlanner(TaskPlanner):
         self.max_states = max_states
         self.binary = "asymov-ompl's own breadth-first state-space enumeration (in process)"
         self._task = None
+        self._deadline: float | None = None  # the run's time limit, while exploring (prepare_task)
         self.explore_s = 0.0  # wall time spent enumerating states
         self.sweep_s = 0.0  # wall time spent in backward sweeps
 
@@ -74,21 +75,34 @@ class StateSpacePlanner(TaskPlanner):
 
     def prepare_task(self, task, allows: Callable[[GroundAction, SymbolicState], bool] | None = None,
                      restricted: Iterable[GroundAction] = (),
-                     depends: Callable[[GroundAction], Hashable] | None = None) -> None:
+                     depends: Callable[[GroundAction], Hashable] | None = None,
+                     deadline: float | None = None) -> None:
         """Take the task (its ground actions, initial state and goal) and the knowledge: the
         transitions by an action of `restricted` are kept where `allows(action, state)` holds;
         every other transition is allowed. `depends(action)`, if given, is what `allows` reads
         of the knowledge for that action (equal values: equal answers in every state): an
-        action's refusals are then worked out again only when it changed since the last call."""
+        action's refusals are then worked out again only when it changed since the last call.
+        Past `deadline` (perf_counter time: the run's limit), the exploration stops with
+        DeadlineReached, and the next call explores again."""
         if task.numeric:
             raise BackendError("state-space plans classical tasks only, and this one has numeric fluents")
         if task is not self._task:
-            self._build(task)
+            self._deadline = deadline
+            try:
+                self._build(task)
+            except BaseException:
+                self._task = None  # half-explored: not kept
+                raise
         self._depends = depends
         self._restrict(allows, set(restricted))
         self._swept = False  # swept when a plan is asked for: the knowledge may change again first
 
+    def _past_deadline(self) -> None:
+        if self._deadline is not None and time.perf_counter() > self._deadline:
+            raise DeadlineReached()
+
     def _build(self, task) -> None:
+        self._past_deadline()
         self._task = task
         atoms = sorted(set(task.goal_pos).union(task.goal_neg, *(part for act in task.actions for part in (
             act.pre, act.pre_neg, act.add, act.delete))))
@@ -148,6 +162,7 @@ class StateSpacePlanner(TaskPlanner):
         self._allowed_fn = None
         self._restricted: set = set()
         self._depends = None
+        self._past_deadline()  # (the masks and the families of a large task take a while)
         self._explore([self._bits(task.init)])
 
     def _families(self) -> set[int]:
@@ -236,9 +251,12 @@ class StateSpacePlanner(TaskPlanner):
         for s in starts:
             number(s)
         head = 0
+        deadline = self._deadline
         while head < len(queue):
             s = queue[head]
             head += 1
+            if not head & 1023 and deadline is not None and time.perf_counter() > deadline:
+                raise DeadlineReached()  # (a million states take about 10 s)
             n = index[s]
             held = s & anchors
             candidates = lists.get(held)
