@@ -277,10 +277,12 @@ def test_the_cache_does_not_change_the_plan_of_a_scene_that_grows_its_roadmaps(t
         docs.append(json.loads(out.read_text()))
     # the summary counts the growth during the search once: in the search's time, not the roadmaps'
     st = docs[2]["stats"]
-    summary = re.search(r"; search ([0-9.]+) s CPU \(of which growing roadmaps ([0-9.]+) s\), roadmaps ([0-9.]+) s "
-                        r"\(built\)", r.stdout)
+    # (the growth is wall time: it is shown beside the search's wall time, which holds it)
+    summary = re.search(r"; search ([0-9.]+) s CPU \(([0-9.]+) s wall, of which growing roadmaps ([0-9.]+) s\), "
+                        r"roadmaps ([0-9.]+) s \(built\)", r.stdout)
     assert summary, r.stdout
-    grown, built = float(summary[2]), float(summary[3])
+    wall, grown, built = float(summary[2]), float(summary[3]), float(summary[4])
+    assert wall == pytest.approx(st["wall_time_s"], abs=0.01) and grown <= wall + 0.01
     assert 0 < st["roadmap_growth_s"] < st["roadmap_time_s"]
     assert grown == pytest.approx(st["roadmap_growth_s"], abs=0.01)
     assert built + grown == pytest.approx(st["roadmap_time_s"], abs=0.02)

@@ -118,12 +118,16 @@ def run_cli(*args, cwd=ROOT):
                           capture_output=True, text=True, timeout=600)
 
 
+PRINTED: dict[tuple[str, int], str] = {}  # (example, seed) -> what `asymov plan` printed
+
+
 def planned(tmp_path_factory, folder: Path, seed: int) -> dict:
     """The plan JSON of `asymov plan` on a numeric example (its domain and problem; the battery scene)."""
     out = tmp_path_factory.mktemp(folder.name) / "plan.json"
     run = run_cli("plan", folder / "domain.pddl", folder / "problem.pddl", BATTERY / "scene.yaml",
                   "--seed", str(seed), "--json", out)
     assert run.returncode == 0, run.stderr
+    PRINTED[(folder.name, seed)] = run.stdout
     return json.loads(out.read_text())
 
 
@@ -142,6 +146,8 @@ def test_battery_plan_reloads_once_and_never_runs_the_battery_below_zero(battery
     assert battery_plan["numeric"]["initial"] == {"(battery R)": 10}
     assert battery_plan["numeric"]["metric"] == {"optimization": "minimize", "expression": "(total-time)",
                                                  "value": 30}
+    # the metric is printed after the plan too (docs/pddl-vocabulary.md)
+    assert "\n; metric: minimize (total-time) = 30\n" in PRINTED[("battery", 1)]
     at_reload = [s["action"].lower() for s in plan].index("reload")
     assert charges[-1] == 10 - sum(1 for s in plan[at_reload:] if s["motion"] is not None)
 

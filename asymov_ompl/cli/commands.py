@@ -104,12 +104,16 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, max_
                        f"{st['heuristic_calls']} task-planner calls ({doc['inputs']['task_planner_runs'].split(':')[0]}, "
                        f"{st['task_planner_time_s']:.2f} s), {st['expansions']} roadmap expansions, "
                        f"{st['reinstantiations']} re-instantiations")
-            grown = st.get("roadmap_growth_s", 0.0)  # (inside the search's time: not counted twice)
+            grown = st.get("roadmap_growth_s", 0.0)  # (inside the search's wall time: not counted twice)
             click.echo(f"; search {st['cpu_time_s']:.3f} s CPU"
-                       + (f" (of which growing roadmaps {grown:.2f} s)" if grown >= 0.005 else "")
+                       + (f" ({st['wall_time_s']:.2f} s wall, of which growing roadmaps {grown:.2f} s)"
+                          if grown >= 0.005 else "")
                        + f", roadmaps {st['roadmap_time_s'] - grown:.2f} s "
                        f"({'cache' if st['roadmaps_from_cache'] else 'built'}), total {st['total_time_s']:.2f} s; "
                        f"validated")
+            metric = (doc.get("numeric") or {}).get("metric")
+            if metric:
+                click.echo(_metric_text(metric))
             if st.get("improve"):
                 click.echo(_improvement_text(st["improve"]))
             if "schedule" in doc:
@@ -124,6 +128,13 @@ def plan(domain, problem, scene, seed, time_limit, max_steps, task_planner, max_
     for f in run.failures:
         click.echo(f"  {f['count']} x {f['action']}: {f['reason']}", err=True)
     sys.exit(1)
+
+
+def _metric_text(metric: dict) -> str:
+    """The problem's :metric and its value for the plan (it does not steer the search)."""
+    value = metric.get("value")
+    shown = "undefined (a fluent it reads has no value)" if value is None else f"{value:g}"
+    return f"; metric: {metric['optimization']} {metric['expression']} = {shown}"
 
 
 def _report_improvement(old: int, new: int, t: float) -> None:
