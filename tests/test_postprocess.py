@@ -210,3 +210,50 @@ def test_a_path_of_many_states_is_shortened_from_a_thinned_copy(plans, world, mo
     for (_, a), (_, b) in zip(motions(before), motions(after)):
         assert b["motion"]["path"][0] == a["motion"]["path"][0] and b["motion"]["path"][-1] == a["motion"]["path"][-1]
         assert pp.path_length(b["motion"]["path"]) <= pp.path_length(a["motion"]["path"]) + 1e-9
+
+
+def test_two_motions_of_one_robot_with_the_other_robots_action_between_are_merged(tmp_path):
+    """Two fork-lifts (domains/ghtp3-two, seed 1): the first robot's first TRANSIT split in two
+    through another of its grasp configurations, with the other robot's next action between the
+    halves. The halves are successive motions of one robot, so they are merged (a probe's
+    two-robot plan kept such a pointless extra motion), and the plan stays valid; nothing moves
+    across when the validator's word is no."""
+    g = ROOT / "domains"
+    domain, problem, scene_file = g / "ghtp3" / "domain.pddl", g / "ghtp3-two" / "problem.pddl", g / "ghtp3-two" / "scene.yaml"
+    out = tmp_path / "plan.json"
+    run = subprocess.run(asymov("plan", domain, problem, scene_file, "--seed", 1, "--json", out, "--no-postprocess",
+                                "--roadmap-cache", tmp_path / "cache", "--quiet"),
+                         cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    doc = unscheduled(json.loads(out.read_text()))
+    scene = load_scene(scene_file)
+    task, check = load_task(domain, problem, scene), load_inputs(domain, problem, scene)
+    plan = doc["plan"]
+    first = plan[0]
+    robot = first["args"][0]
+    assert first["action"] == "TRANSIT" and robot not in plan[1]["args"]  # the other robot acts next
+    space = make_space(scene.robot(robot), scene.workspace)
+    start, goal = first["motion"]["path"][0], first["motion"]["path"][-1]
+    via = [(s["args"][1], s["motion"]["path"][0]) for s in plan[2:]
+           if s["action"] == "TRANSIT" and s["args"][0] == robot and s["args"][1] != first["args"][2]]
+    for position, q in via:
+        legs = [space.interpolate_batch(start, q, 0.05).tolist(), space.interpolate_batch(q, goal, 0.05).tolist()]
+        legs[0][0], legs[0][-1], legs[1][0], legs[1][-1] = start, q, q, goal
+        halves = [{"action": "TRANSIT", "args": [robot, first["args"][1], position],
+                   "motion": {"robot": robot, "roadmap": "TI", "path": legs[0]}},
+                  {"action": "TRANSIT", "args": [robot, position, first["args"][2]],
+                   "motion": {"robot": robot, "roadmap": "TI", "path": legs[1]}}]
+        candidate = dict(doc, plan=[halves[0], plan[1], halves[1], *plan[2:]])
+        if validate_plan(candidate, check).valid:
+            break
+    else:
+        pytest.skip("no valid detour through the robot's grasp configurations")
+    new, stats = pp.postprocess(candidate, task, scene)
+    assert stats["merged_motions"] == 1 and stats["removed_actions"] == 1 and not stats["fallback"]
+    assert actions(new) == actions(doc)  # (here the merged motion goes where the first half was)
+    path = new["plan"][0]["motion"]["path"]
+    assert path[0] == start and path[-1] == goal
+    assert validate_plan(new, check).valid
+    # without the validator's word (or past the budget), nothing moves across the other's action
+    steps, removed, merges = pp._reduce(copy.deepcopy(candidate["plan"]), task, lambda plan: False)
+    assert (removed, merges) == (0, 0) and steps == candidate["plan"]

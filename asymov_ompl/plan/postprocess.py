@@ -5,10 +5,14 @@ back to the unprocessed one).
 
 Redundant actions, each change kept only if the symbolic replay (the task's ground actions from the
 initial state) still reaches the goal:
-- a run of consecutive motions of one entity that brings it back to the configuration it started
+- a run of successive motions of one entity that brings it back to the configuration it started
   from (a zero-length motion, a transit there and back): dropped;
-- two consecutive motions of one entity on one roadmap: merged into the ground action that goes
+- two successive motions of one entity on one roadmap: merged into the ground action that goes
   from the first's start position to the second's goal position, when the task has one.
+"Successive" is the entity's own order: other entities' actions may come in between (a plan of
+several robots). Then the change alters the world those actions see, so it is kept only if the
+validator accepts the whole plan it makes (a merged motion goes where the first was, else where
+the second was), and only within the time budget.
 
 Smoothing: OMPL's PathSimplifier on the robot's own space, checked as the planner checks (the
 roadmap's footprint and step) against the static world and the objects and robots where they are at
@@ -74,7 +78,12 @@ def postprocess(doc: dict, task: SymbolicTask, scene: Scene, roadmaps: RoadmapSe
     if not _replays(doc["plan"], task):  # not a plan of this task: nothing to improve safely
         return _unchanged(doc, stats, "the plan does not reach the goal in the symbolic replay", t0)
     steps = copy.deepcopy(doc["plan"])
-    steps, removed, merged = _reduce(steps, task)
+    rest = {k: v for k, v in doc.items() if k != "plan"}
+
+    def valid(plan: list[dict]) -> bool:  # (a whole validation each: within the budget only)
+        return time.perf_counter() < t0 + budget_s and validate_plan(dict(rest, plan=plan), check).valid
+
+    steps, removed, merged = _reduce(steps, task, valid)
     originals = [s["motion"]["path"] if s["motion"] else None for s in steps]
     if roadmaps is None:
         roadmaps = RoadmapSet(scene, task.vocabulary, doc["inputs"]["seed"], None)  # footprints only: no OMPL
@@ -141,42 +150,72 @@ def _same(a, b) -> bool:
             and abs(math.remainder(a[2] - b[2], 2 * math.pi)) <= SAME_TOL)
 
 
-def _reduce(steps: list[dict], task: SymbolicTask) -> tuple[list[dict], int, int]:
+def _reduce(steps: list[dict], task: SymbolicTask, valid=None) -> tuple[list[dict], int, int]:
     """Apply the first change that keeps the replay valid, until none does. Returns the steps and
-    the numbers of actions removed and of merges."""
+    the numbers of actions removed and of merges. A change that moves an entity's motions across
+    other entities' actions (a plan of several robots) changes the world those actions see: it
+    is kept only if `valid(steps)` (the independent validator) accepts the plan it makes."""
     removed = merged = 0
     while True:
-        change = _drop_return(steps, task) or _merge_pair(steps, task)
+        change = _drop_return(steps, task, valid) or _merge_pair(steps, task, valid)
         if change is None:
             return steps, removed, merged
         steps, r, m = change
         removed, merged = removed + r, merged + m
 
 
-def _drop_return(steps, task):
+def _own_motions(steps: list[dict], motions: list, i: int) -> list[int]:
+    """The indices of the run of motions of step i's entity that starts at i: its next steps,
+    skipping those of other entities (which do not name it), up to its first step that is not a
+    motion."""
+    entity = motions[i].entity
+    run = [i]
+    for k in range(i + 1, len(steps)):
+        if entity not in (x.lower() for x in steps[k]["args"]):
+            continue
+        if motions[k] is None or motions[k].entity != entity:
+            break
+        run.append(k)
+    return run
+
+
+def _accepted(candidate: list[dict], task: SymbolicTask, across: bool, valid) -> bool:
+    return _replays(candidate, task) and (not across or (valid is not None and valid(candidate)))
+
+
+def _drop_return(steps, task, valid=None):
     """Drop the longest run of motions of one entity ending where it started."""
     motions = [_motion_of(s, task) for s in steps]
     for i, m in enumerate(motions):
         if m is None:
             continue
-        j = i
-        while j + 1 < len(steps) and motions[j + 1] is not None and motions[j + 1].entity == m.entity:
-            j += 1
-        for k in range(j, i - 1, -1):
+        run = _own_motions(steps, motions, i)
+        for n in range(len(run), 0, -1):
+            k = run[n - 1]
             if _same(steps[i]["motion"]["path"][0], steps[k]["motion"]["path"][-1]):
-                candidate = steps[:i] + steps[k + 1:]
-                if _replays(candidate, task):
-                    return candidate, k - i + 1, 0
+                dropped = set(run[:n])
+                candidate = [s for j, s in enumerate(steps) if j not in dropped]
+                if _accepted(candidate, task, k - i + 1 > n, valid):
+                    return candidate, n, 0
     return None
 
 
-def _merge_pair(steps, task):
-    """Merge motions i and i+1 of one entity on one roadmap into one ground action."""
+def _merge_pair(steps, task, valid=None):
+    """Merge two successive motions i and j of one entity on one roadmap into one ground action,
+    done where the first was or where the second was when other entities act in between."""
+    motions = [_motion_of(s, task) for s in steps]
     for i in range(len(steps) - 1):
-        m1, m2 = _motion_of(steps[i], task), _motion_of(steps[i + 1], task)
-        if m1 is None or m2 is None or m1.entity != m2.entity or m1.roadmap != m2.roadmap:
+        m1 = motions[i]
+        if m1 is None:
             continue
-        a, a2 = _ground(steps[i], task), _ground(steps[i + 1], task)
+        run = _own_motions(steps, motions, i)
+        if len(run) < 2:
+            continue
+        j = run[1]
+        m2 = motions[j]
+        if m1.roadmap != m2.roadmap:
+            continue
+        a, a2 = _ground(steps[i], task), _ground(steps[j], task)
         # the first's start with the second's goal: either the first's arguments with the goal
         # replaced, or the second's with the start replaced (its other arguments may describe
         # the goal, as GHTP's TRANSFER does)
@@ -191,11 +230,14 @@ def _merge_pair(steps, task):
                 break
         if b is None:
             continue
-        motion = dict(steps[i]["motion"], path=steps[i]["motion"]["path"] + steps[i + 1]["motion"]["path"][1:])
+        motion = dict(steps[i]["motion"], path=steps[i]["motion"]["path"] + steps[j]["motion"]["path"][1:])
         step = {"action": steps[i]["action"], "args": [show_arg(task, x) for x in b.args], "motion": motion}
-        candidate = steps[:i] + [step] + steps[i + 2:]
-        if _replays(candidate, task):
-            return candidate, 1, 1
+        between = steps[i + 1:j]
+        for candidate in ([*steps[:i], step, *between, *steps[j + 1:]], [*steps[:i], *between, step, *steps[j + 1:]]):
+            if _accepted(candidate, task, bool(between), valid):
+                return candidate, 1, 1
+            if not between:
+                break
     return None
 
 
