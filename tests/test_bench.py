@@ -207,6 +207,7 @@ def test_suites_that_would_crash_or_hang_the_reader_are_refused_at_their_line(tm
     ({"instances": {"1": {"success_rate": 100.0, "metrics": {"plan_length": {"median": float("nan")}}}}},
      "instances.1.metrics.plan_length.median", "expected a finite number or null, got NaN"),
     ({"meta": [], "instances": {}}, "meta", "expected a mapping"),
+    ({"instances": {}}, "suite", "missing required key 'suite'"),
 ])
 def test_a_baseline_without_what_the_guard_reads_is_refused_before_any_run(fake, tmp_path, doc, key, words):
     calls = tmp_path / "calls"
@@ -219,6 +220,27 @@ def test_a_baseline_without_what_the_guard_reads_is_refused_before_any_run(fake,
     r = CliRunner().invoke(bench, [str(path), "--out", str(tmp_path / "out"), "--check", str(base), "--quiet"])
     assert r.exit_code == 2 and f"{base}: {key}: {words}" in r.stderr and "Traceback" not in r.output
     assert not calls.exists() and not (tmp_path / "out").exists()  # nothing ran, nothing written
+
+
+def test_a_baseline_of_another_suite_is_refused_before_any_run(fake, tmp_path):
+    """The same instance id in another suite is another instance: comparing them said "ok"."""
+    calls = tmp_path / "calls"
+    path = fake({"1": f"mode: ok\ncalls: {calls}"})
+    base = ROOT / "benchmarks" / "ci-baseline.json"
+    r = CliRunner().invoke(bench, [str(path), "--runs", "1", "--out", str(tmp_path / "out"), "--check", str(base),
+                                   "--quiet"])
+    assert r.exit_code == 2 and "Traceback" not in r.output
+    assert f"{base}: suite: a baseline of suite 'ci', not of 'fake' (the suite run)" in r.stderr
+    assert not calls.exists() and not (tmp_path / "out").exists()
+
+
+def test_empty_instances_is_an_error_not_every_instance(fake, tmp_path):
+    calls = tmp_path / "calls"
+    path = fake({"a": f"mode: ok\ncalls: {calls}"})
+    for value in ("", " , "):
+        r = CliRunner().invoke(bench, [str(path), "--instances", value, "--out", str(tmp_path / "out"), "--quiet"])
+        assert r.exit_code == 2 and "asymov: error: --instances: expected instance ids such as 1,2" in r.stderr
+    assert not calls.exists()
 
 
 def test_an_out_folder_that_cannot_be_made_is_refused_before_any_run(fake, tmp_path):
@@ -329,14 +351,29 @@ def test_the_table_adds_the_schedules_makespan_when_robots_act_at_once(fake):
     assert ["makespan/seq", "1.00", "1.00-1.00", "1.00", "1.00", "1.00", "-", "-"] in rows  # (a), for comparison
 
 
+def test_the_header_of_a_ray_batch_says_the_cluster_schedules_the_runs(fake):
+    """On Ray without --jobs, `jobs` is null (as many as the cluster schedules), and this machine's
+    cores are not where the runs ran."""
+    suite = load_suite(fake({"a": "mode: ok"}))
+    records = [_record("a", 0, 0.1, 10, 28)]
+    meta = {"runs": 1, "jobs": None, "executor": "ray", "cpu": "cpu-x", "cpus": 2}
+    head = table(summarize(suite, records, meta)).splitlines()[0]
+    assert head == ("suite fake: 1 runs per instance, seeds 0-0, on a Ray cluster (as many at a time as the "
+                    "cluster schedules), submitted from cpu-x")
+    head = table(summarize(suite, records, {**meta, "jobs": 3})).splitlines()[0]
+    assert head.endswith("on a Ray cluster (3 at a time), submitted from cpu-x")
+    head = table(summarize(suite, records, {**meta, "jobs": 2, "executor": "local"})).splitlines()[0]
+    assert head.endswith("on cpu-x (2 cores, 2 at a time)")
+
+
 # --- the guard -----------------------------------------------------------------------------------
 
-def _summary(rate, time_s, length, steps=None, host="vm"):
+def _summary(rate, time_s, length, steps=None, host="vm", runs=10):
     m = lambda x: {"median": x}
     metrics = {"cpu_time_s": m(time_s), "plan_length": m(length)}
     if steps is not None:
         metrics["steps"] = metrics["connectivities_explored"] = m(steps)
-    return {"meta": {"host": host, "cpu": "cpu-x", "machine": "x86_64"},
+    return {"meta": {"host": host, "cpu": "cpu-x", "machine": "x86_64", "runs": runs},
             "instances": {"1": {"success_rate": rate, "metrics": metrics}}}
 
 
@@ -367,6 +404,27 @@ def test_guard_judges_steps_and_connectivities_and_leaves_time_to_one_machine():
     assert [v for v, _ in timed if v == "REGRESSION"] == []
     assert any(v == "note" and "baseline was measured on another machine (vm, cpu-x, x86_64; this one: "
                "elsewhere, cpu-x, x86_64)" in line for v, line in timed)
+
+
+def test_guard_notes_another_machine_even_when_times_are_not_judged():
+    """CI's suite (median_time_factor null) against a baseline from another CPU: said, not judged."""
+    base, tol = _summary(100.0, 0.2, 28), Tolerances(5, None, 0.10)
+    found = check(_summary(100.0, 0.2, 28, host="elsewhere"), base, tol)
+    assert ("note", "the baseline was measured on another machine (vm, cpu-x, x86_64; this one: elsewhere, "
+                    "cpu-x, x86_64): its CPU times say little about this one's (not judged: median_time_factor "
+                    "is null)") in found
+    assert not any("another machine" in line for _, line in check(base, base, tol))
+
+
+def test_guard_notes_a_baseline_of_another_number_of_runs():
+    """Medians over seeds 0-0 against medians over seeds 0-9 are not the same runs: said in a note,
+    still judged (a shorter batch is a legitimate quick check)."""
+    base, tol = _summary(100.0, 0.2, 28), Tolerances(5, 1.5, 0.10)
+    found = check(_summary(0.0, 0.2, 28, runs=1), base, tol)
+    assert ("note", "the baseline has 10 runs per instance, this batch 1: rates and medians over other seeds "
+                    "compare as estimates, not run for run (--runs 10 for that)") in found
+    assert any(v == "REGRESSION" and "success rate 0.0%" in line for v, line in found)
+    assert not any("runs per instance" in line for _, line in check(base, base, tol))
 
 
 def test_ci_suite_judges_no_time():

@@ -5,7 +5,8 @@ above baseline x (1 + `median_plan_length_increase`), a median of steps or conne
 baseline x its factor, or a median search CPU time above baseline x `median_time_factor`. Time is
 the one figure that depends on the machine: a baseline from another machine is said so in a note,
 and a suite whose `median_time_factor` is null (CI's) reports times without judging them.
-Instances absent from either side are reported, not judged.
+Instances absent from either side are reported, not judged; so is a baseline of another number of
+runs. A baseline of another suite is refused: its instance ids name other instances.
 """
 from __future__ import annotations
 
@@ -17,8 +18,9 @@ from ..errors import InputError
 from .suite import Tolerances
 
 
-def load_baseline(path: str | Path) -> dict:
-    """A baseline summary, its structure checked (before any run: `check` reads these keys)."""
+def load_baseline(path: str | Path, suite: str | None = None) -> dict:
+    """A baseline summary, its structure checked (before any run: `check` reads these keys), of
+    the suite named `suite` when given."""
     path = Path(path)
     try:
         doc = json.loads(path.read_text())
@@ -29,12 +31,16 @@ def load_baseline(path: str | Path) -> dict:
     if not isinstance(doc, dict) or doc.get("format") != "asymov-bench-summary/1":
         raise InputError("not a bench summary (summary.json written by `asymov bench`)", file=path)
     _check_structure(doc, path)
+    if suite is not None and doc["suite"] != suite:
+        raise InputError(f"a baseline of suite '{doc['suite']}', not of '{suite}' (the suite run): an "
+                         f"instance id names an instance of its own suite; give a summary.json of '{suite}'",
+                         file=path, key="suite")
     return doc
 
 
 def _check_structure(doc: dict, path: Path) -> None:
     """What `check` reads: instances -> {id: {success_rate, metrics: {plan_length: {median}, ...}}},
-    and meta a mapping; an InputError naming the file and the key path otherwise."""
+    the suite's name, and meta a mapping; an InputError naming the file and the key path otherwise."""
     def fail(message: str, key: str):
         raise InputError(f"{message} (a summary.json written by `asymov bench` has it)", file=path, key=key)
 
@@ -69,6 +75,10 @@ def _check_structure(doc: dict, path: Path) -> None:
             if m == "plan_length" and "median" not in x:
                 fail("missing required key 'median'", f"{key}.metrics.{m}.median")
             number(x.get("median"), f"{key}.metrics.{m}.median", none=True)
+    if "suite" not in doc:
+        fail("missing required key 'suite'", "suite")
+    if not isinstance(doc["suite"], str):
+        fail(f"expected the suite's name, got {_kind(doc['suite'])}", "suite")
 
 
 def _kind(x) -> str:
@@ -114,11 +124,18 @@ def check(summary: dict, baseline: dict, tol: Tolerances) -> list[tuple[str, str
                                 f"medians not compared"))
     out += [("note", f"({id_}) in the baseline, not run now") for id_ in baseline["instances"]
             if id_ not in summary["instances"]]
+    runs, base_runs = (s.get("meta", {}).get("runs") for s in (summary, baseline))
+    if runs != base_runs:
+        same = f" (--runs {base_runs} for that)" if base_runs is not None else ""
+        out.append(("note", f"the baseline has {base_runs if base_runs is not None else 'an unknown number of'} "
+                            f"runs per instance, this batch {runs}: rates and medians over other seeds "
+                            f"compare as estimates, not run for run{same}"))
     here, there = _machine(summary), _machine(baseline)
-    if tol.median_time_factor is not None and here != there:
+    if here != there:
+        why = ("not judged: median_time_factor is null" if tol.median_time_factor is None
+               else "make a baseline here, docs/bench.md")
         out.append(("note", f"the baseline was measured on another machine ({there or 'unknown'}; this "
-                            f"one: {here}): its CPU times say little about this one's; make a baseline "
-                            f"here (docs/bench.md)"))
+                            f"one: {here}): its CPU times say little about this one's ({why})"))
     return out
 
 

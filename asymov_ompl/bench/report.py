@@ -98,11 +98,20 @@ def _num(x, count: bool = False) -> str:
     return f"{x:.3f}" if abs(x) < 1 else f"{x:.2f}" if abs(x) < 10 else f"{x:.1f}"
 
 
+def _where(meta: dict) -> str:
+    """Where the runs ran: on Ray, not on this machine's cores, and without --jobs (`jobs`
+    null) as many at a time as the cluster schedules."""
+    if meta.get("executor") == "ray":
+        at = f"{meta['jobs']} at a time" if meta.get("jobs") else "as many at a time as the cluster schedules"
+        return f"on a Ray cluster ({at}), submitted from {meta.get('cpu')}"
+    return f"on {meta.get('cpu')} ({meta.get('cpus')} cores, {meta.get('jobs')} at a time)"
+
+
 def table(summary: dict) -> str:
     """The printed report: one block of Table 1 columns per instance, then why runs failed."""
     meta, paper = summary["meta"], summary.get("paper") or {}
     lines = [f"suite {summary['suite']}: {meta.get('runs')} runs per instance, seeds 0-{meta.get('runs', 1) - 1}, "
-             f"on {meta.get('cpu')} ({meta.get('cpus')} cores, {meta.get('jobs')} at a time)"]
+             f"{_where(meta)}"]
     if paper:
         lines.append(f"paper: {paper.get('source', '')}; {paper.get('machine', '')}".strip("; "))
     head = ("instance", "solved", "column", "median", "IQR", "min", "max", "mean", "paper", "ratio")

@@ -39,11 +39,11 @@ def bench(suite, runs, jobs, out, instances, executor, address, baseline, quiet)
     if address and executor == "local":
         raise click.UsageError("--address needs --executor ray")
     try:
-        select = [s.strip() for s in instances.split(",") if s.strip()] if instances else None
+        select = [s.strip() for s in instances.split(",") if s.strip()] if instances is not None else None
         if select == []:
             raise InputError("--instances: expected instance ids such as 1,2")
         spec = load_suite(suite, select)
-        base = load_baseline(baseline) if baseline else None
+        base = load_baseline(baseline, spec.name) if baseline else None
         prepare_out(Path(out))  # before the first run
         runs = runs or spec.runs
         meta = {**machine(), "runs": runs, "jobs": jobs or (1 if executor == "local" else None),
