@@ -7,10 +7,12 @@ an alias counting each time it is used), and nesting beyond Python's recursion l
 `max_depth`, nesting deeper than that is refused at the line where it gets too deep (without it,
 as for scenes, a RecursionError becomes an unlocated "nested too deeply"); with
 `name_complex_keys`, a complex key (`? [a, b]`) is refused by its text (without it, YAML's own
-"found unhashable key" is the message). `non_finite` finds the YAML `.nan` and `.inf` values.
+"found unhashable key" is the message). `non_finite` finds the YAML `.nan` and `.inf` values;
+`unknown_key` words the error for a key a mapping does not take.
 """
 from __future__ import annotations
 
+import difflib
 import math
 import re
 from pathlib import Path
@@ -135,6 +137,14 @@ def join(key: str, part: Any) -> str:
     if isinstance(part, int) and not isinstance(part, bool):
         return f"{key}[{part}]"
     return f"{key}.{part}" if key else str(part)
+
+
+def unknown_key(key: str, allowed: list[str]) -> str:
+    """The message for a key a mapping does not take: the allowed keys, then the one it is close to
+    (a typo), as symbolic/constructs.py suggests a type."""
+    close = difflib.get_close_matches(key, allowed, n=1)
+    hint = f"; did you mean '{close[0]}'?" if close else ""
+    return f"unknown key '{key}'; allowed keys: {', '.join(allowed)}{hint}"
 
 
 def non_finite(data: Any, key: str = ""):

@@ -224,3 +224,52 @@ def test_a_variable_named_as_a_constant_is_explained_at_its_line(tmp_path):
     assert r.returncode == 2, r.stdout + r.stderr
     assert f"domain.pddl:{line}: " in r.stderr and "?pl and the constant PL" in r.stderr
     assert "rename the variable" in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("old, new, key, close", [
+    ("turning_radius: 0.8", "turning_radus: 0.8", "robots[0].turning_radus", "turning_radius"),  # a required key
+    ("size: [1.0, 0.6, 0.5]", "sise: [1.0, 0.6, 0.5]", "robots[0].footprint[0].box.sise", "size"),
+    ("yaw: 0.0, purposes", "yw: 0.0, purposes", "robots[0].start.yw", "yaw"),  # a mobile base's start needs yaw
+    ("shape: {cylinder: {radius: 0.2,", "shap: {cylinder: {radius: 0.2,", "objects[0].shap", "shape"),  # shape or shapes
+    ("radial: {reach", "radail: {reach", "grasps[0].radail", "radial"),  # one grasp kind
+    ("version: 1", "verison: 1", "verison", "version"),
+])
+def test_a_misspelt_key_is_named_at_its_own_line_with_the_key_it_is_close_to(tmp_path, old, new, key, close):
+    """A misspelt key also leaves its mapping without the key it meant: the message names the
+    typo where it stands and what it is close to, not the mapping's missing key at its first line."""
+    path = scene(tmp_path, old, new)
+    line = next(i for i, t in enumerate(path.read_text().splitlines(), 1) if new in t)
+    typo = new.split(":")[0]
+    for command in (["check"], ["plan", "--roadmap-cache", "off"]):
+        r = asymov(*command, DOMAIN, PROBLEM, path, timeout=60)
+        assert r.returncode == 2, r.stdout + r.stderr
+        assert f"scene.yaml:{line}: {key}: unknown key '{typo}'; allowed keys: " in r.stderr
+        assert r.stderr.endswith(f"; did you mean '{close}'?\n"), r.stderr
+        assert "missing" not in r.stderr and "exactly one" not in r.stderr
+
+
+@pytest.mark.parametrize("version_2, old, new, unknown, allowed", [
+    (False, "    space: reeds-shepp\n", "    space: reeds-shepp\n    wheelbase: 2\n", "wheelbase",
+     "name, pddl, space, turning_radius, footprint, timing, start"),
+    (False, "start: {x: 6.0,", "start: {z: 0.0, x: 6.0,", "z", "x, y, yaw, purposes"),
+    (False, "  - robot: R\n", "  - robot: R\n    hand: left\n", "hand", "robot, objects, radial"),
+    (False, "obstacles: []", "obstacles: [{name: w, pose: {x: 1, y: 1, h: 0}, shape: {sphere: {radius: 0.1}}}]",
+     "h", "x, y, yaw"),
+    (True, "    timing:", "    wheelbase: 2\n    timing:", "wheelbase",
+     "name, pddl, space, turning_radius, footprint, timing, start, arm"),
+    (True, "  - robot: R\n", "  - robot: R\n    hand: left\n", "hand", "robot, objects, radial, top"),
+])
+def test_the_allowed_keys_offered_are_those_of_the_files_version(tmp_path, version_2, old, new, unknown, allowed):
+    """Arms, top grasps, an arm's start q and an obstacle's height are scene format 2: a version-1
+    file is not offered them (it would then be told they need 'version: 2')."""
+    if version_2:
+        root = ROOT / "domains" / "arm-hanoi"
+        text, domain, problem = (root / "scene.yaml").read_text(), root / "domain.pddl", root / "problem.pddl"
+        assert old in text
+        path = tmp_path / "scene.yaml"
+        path.write_text(text.replace(old, new, 1))
+    else:
+        path, domain, problem = scene(tmp_path, old, new), DOMAIN, PROBLEM
+    r = asymov("check", domain, problem, path, timeout=60)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert r.stderr.endswith(f": unknown key '{unknown}'; allowed keys: {allowed}\n"), r.stderr

@@ -119,7 +119,8 @@ instances:
 
 @pytest.mark.parametrize("old, new, key, line, words", [
     ("runs: 3", "runs: 0", "runs", 2, "must be >= 1"),
-    ("runs: 3", "runs: 3\nrun: 4", "run", 3, "unknown key 'run'"),
+    ("runs: 3", "runs: 3\nrun: 4", "run", 3, "unknown key 'run'; allowed keys: "),
+    ("runs: 3", "runs: 3\nrnus: 4", "rnus", 3, "did you mean 'runs'?"),
     ("    scene: two.yaml", "    scene: two.yaml\n    warmup: yes please", "instances[1].warmup", 11,
      "true or false"),
     ("  - id: 2", "  - id: 1", "instances[1].id", 9, "duplicate instance id '1' (first on line 6)"),

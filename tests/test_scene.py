@@ -244,7 +244,7 @@ def test_unknown_key_lists_allowed_keys(tmp_path):
     text = edit("    space: reeds-shepp\n", "    space: reeds-shepp\n    wheelbase: 2\n")
     e = fails(tmp_path, text)
     assert e.message == ("unknown key 'wheelbase'; allowed keys: name, pddl, space, "
-                         "turning_radius, footprint, timing, start, arm")
+                         "turning_radius, footprint, timing, start")  # (arm: a version-2 key)
     assert str(e).endswith(":10: robots[0].wheelbase: " + e.message)
 
 

@@ -14,7 +14,7 @@ from typing import Any
 
 from ..errors import InputError
 from ..input_files import check_regular
-from ..yaml_input import non_finite_items, read_yaml
+from ..yaml_input import non_finite_items, read_yaml, unknown_key
 
 METRICS = ("cpu_time_s", "steps", "connectivities_explored", "plan_length")  # the paper's Table 1
 
@@ -170,8 +170,7 @@ class _Checker:
     def keys(self, d: dict, key: str, allowed: set[str], required: tuple[str, ...] = ()) -> None:
         for k in d:
             if k not in allowed:
-                raise self.error(f"unknown key '{k}'; allowed keys: {', '.join(sorted(allowed))}",
-                                 f"{key}.{k}" if key else str(k))
+                raise self.error(unknown_key(str(k), sorted(allowed)), f"{key}.{k}" if key else str(k))
         for k in required:
             if k not in d:
                 raise self.error(f"missing required key '{k}'", key or k)

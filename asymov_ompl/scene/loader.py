@@ -19,7 +19,8 @@ from typing import Any
 from .. import user_cache
 from ..errors import InputError
 from ..input_files import check_regular
-from ..yaml_input import MAX_YAML_NODES, non_finite as _non_finite, join as _join, read_yaml, value_at as _at
+from ..yaml_input import (MAX_YAML_NODES, non_finite as _non_finite, join as _join, read_yaml,
+                          unknown_key as _unknown_key, value_at as _at)
 from .model import (Arm, GraspFamily, Timing, MovableObject, Obstacle, Placement,
                                      PlannerOptions, Pose, RoadmapSettings, Robot, RobotPose,
                                      Scene, Shape, Workspace, wrap_angle)
@@ -69,9 +70,11 @@ VALIDATED = "scenes-valid"  # user_cache kind: digests of (schema, scene data) t
 
 
 def _validate(data: Any, positions: dict[str, tuple[int, int]], path: Path) -> None:
-    """Raise the schema error that comes first in the file: the one a reader meets first. Data
-    that passed this schema in an earlier run (the digest of both in the user's cache) is not
-    checked again; only data that passed is remembered."""
+    """Raise the schema error that comes first in the file: the one a reader meets first. A
+    mapping with an unknown key reports it, not the keys the mapping misses or has too many of:
+    a misspelt key is both (`turning_radus`), and its own line is where to look. Data that passed
+    this schema in an earlier run (the digest of both in the user's cache) is not checked again;
+    only data that passed is remembered."""
     bad = sorted(_non_finite(data), key=lambda k: _position(positions, k))
     if bad:
         raise InputError(f"expected a finite number, got {_show(_at(data, bad[0]))}", file=path, key=bad[0],
@@ -83,9 +86,14 @@ def _validate(data: Any, positions: dict[str, tuple[int, int]], path: Path) -> N
         key = None
     if key is not None and user_cache.marked(VALIDATED, key):
         return
+    errors = list(_validator().iter_errors(data))
+    unknown = {tuple(e.absolute_path) for e in errors if e.validator == "additionalProperties"}
+    version = data.get("version") if isinstance(data, dict) else None
     located = []
-    for err in _validator().iter_errors(data):
-        where, message = _explain(err)
+    for err in errors:
+        if err.validator != "additionalProperties" and tuple(err.absolute_path) in unknown:
+            continue  # about the mapping's keys as a whole (required, oneOf, not): the unknown key says why
+        where, message = _explain(err, 2 if version == 2 else 1)
         located.append((_position(positions, where), where, message))
     if located:
         (line, _), where, message = min(located, key=lambda t: t[0])  # min is stable
@@ -98,17 +106,20 @@ _TYPE_NAMES = {"number": "a number", "integer": "an integer", "string": "a strin
                "boolean": "true or false", "array": "a list", "object": "a mapping"}
 
 
-def _explain(err) -> tuple[str, str]:
-    """(key path, human message) for one schema error."""
+def _explain(err, version: int) -> tuple[str, str]:
+    """(key path, human message) for one schema error in a scene of format `version`: the allowed
+    keys offered are that version's (a key marked `sinceVersion: 2` in the schema is not offered
+    to a version-1 file)."""
     key = ""
     for part in err.absolute_path:
         key = _join(key, part)
     v, value, schema = err.validator, err.instance, err.schema
     custom = schema.get("errorMessage", {}).get(v)
     if v == "additionalProperties":
-        allowed = list(schema.get("properties", {}))
-        unknown = str(next(k for k in value if k not in allowed))
-        return _join(key, unknown), f"unknown key '{unknown}'; allowed keys: {', '.join(allowed)}"
+        properties = schema.get("properties", {})
+        unknown = str(next(k for k in value if k not in properties))
+        allowed = [k for k, s in properties.items() if s.get("sinceVersion", 1) <= version]
+        return _join(key, unknown), _unknown_key(unknown, allowed)
     if v == "required":
         missing = next(k for k in err.validator_value if k not in value)
         return _join(key, missing), custom or f"missing required key '{missing}'"
