@@ -259,3 +259,29 @@ def test_more_charge_dominates_and_other_values_must_agree():
     assert task.dominates(more, less) and not task.dominates(less, more)
     other = SymbolicState(atoms - {next(iter(atoms))}, more.values)
     assert not task.dominates(more, other)
+
+
+def test_a_goal_reading_a_fluent_that_never_gets_a_value_is_refused_at_the_goal(tmp_path):
+    """A fluent without an :init value that no action assigns stays without one (an increase of
+    no value is none), so a goal that reads it can never hold: said at the goal's line (exit 2),
+    not found out as a search that ends without a plan. A fluent some action assigns (the
+    battery, by RELOAD) may get its value on the way: no error."""
+    from asymov_ompl.errors import InputError
+    from asymov_ompl.scene.loader import load_scene
+    from asymov_ompl.symbolic.task import load_task
+
+    scene = load_scene(BATTERY / "scene.yaml")
+    text = (BATTERY / "problem.pddl").read_text()
+    goal = "(:goal (and (on_top stack-3 S) (height stack-3 h3)))"
+    bad = tmp_path / "capacity.pddl"
+    bad.write_text(text.replace("(= (capacity R) 10)", "").replace(
+        goal, "(:goal (and (on_top stack-3 S) (height stack-3 h3) (>= (capacity R) 5)))"))
+    with pytest.raises(InputError) as e:
+        load_task(BATTERY / "domain.pddl", bad, scene)
+    line = next(i for i, s in enumerate(bad.read_text().splitlines(), 1) if ":goal" in s)
+    assert e.value.line == line and "(capacity R), which has no :init value" in e.value.message
+    assert "(= (capacity R) 0)" in e.value.message
+    fine = tmp_path / "battery.pddl"
+    fine.write_text(text.replace("(= (battery R) 10)", "").replace(
+        goal, "(:goal (and (on_top stack-3 S) (height stack-3 h3) (>= (battery R) 5)))"))
+    assert load_task(BATTERY / "domain.pddl", fine, scene).numeric

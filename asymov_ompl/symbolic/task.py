@@ -17,8 +17,8 @@ from fractions import Fraction
 
 from .effects import EffectError, Motion, classify
 from .grounding import GroundAction, fluent_functions, ground
-from .numeric import (Fluent, NumericError, compare, evaluate, expr_text, fluent_text, functions_of, number_text,
-                      quantize, replace_functions)
+from .numeric import (Fluent, NumericError, compare, evaluate, expr_text, fluent_text, fluents_of, functions_of,
+                      number_text, quantize, replace_functions)
 from .pddl_io import find_line, parse_domain, parse_problem
 from .schema import (TOTAL_TIME, Atom, Comparison, LiftedTask, Literal, NumericEffect, action_line, atom_line,
                      check_types, lift)
@@ -262,11 +262,26 @@ def load_task(domain_file: str | Path, problem_file: str | Path, scene: Scene) -
         g = unreachable[0]
         raise InputError(f"goal atom ({' '.join(lifted.names.show(x) for x in g)}) can never become true",
                          file=problem_file, line=atom_line(ptext, (":goal", None), g))
+    _check_goal_values(lifted)
     goal_pos = frozenset(g for g in goal_pos if g not in static)
     task = SymbolicTask(lifted, vocab, actions, static, fluent, goal_pos, goal_neg, static_values)
     _check_effects(task)
     _check_measured(task)
     return task
+
+
+def _check_goal_values(lt: LiftedTask) -> None:
+    """A fluent the goal reads that has no :init value and that no action assigns stays without
+    a value (an increase of no value is none): the goal can never hold. Said here, at the goal,
+    rather than as a search that finds no plan."""
+    assigned = {e.fluent[1] for a in lt.actions for e in a.num_eff if e.op == "assign"}
+    for c in lt.goal_num:
+        for f in sorted(fluents_of(c.left) | fluents_of(c.right)):
+            if f not in lt.init_values and f[0] not in assigned and f[0] != TOTAL_TIME:
+                shown = fluent_text(f, lt.names.show)
+                raise InputError(f"the goal reads {shown}, which has no :init value and which no action "
+                                 f"assigns, so the goal can never hold: give it one in :init, e.g. "
+                                 f"(= {shown} 0)", file=lt.problem_file, line=find_line(lt.problem_text, ":goal"))
 
 
 def _better_directions(lt: LiftedTask) -> dict[str, int]:
