@@ -273,3 +273,21 @@ def test_the_allowed_keys_offered_are_those_of_the_files_version(tmp_path, versi
     r = asymov("check", domain, problem, path, timeout=60)
     assert r.returncode == 2, r.stdout + r.stderr
     assert r.stderr.endswith(f": unknown key '{unknown}'; allowed keys: {allowed}\n"), r.stderr
+
+
+def test_a_placement_no_object_fits_is_warned_about(tmp_path):
+    """Stack-2 moved into wall-south, with nothing on it at the start: not an error (no object
+    starts there), but every level is unusable and the run says so, at the stack's line."""
+    text = (ROOT / "domains/ghtp3/scene-3.yaml").read_text()
+    old = "stack-2\n    at: [6.0, 4.0]"
+    assert old in text
+    path = tmp_path / "scene.yaml"
+    path.write_text(text.replace(old, "stack-2\n    at: [6.0, 2.2]"))
+    line = text.splitlines().index("  - name: stack-2") + 1
+    r = asymov("check", DOMAIN, PROBLEM, path, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    for level in (1, 2, 3):
+        assert (f"asymov: warning: {path}:{line}: placement stack-2-{level}: every object that may be put there "
+                f"(B, M, S) overlaps the obstacle(s) wall-south, so it can never be used") in r.stderr
+    fine = asymov("check", DOMAIN, PROBLEM, ROOT / "domains/ghtp3/scene-3.yaml", timeout=120)
+    assert fine.returncode == 0 and "warning" not in fine.stderr

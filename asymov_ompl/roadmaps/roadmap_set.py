@@ -427,6 +427,32 @@ class RoadmapSet:
             if hits:
                 raise InputError(f"object {o.name} at {p.name} overlaps object(s) {', '.join(sorted(hits))} at "
                                  f"their initial placements", **where)
+        self._warn_unusable_sites(walls)
+
+    def _warn_unusable_sites(self, walls) -> None:
+        """A placement where every object that may be put there overlaps an obstacle is never used:
+        not an error (no object starts there, and a plan may not need it), but likely a mistake in
+        the scene, and a plan that needs it would end with no word of why."""
+        scene = self.scene
+        users: dict[str, list] = {}
+        for o in scene.objects:
+            for site in scene.placements_for(o.name):
+                users.setdefault(site.name, []).append(o)
+        for site in scene.placements:
+            objs = users.get(site.name, [])
+            blocked = {}
+            for o in objs:
+                hits = ContextChecker(Footprint({"body": o.shapes})).part_hits(
+                    np.array([site.pose.xyyaw()]), walls)["body"]
+                if hits:
+                    blocked[o.name] = hits
+            if objs and len(blocked) == len(objs):
+                where = scene.lines.get(f"placements.{site.name}")
+                at = f"{scene.path}:{where}: " if where else f"{scene.path}: "
+                walls_hit = sorted(set().union(*blocked.values()))
+                log.warning("asymov: warning: %splacement %s: every object that may be put there (%s) overlaps "
+                            "the obstacle(s) %s, so it can never be used", at, site.name,
+                            ", ".join(sorted(blocked)), ", ".join(walls_hit))
 
     def check_start(self) -> None:
         """A start configuration in collision makes every plan impossible: say so up front."""
