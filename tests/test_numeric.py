@@ -234,7 +234,9 @@ def test_validator_measures_the_trajectories_itself(length_plan, tmp_path):
      "'trajectory-length' takes 1 arguments, got 2"),
     (("(decrease (battery ?r) (trajectory-length ?p1 ?p2))))\n\n  ;; a robot carrying",
       "(decrease (battery ?r) (trajectory-length ?p2 ?p1))))\n\n  ;; a robot carrying"),
-     "only the motion from"),
+     "is the length of a trajectory, and this motion goes from P-R-TI-"),  # (its own ends, upper case)
+    (("(assign (battery ?r) (capacity ?r))", "(assign (battery ?r) (trajectory-length ?p ?p))"),
+     "is the length of a trajectory, and this action is not a motion"),
     (("(assign (battery ?r) (capacity ?r))", "(and (assign (battery ?r) (capacity ?r)) "
                                              "(assign (trajectory-length ?p ?p) 0))"),
      "an effect cannot change it"),
@@ -247,6 +249,21 @@ def test_a_measured_function_used_wrongly_is_bad_input(tmp_path, change, message
     run = run_cli("check", domain, LENGTH / "problem.pddl", BATTERY / "scene.yaml")
     assert run.returncode == 2 and message in run.stderr, run.stderr
     assert f"{domain}:" in run.stderr
+
+
+def test_a_measured_function_given_an_init_value_is_bad_input_at_its_line(tmp_path):
+    """Its positions are the scene's (derived), not objects of the problem: the message must say
+    that geometry measures it, not that a position is no object."""
+    text = (LENGTH / "problem.pddl").read_text()
+    old = "(= (capacity R) 60))"
+    assert old in text
+    problem = tmp_path / "problem.pddl"
+    problem.write_text(text.replace(old, "(= (capacity R) 60)\n    (= (trajectory-length P-R-TI-START P-R-TI-CHARGER) 3))"))
+    run = run_cli("check", LENGTH / "domain.pddl", problem, BATTERY / "scene.yaml")
+    line = next(i for i, s in enumerate(problem.read_text().splitlines(), 1) if "(= (trajectory-length" in s)
+    assert run.returncode == 2, run.stderr
+    assert (f"{problem}:{line}: (trajectory-length P-R-TI-START P-R-TI-CHARGER) is measured by geometry"
+            in run.stderr), run.stderr
 
 
 def test_more_charge_dominates_and_other_values_must_agree():

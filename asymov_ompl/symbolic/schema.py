@@ -282,6 +282,7 @@ def _key(g) -> tuple[str, ...] | None:
     return None
 
 
+TRAJECTORY_LENGTH = "trajectory-length"  # measured by geometry (vocabulary.GEOMETRIC_FUNCTIONS): no :init value
 TOTAL_TIME = "total-time"  # in a metric: the number of actions of the (sequential) plan
 
 
@@ -376,6 +377,10 @@ def _check_names(task: LiftedTask) -> None:
     for atom in init_in_file_order(task):
         check(Literal(atom[0], atom[1:]), pfile, ptext, ":init", set(), init)
     for f in sorted(task.init_values, key=lambda f: (atom_line(ptext, init, f) or 0, f)):
+        if f[0] == TRAJECTORY_LENGTH:  # (its positions are the scene's, not objects of the problem)
+            raise InputError(f"({' '.join(task.names.show(a) for a in f)}) is measured by geometry "
+                             f"(docs/pddl-vocabulary.md); remove its value from :init", file=pfile,
+                             line=atom_line(ptext, init, f) or find_line(ptext, TRAJECTORY_LENGTH))
         check_fluent(f, pfile, ptext, ":init", set(), init)
     for lit in task.goal:
         check(lit, pfile, ptext, ":goal", set(), (":goal", None))

@@ -23,7 +23,7 @@ from .pddl_io import find_line, parse_domain, parse_problem
 from .schema import (TOTAL_TIME, Atom, Comparison, LiftedTask, Literal, NumericEffect, action_line, atom_line,
                      check_types, lift)
 from .state import SymbolicState
-from .vocabulary import GEOMETRIC_FUNCTIONS, Vocabulary, derive
+from .vocabulary import GEOMETRIC_FUNCTIONS, TRAJECTORY_LENGTH, Vocabulary, derive
 
 
 _MISSING = object()
@@ -326,7 +326,12 @@ def _check_measured(task: SymbolicTask) -> None:
         m = task.effect(a)
         for f in a.geometric:
             if not isinstance(m, Motion) or f[1:] != (m.start, m.goal):
-                lt = task.lifted
-                raise InputError(f"{a.text(task.show)}: ({' '.join(task.show(x) for x in f)}) is the length of "
-                                 f"a trajectory: only the motion from {task.show(f[1])} to {task.show(f[2])} can "
-                                 f"read it", file=lt.domain_file, line=action_line(lt.domain_text, a.name))
+                lt, show = task.lifted, task.display
+                if isinstance(m, Motion):
+                    why = (f"this motion goes from {show(m.start)} to {show(m.goal)}: it may read "
+                           f"({TRAJECTORY_LENGTH} {show(m.start)} {show(m.goal)}) only")
+                else:
+                    why = "this action is not a motion: only a motion may read the length of its own trajectory"
+                raise InputError(f"{a.text(show)}: ({' '.join(show(x) for x in f)}) is the length of a "
+                                 f"trajectory, and {why}", file=lt.domain_file,
+                                 line=action_line(lt.domain_text, a.name))

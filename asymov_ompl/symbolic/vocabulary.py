@@ -18,13 +18,12 @@ from dataclasses import dataclass
 from ..errors import InputError
 from ..scene.model import Scene
 from .pddl_io import find_line
-from .schema import Atom, LiftedTask
+from .schema import TRAJECTORY_LENGTH, Atom, LiftedTask
 
 BASIC_PREDICATES = {"composed": 3, "belongs-to": 3, "has-purpose": 2, "connection": 2, "on": 2}
 # A function whose values come from geometry: (trajectory-length ?p1 ?p2), in a motion from ?p1 to
 # ?p2, is the length of the trajectory validated for that step (xy of the reference point, metres,
 # rounded to numeric.QUANTUM); before validation, a lower bound from the roadmaps stands for it.
-TRAJECTORY_LENGTH = "trajectory-length"
 GEOMETRIC_FUNCTIONS = {TRAJECTORY_LENGTH: 2}
 ROADMAP_TYPES = ("ti", "ta", "pl")
 
@@ -180,11 +179,6 @@ def _check_domain(task: LiftedTask) -> None:
         if f in task.functions and len(task.functions[f]) != arity:
             raise InputError(f"the geometric function '{f}' takes {arity} arguments (two positions), declared "
                              f"with {len(task.functions[f])}", file=task.domain_file, line=find_line(task.domain_text, f))
-        for key in sorted(task.init_values):
-            if key[0] == f:
-                raise InputError(f"({' '.join(task.names.show(a) for a in key)}) is measured by geometry "
-                                 f"(docs/pddl-vocabulary.md); remove its value from :init", file=task.problem_file,
-                                 line=find_line(task.problem_text, f))
         for a in task.actions:
             if any(e.fluent[1] == f for e in a.num_eff):
                 raise InputError(f"action {task.names.show(a.name)}: '{f}' is measured by geometry; an effect "
