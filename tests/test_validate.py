@@ -81,7 +81,7 @@ def test_waypoint_in_obstacle_is_a_collision():
     v = first(check(plan))
     assert (v.index, v.kind) == (0, "collision")
     assert v.message.startswith("action 0 (TRANSIT R P-R-TI-START P-R-TI-TA-S-STACK-1-2): ")
-    assert "robot R body hits obstacle pillar at t=0.8" in v.message
+    assert "robot R body hits obstacle pillar at 0.8" in v.message
     assert v.action == "(TRANSIT R P-R-TI-START P-R-TI-TA-S-STACK-1-2)"
     assert 13 / 16 < v.time < 14 / 16  # on the way from state 13 to the moved state 14
 

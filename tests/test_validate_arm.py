@@ -202,7 +202,7 @@ def test_path_through_the_table_is_a_collision(world):
     v = first(check(world, plan(world, transit=line(q["start"], down))))
     assert (v.index, v.kind) == (0, "collision"), v
     assert v.details["other"] == "obstacle table"
-    assert re.search(r"link panda_\w+ of robot R hits obstacle table at t=0\.\d+ \(q=\[", v.message), v.message
+    assert re.search(r"link panda_\w+ of robot R hits obstacle table at 0\.\d+ of its path \(q=\[", v.message), v.message
     assert 0 < v.time < 1
 
 
@@ -357,7 +357,7 @@ def test_an_arm_reaching_into_the_other_is_a_collision(relay):
     v = first(validate_plan(doc, inputs, schedule=False))
     assert (v.index, v.kind) == (4, "collision"), v
     assert v.message.startswith("action 4 (TRANSIT B P-B-TI-START P-B-TI-TA-D2-COUNTER-1): ")
-    assert re.search(r": link panda_\w+ of robot B hits link panda_\w+ of robot A at t=0\.\d{3} \(q=\[", v.message), v
+    assert re.search(r": link panda_\w+ of robot B hits link panda_\w+ of robot A at 0\.\d{3} of its path \(q=\[", v.message), v
     assert 0 < v.time < 1
 
 

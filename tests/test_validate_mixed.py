@@ -119,7 +119,7 @@ def test_the_base_driving_into_the_arms_hand_is_a_collision(fetch):
     v = first(validate_plan(doc, inputs, schedule=False))
     assert (v.index, v.kind) == (6, "collision"), v
     assert v.message.startswith("action 6 (TRANSIT F P-F-TI-TA-D2-HANDOVER-1 P-F-TI-TA-D1-FAR-1-1): "), v.message
-    assert re.search(rf": robot F body hits {LINK_OF_P} at t=0\.\d{{3}} \(x=", v.message), v.message
+    assert re.search(rf": robot F body hits {LINK_OF_P} at 0\.\d{{3}} of its path \(x=", v.message), v.message
     assert v.details["part"] == "robot F body" and v.details["other"].endswith(" of robot P")
     assert 0 < v.time < 0.2  # on the way in
 
@@ -141,7 +141,7 @@ def ahead(q, distance: float) -> list[float]:
     return [q[0] + distance * math.cos(q[2]), q[1] + distance * math.sin(q[2]), q[2]]
 
 
-@pytest.mark.parametrize("index, where", [(4, r"at t=0\.\d{3} \(q=\["), (5, r"at the grasp \(q=\[")])
+@pytest.mark.parametrize("index, where", [(4, r"at 0\.\d{3} of its path \(q=\["), (5, r"at the grasp \(q=\[")])
 def test_the_arm_reaching_into_the_standing_base_is_a_collision(fetch, index, where):
     """F stands 5 cm nearer the handover site than its grasp there (after its put, action 3): P's
     transit to its grasp of D2 there (4), or its take at that grasp (5), reaches into F's prism."""

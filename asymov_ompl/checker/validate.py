@@ -545,13 +545,13 @@ class _Replay:
         hit3 = arm3d.prism_first_hit(self.prism_parts(x, qs), self.arm_others(x, self.exempt_sites(x, p1, p2)[0]))
         if hit3 is not None and (first is None or hit3[0] < first[0]):
             k, label, other, _ = hit3
-            self.fail("collision", f"{label} hits {other} at t={ts[k]:.3f} {fmt(qs[k])}", float(ts[k]),
+            self.fail("collision", f"{label} hits {other} at {ts[k]:.3f} of its path {fmt(qs[k])}", float(ts[k]),
                       part=label, other=other, config=qs[k].tolist())
         if first is not None:
             k, label, n = first
             other = "the workspace border" if n < 0 else others[n][0]
             what = "leaves the workspace" if other == "the workspace border" else f"hits {other}"
-            self.fail("collision", f"{label} {what} at t={ts[k]:.3f} {fmt(qs[k])}", float(ts[k]),
+            self.fail("collision", f"{label} {what} at {ts[k]:.3f} of its path {fmt(qs[k])}", float(ts[k]),
                       part=label, other=other, config=qs[k].tolist())
 
     # mobile bases and arms (checker/arm.py, rule 7)
@@ -728,7 +728,7 @@ class _Replay:
                                 bases=self.base_prisms(x, taken))
         if first is not None:
             k, label, other, _ = first
-            self.fail("collision", f"{label} hits {other} at t={ts[k]:.3f} {arm3d.fmt_q(qs[k])}", float(ts[k]),
+            self.fail("collision", f"{label} hits {other} at {ts[k]:.3f} of its path {arm3d.fmt_q(qs[k])}", float(ts[k]),
                       part=label, other=other, config=qs[k].tolist())
 
     def check_arm_clear(self, e: str, q: np.ndarray) -> None:
