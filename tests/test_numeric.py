@@ -302,3 +302,21 @@ def test_a_goal_reading_a_fluent_that_never_gets_a_value_is_refused_at_the_goal(
     fine.write_text(text.replace("(= (battery R) 10)", "").replace(
         goal, "(:goal (and (on_top stack-3 S) (height stack-3 h3) (>= (battery R) 5)))"))
     assert load_task(BATTERY / "domain.pddl", fine, scene).numeric
+
+
+def test_a_battery_below_what_the_roadmap_paths_drive_is_enough(tmp_path):
+    """GHTP-3 with 50 m of battery and no need to reload: the plan's 14 motions along roadmap
+    paths drive about 55 m, after shortening about 48 m. The search measures a motion that pays
+    for its length on its path with the detours cut (oracle/layer.py `_shortcut`), so it finds
+    the plan; it ended at the time limit when it paid for the roadmap paths."""
+    problem = tmp_path / "problem.pddl"
+    text = (LENGTH / "problem.pddl").read_text()
+    assert "(= (battery R) 60) (= (capacity R) 60)" in text
+    problem.write_text(text.replace("(= (battery R) 60) (= (capacity R) 60)", "(= (battery R) 50) (= (capacity R) 50)"))
+    out = tmp_path / "plan.json"
+    run = run_cli("plan", LENGTH / "domain.pddl", problem, BATTERY / "scene.yaml", "--seed", 0,
+                  "--time-limit", 120, "--json", out, "--no-postprocess")
+    assert run.returncode == 0, run.stderr
+    doc = json.loads(out.read_text())
+    assert len(doc["plan"]) == 28 and not any(s["action"].lower() == "reload" for s in doc["plan"])
+    assert sum(xy_length(s["motion"]["path"]) for s in doc["plan"] if s["motion"]) <= 50

@@ -534,7 +534,7 @@ def test_a_long_curve_is_refused_after_a_few_checks_with_the_whole_curves_verdic
             whole = all(chk.is_valid(*q) for q in whole_curve(a, b, rm.resolution).tolist())
             calls.clear(), sampled.clear()
             rm.space.interpolate_batch = lambda *args: sampled.append(args) or whole_curve(*args)  # noqa: E731
-            assert rm._curve_free(a, b) == whole, (radius, a, b)
+            assert rm.curve_free(a, b) == whole, (radius, a, b)
             del rm.space.interpolate_batch
             if not whole and rm.space.steps(a, b, rm.resolution) > 10_000:
                 assert not sampled and len(calls) <= 1000, (radius, a, b, len(calls))

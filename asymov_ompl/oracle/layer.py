@@ -113,7 +113,7 @@ class GeometricLayer:
         if effect is None:
             return Outcome(True, geo)
         if isinstance(effect, Motion):
-            return self._motion(g, effect, goal_instances)
+            return self._motion(g, effect, goal_instances, shortcut=bool(action.geometric))
         if isinstance(effect, Compose):
             return self._compose(g, effect)
         if isinstance(effect, Decompose):
@@ -382,7 +382,9 @@ class GeometricLayer:
         return out
 
     def _motion(self, g: dict, m: Motion, goal_nodes: frozenset[int] | None = None,
-                mc: _MotionContext | None = None) -> Outcome:
+                mc: _MotionContext | None = None, shortcut: bool = False) -> Outcome:
+        """A path for `m` in the context `g`. With `shortcut` (the action pays for its
+        trajectory's length), the roadmap path's detours are cut before it is measured."""
         cur = g.get(m.entity)
         if cur is None or cur[0] != "node":
             return Outcome(False, reason=f"{m.entity} has no configuration")
@@ -440,7 +442,7 @@ class GeometricLayer:
             why = (f"every path to {m.goal.upper()} is blocked by {', '.join(blocking).upper()}" if blocking else
                    f"no roadmap path to {m.goal.upper()} in this context")
             return Outcome(False, reason=why, blocking=tuple(blocking))
-        path = roadmap.path_states(nodes)
+        path = self._shortcut(mc, nodes) if shortcut and len(nodes) > 2 else roadmap.path_states(nodes)
         g[m.entity] = ("node", key, nodes[-1])
         g.pop(mark(PICKED, m.entity), None)
         over = [(b.name, b.shapes, b.pose) for b in mc.bodies if b.for_put]
@@ -450,6 +452,34 @@ class GeometricLayer:
         length = roadmap.space.path_length(path)
         return Outcome(True, tuple(sorted(g.items())),
                        motion=MotionRecord(m.entity, m.roadmap, key, tuple(nodes), path, length))
+
+    def _shortcut(self, mc: _MotionContext, nodes: list[int]) -> np.ndarray:
+        """The path along `nodes` with its detours cut: from each node kept, the local curve to
+        the farthest later node that it reaches more shortly than the path does, free of the
+        static world and of what the context holds (the rule the search's edges are checked
+        by). A task that pays for trajectory lengths then pays about what the plan drives
+        after post-processing, not the roadmap's zigzags (GHTP-3 with 50 m of battery: no plan
+        in 120 s before, as the search paid 54.9 m for what 48.5 m drive)."""
+        rm = mc.roadmap
+        q = [tuple(rm.states[n]) for n in nodes]
+        along = [0.0]
+        for a, b in zip(nodes, nodes[1:]):
+            along.append(along[-1] + rm.edge_length(a, b))
+        pieces, i = [rm.states[nodes[0]][None, :]], 0
+        while i < len(nodes) - 1:
+            for j in range(len(nodes) - 1, i + 1, -1):  # the farthest first
+                if rm.space.distance(q[i], q[j]) >= along[j] - along[i] - 1e-9:
+                    continue  # no shorter
+                if rm.curve_free(q[i], q[j]):
+                    curve = rm.space.interpolate_batch(q[i], q[j], rm.resolution)
+                    if not self._touches(mc.key, curve, mc.bodies):
+                        pieces.append(curve[1:])
+                        i = j
+                        break
+            else:
+                pieces.append(rm.edge_states(nodes[i], nodes[i + 1])[1:])
+                i += 1
+        return np.concatenate(pieces)
 
     @staticmethod
     def _cut_by(roadmap, start: int, blocked_by: dict[tuple[int, int], set[str]]) -> list[str]:

@@ -26,7 +26,7 @@ from .spaces import Config, ConfigSpace
 from ..scene.model import RoadmapSettings
 
 log = logging.getLogger(__name__)
-LONG_CURVE_STEPS = 64  # a local curve of more check steps is scanned coarse to fine first (_curve_free)
+LONG_CURVE_STEPS = 64  # a local curve of more check steps is scanned coarse to fine first (curve_free)
 
 
 def set_seed(seed: int) -> None:
@@ -238,13 +238,13 @@ class Roadmap:
         it: a -> b, and b -> a where that is another curve (a one-way space: checked when used,
         `_statically_ok`). Recorded as `_statically_ok` reads it."""
         qa, qb = self._states[a], self._states[b]
-        ok = self._curve_free(qa, qb)
+        ok = self.curve_free(qa, qb)
         if ok and self.space.symmetric and not self.space.same_curve_both_ways(qa, qb):
-            ok = self._curve_free(qb, qa)
+            ok = self.curve_free(qb, qa)
         self._static_ok[self.space.edge_key(a, b)] = ok
         return ok
 
-    def _curve_free(self, qa: Config, qb: Config) -> bool:
+    def curve_free(self, qa: Config, qb: Config) -> bool:
         """Whether the local curve qa -> qb, sampled at the resolution, is valid in the static world.
         A long curve is scanned coarse to fine first, so that one leaving the free space fails
         after a few checks instead of being sampled whole (a turning radius of 1000 m in a 12 m

@@ -1,6 +1,7 @@
 ; GHTP-3 instance (1) with a battery of 60 m of driving. The 28-action plan's 14 motions drive about
-; 45-60 m depending on the trajectories the roadmaps give: the search must keep to trajectories it
-; can pay for (it rejects those that would run the battery below zero). Scene: ../battery/scene.yaml.
+; 48-49 m along the trajectories the search measures (roadmap paths with their detours cut): it
+; must keep to trajectories it can pay for (it rejects those that would run the battery below
+; zero). Scene: ../battery/scene.yaml.
 (define (problem ghtp3-battery-length)
   (:domain ghtp-battery-length)
   (:objects
