@@ -259,3 +259,24 @@ def test_an_object_no_grasp_reaches_anywhere_is_named_before_the_search(monkeypa
     named = [r.getMessage() for r in caplog.records if "has no grasp of object" in r.getMessage()]
     assert len(named) == 1 and named[0].startswith("asymov: warning: arm R has no grasp of object "), named
     assert "stack-1-1" in named[0] and "cannot exist" in named[0]
+
+
+def test_an_object_wider_than_the_gripper_is_named_before_the_search(tmp_path, caplog):
+    """A disk of 10 cm for a gripper that opens 8 cm: the top grasps exist, but at each of them
+    the fingers overlap the disk where it stands, so no transit reaches one (a probe's run spent
+    24 s to say that every grasp node is blocked by the disk). Named as the grasps are made; the
+    disks that fit are not."""
+    import logging
+
+    from asymov_ompl.roadmaps.roadmap_set import RoadmapSet
+    from asymov_ompl.symbolic.task import load_task
+
+    path = _variant(tmp_path, "shape: {cylinder: {radius: 0.025, height: 0.03}}",
+                    "shape: {cylinder: {radius: 0.05, height: 0.03}}")  # B
+    sc = load_scene(path)
+    rs = RoadmapSet(sc, load_task(ARM / "domain.pddl", ARM / "problem.pddl", sc).vocabulary, 1, None)
+    with caplog.at_level(logging.WARNING):
+        rs.build(precompute=False)
+    named = [r.getMessage() for r in caplog.records if "overlaps" in r.getMessage()]
+    assert named == ["asymov: warning: arm R: at each of its grasps of object B the arm overlaps B itself (is the "
+                     "object wider than the gripper opens?); a plan that moves B cannot exist"], named

@@ -192,6 +192,12 @@ class RoadmapSet:
             log.warning("asymov: warning: arm %s has no grasp of object %s at any of its sites (%s): no "
                         "collision-free configuration of the top grasp was found; a plan that moves %s "
                         "cannot exist", robot.name, obj.name, ", ".join(names), obj.name)
+        elif sites and all(self._exact[ti].part_hits([q], [(obj.name, obj.shapes, site.pose)])["body"]
+                           for site, qs in zip(sites, grasps) for q in qs):
+            # (the arm reaches its grasps with the object still where it stands: none is reachable)
+            log.warning("asymov: warning: arm %s: at each of its grasps of object %s the arm overlaps %s itself "
+                        "(is the object wider than the gripper opens?); a plan that moves %s cannot exist",
+                        robot.name, obj.name, obj.name, obj.name)
         for site, qs, pres in zip(sites, grasps, approaches):
             self._grasps[(robot.name, obj.name, site.name)] = qs
             for pre in pres:
