@@ -67,6 +67,12 @@ def test_the_arm_scene_loads_with_its_files_joints_limits_and_locked_fingers(sce
     ("top: {height: 0.015, samples: 4}", "radial: {reach: 0.5}", "grasps[0].radial", "robot 'R' is an arm"),
     ("example-robot-data: panda", "example-robot-data: panda\n      space: se2", "robots[0].arm.space",
      "unknown key 'space'"),
+    # the arm's base, not its start, is where it stands (a probe's message named the start)
+    ("base: {x: 0.0, y: 0.0, z: 0.0}", "base: {x: 9.0, y: 0.0, z: 0.0}", "robots.R.arm.base",
+     "(9, 0) is outside the workspace"),
+    # a named pose is a base's (x, y, yaw): for an arm it crashed as a joint configuration (exit 4)
+    ("grasps:", "poses:\n  - {name: park, robot: R, x: 0.0, y: 0.0, purposes: [park]}\ngrasps:", "poses[0].robot",
+     "robot 'R' is an arm: a named pose is a mobile base's configuration"),
 ])
 def test_arm_scene_mistakes_are_located_input_errors(tmp_path, old, new, key, words):
     with pytest.raises(InputError) as info:

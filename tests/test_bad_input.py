@@ -291,3 +291,18 @@ def test_a_placement_no_object_fits_is_warned_about(tmp_path):
                 f"(B, M, S) overlaps the obstacle(s) wall-south, so it can never be used") in r.stderr
     fine = asymov("check", DOMAIN, PROBLEM, ROOT / "domains/ghtp3/scene-3.yaml", timeout=120)
     assert fine.returncode == 0 and "warning" not in fine.stderr
+
+
+def test_two_robots_starting_on_top_of_each_other_is_bad_input(tmp_path):
+    """GHTP-3 with two fork-lifts, R2 started 0.4 m behind R: a run searched its whole time limit
+    and said only that R2 blocked R's motions. Now the later robot's start is named, exit 2."""
+    text = (ROOT / "domains/ghtp3-two/scene.yaml").read_text()
+    old = "start: {x: 9.5, y: 1.2, yaw: 3.14159265"
+    assert old in text
+    path = tmp_path / "scene.yaml"
+    path.write_text(text.replace(old, "start: {x: 6.4, y: 1.2, yaw: 3.14159265"))
+    line = next(i for i, s in enumerate(path.read_text().splitlines(), 1) if "x: 6.4" in s)
+    r = asymov("check", DOMAIN, ROOT / "domains/ghtp3-two/problem.pddl", path, timeout=120)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert (f"{path}:{line}: robots.R2.start: the start configuration of robot R2 is in collision with robot(s) R "
+            f"at their starts") in r.stderr

@@ -497,6 +497,12 @@ class RoadmapSet:
                 raise InputError(f"the start configuration of robot {r.name} is in collision with arm(s) "
                                  f"{', '.join(sorted(hits))} at their starts (an arm's links, seen from above)",
                                  **where)
+            earlier = self.scene.robots[:self.scene.robots.index(r)]  # (each pair once, named at the later)
+            bases = [(o.name, o.footprint, o.start) for o in earlier if o.arm is None]
+            hits = checker.part_hits(np.array([r.start.xyyaw()]), bases)["body"]
+            if hits:
+                raise InputError(f"the start configuration of robot {r.name} is in collision with robot(s) "
+                                 f"{', '.join(sorted(hits))} at their starts", **where)
 
     def _start_line(self, robot) -> dict:
         """Where a robot's start is written: the file, the key and the line of `start:` (of the

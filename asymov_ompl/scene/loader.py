@@ -218,7 +218,8 @@ class _Builder:
         grasps = tuple(self.grasp(k, e, robot_names, objects)
                        for k, e in self.entries("grasps"))
         poses = tuple(self.pose(k, e, robot_names) for k, e in self.entries("poses"))
-        for where, what in ([(f"robots.{r.name}.start", r.start) for r in robots]
+        for where, what in ([(f"robots.{r.name}.arm.base" if r.arm is not None else f"robots.{r.name}.start", r.start)
+                             for r in robots]
                             + [(f"placements.{p.name}", p.pose) for p in placements]
                             + [(f"poses.{p.name}", p.pose) for p in poses]):
             if not (workspace.xmin <= what.x <= workspace.xmax and workspace.ymin <= what.y <= workspace.ymax):
@@ -339,6 +340,7 @@ class _Builder:
                 raise self.error(f"{v:g} is outside the limits of joint '{n}' [{lo:g}, {hi:g}]", f"{key}.start.q[{i}]")
         b = a.get("base", {})
         base = _pose(b.get("x", 0.0), b.get("y", 0.0), b.get("yaw", 0.0), b.get("z", 0.0))
+        self.lines[f"robots.{name}.arm.base"] = self.line(f"{key}.arm.base" if "base" in a else f"{key}.arm")
         source = f"example-robot-data: {robot}" if "example-robot-data" in a else a["urdf"]
         arm = Arm(source=source, robot=robot, urdf=Path(urdf), srdf=srdf_path, package_dirs=tuple(dirs), base=base,
                   joints=joints, lower=tuple(lo for lo, _ in limits), upper=tuple(hi for _, hi in limits),
@@ -441,6 +443,10 @@ class _Builder:
         name = self.named("poses", key, e)
         if e["robot"] not in robots:
             raise self.error(f"unknown robot '{e['robot']}'", f"{key}.robot")
+        if any(r.name == e["robot"] and r.arm is not None for r in self.robots_built):
+            raise self.error(f"robot '{e['robot']}' is an arm: a named pose is a mobile base's configuration "
+                             f"(x, y, yaw), and an arm's are joint values; named poses of arms are not supported",
+                             f"{key}.robot")
         return RobotPose(name=name, robot=e["robot"], pose=_pose(e["x"], e["y"], e.get("yaw", 0.0)),
                          purposes=tuple(e["purposes"]))
 
