@@ -120,3 +120,30 @@ def test_the_trajectories_csv_has_a_row_per_state_on_a_monotone_clock(instance1_
         t1 = [float(r["t"]) for r in csv.DictReader(f)]
     pauses = sum(1 for s in instance1_doc["plan"][:motions[-1][0]] if not s["motion"])  # takes and puts before the last motion
     assert t1[-1] == pytest.approx(length / formats.NOMINAL_SPEED + pauses * formats.ACTION_DURATION, abs=1e-4)
+
+
+def test_a_plan_of_bases_and_arms_puts_each_state_in_its_own_columns(tmp_path):
+    """A base's state in x, y, yaw, an arm's in q1..qN, every row as long as the header (a mixed
+    plan gave rows of 8, 11 and 12 fields under a header of q1..q7). An arm of three joints is
+    told by name, not by its number of values."""
+    def motion(robot, *path):
+        return {"action": "TRANSIT", "args": [], "motion": {"robot": robot, "roadmap": "TI", "path": [list(q) for q in path]}}
+
+    doc = {"plan": [motion("F", (0, 0, 0), (1, 0, 0)), motion("P", (0.1,) * 7, (0.2,) * 7),
+                    motion("P-D1", (0.3,) * 7), motion("T", (1, 2, 3))]}
+    path = tmp_path / "traj.csv"
+    assert formats.write_trajectories_csv(doc, path, arms={"p", "p-d1", "t"}) == 6
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    head = rows[0]
+    assert head == formats.CSV_COLUMNS + [f"q{k}" for k in range(1, 8)]
+    assert all(len(r) == len(head) for r in rows)
+    by = [dict(zip(head, r)) for r in rows[1:]]
+    assert (by[1]["x"], by[1]["yaw"], by[1]["q1"]) == ("1.0", "0.0", "")  # the base
+    assert (by[2]["x"], by[2]["q7"]) == ("", "0.1")  # the arm
+    assert (by[5]["x"], by[5]["q1"], by[5]["q3"], by[5]["q4"]) == ("", "1.0", "3.0", "")  # a 3-joint arm
+    # without the names, three values are a base's
+    formats.write_trajectories_csv(doc, path)
+    with open(path, newline="") as f:
+        last = list(csv.DictReader(f))[-1]
+    assert (last["x"], last["yaw"], last["q1"]) == ("1.0", "3.0", "")

@@ -162,8 +162,13 @@ def _write_outputs(doc: dict, run, outputs: dict) -> list[str]:
 
         (render_arm_plan if has_arm(run.scene) else render_plan)(d, run.scene, run.task, Path(path))
 
+    def trajectories(d, path):
+        arm_robots = {r.pddl_name.lower() for r in run.scene.robots if r.arm is not None}
+        arms = arm_robots | {c for c, (r, _) in run.task.vocabulary.composed.items() if r in arm_robots}
+        write_trajectories_csv(d, path, arms)
+
     writers = {"--json": write_json, "--plan-file": write_plan_file,
-               "--trajectories-csv": write_trajectories_csv, "--render": render}
+               "--trajectories-csv": trajectories, "--render": render}
     failed = []
     for option, path in outputs.items():
         if not path:

@@ -75,17 +75,22 @@ def read_plan_file(path: str | Path) -> list[tuple[str, list[str]]]:
     return out
 
 
-def write_trajectories_csv(doc: dict, path: str | Path) -> int:
+def write_trajectories_csv(doc: dict, path: str | Path, arms: set[str] | None = None) -> int:
     """One row per path state of every motion, t in seconds: the schedule's (a format-2
     document's motion `times`), else a nominal clock for a format-1 one (NOMINAL_SPEED along the
-    paths, ACTION_DURATION per action without motion, one action after the other). Returns the
-    number of rows."""
+    paths, ACTION_DURATION per action without motion, one action after the other). A mobile
+    base's state goes in x, y, yaw, an arm's in q1..qN; a plan with both has both groups, each
+    row filling its own. `arms`: the motions' entities (lower case) that are arms or what arms
+    carry; None: a state of 3 values is a base's. Returns the number of rows."""
+    motions = [s["motion"] for s in doc["plan"] if s.get("motion")]
+
+    def is_arm(m) -> bool:
+        return m["robot"].lower() in arms if arms is not None else len(m["path"][0]) != 3
+
+    n_q = max((len(m["path"][0]) for m in motions if is_arm(m)), default=0)
+    bases = any(not is_arm(m) for m in motions) or not motions
+    columns = CSV_COLUMNS[:-3] + (CSV_COLUMNS[-3:] if bases else []) + [f"q{k + 1}" for k in range(n_q)]
     rows, t = 0, 0.0
-    first = next((s["motion"]["path"][0] for s in doc["plan"] if s.get("motion")), None)
-    columns = CSV_COLUMNS
-    if first is not None and len(first) != 3:  # an arm: one column per joint, in the scene's order
-        columns = CSV_COLUMNS[:-3] + [f"q{k + 1}" for k in range(len(first))]
-    joints = columns is not CSV_COLUMNS
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(columns)
@@ -94,11 +99,15 @@ def write_trajectories_csv(doc: dict, path: str | Path) -> int:
             if not m:
                 t += ACTION_DURATION
                 continue
+            joints = is_arm(m)
             prev = m["path"][0]
             for k, q in enumerate(m["path"]):
                 t += (math.dist(q, prev) if joints else math.hypot(q[0] - prev[0], q[1] - prev[1])) / NOMINAL_SPEED
                 prev = q
                 stamp = m["times"][k] if "times" in m else t
-                w.writerow([i, step["action"], m["robot"], m["roadmap"], f"{stamp:.6f}", *(repr(float(v)) for v in q)])
+                values = [repr(float(v)) for v in q]
+                state = (([""] * 3 if bases else []) + values + [""] * (n_q - len(values)) if joints
+                         else values + [""] * n_q)
+                w.writerow([i, step["action"], m["robot"], m["roadmap"], f"{stamp:.6f}", *state])
                 rows += 1
     return rows
