@@ -87,6 +87,28 @@ def test_a_robot_does_one_thing_at_a_time_and_interfering_actions_stay_ordered()
     assert s[1] == pytest.approx(e[0]) and aft == [[], [0]]
 
 
+def test_a_bases_take_where_an_arm_reaches_waits_for_the_arms_motion():
+    """To an arm, what a mobile base holds is a prism at every height: a base taking an object
+    under the arm's sweep changes what the arm must avoid, though nothing moves (a probe's
+    arm-and-base plan got a parallel schedule the validator rejected: the arm's link through the
+    object the base had just taken). The take stays ordered with an arm motion whose sweep meets
+    the base holding the object where it stands, and only with such a one."""
+    from asymov_ompl.plan.schedule import _Step
+
+    def arm_motion():  # one swept sphere, 5 cm across, 10 cm above (0.5, 0)
+        return _Step("P", frozenset(), frozenset(), None, None, 2.0, spheres=np.array([[[0.5, 0.0, 0.1, 0.05]]]))
+
+    def take(x):  # the base holding a 0.3 m box where it stands
+        fp = Footprint({"body": (Shape("box", (0.3, 0.3, 0.2)),)})
+        return _Step("F", frozenset(), frozenset(), None, None, 1.0, prism=(fp, np.array([[x, 0.0, 0.0]])))
+
+    for steps, wait in (([arm_motion(), take(0.5)], True), ([arm_motion(), take(2.0)], False),
+                        ([take(0.5), arm_motion()], True)):
+        starts, ends, after = timetable(steps)
+        assert (after[1] == [0]) == wait, (steps[1].robot, after)
+        assert (starts[1] == pytest.approx(ends[0])) if wait else starts[1] == 0.0
+
+
 @pytest.fixture(scope="module")
 def two(ghtp3_two_json):
     return json.loads(ghtp3_two_json.read_text())

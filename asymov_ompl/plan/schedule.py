@@ -6,7 +6,10 @@ both are motions and the volumes they sweep (robot and load, grown by half the s
 meet. The last rule makes the schedule collision-free in time without a check at instants: only
 motions move shapes (a take or a put leaves every shape where it is), so any body a motion could
 meet stands where it stood at that point of the sequential plan (which was validated) or in the
-swept volume of a motion unordered with it, which is disjoint from the motion's.
+swept volume of a motion unordered with it, which is disjoint from the motion's. One exception:
+to an arm, what a mobile base holds is a prism at every height (the collision rule), so a base's
+take or put changes what an arm must avoid; it occupies the base holding the object where it
+stands, and stays ordered with every arm motion whose sweep meets that.
 
 It is conservative: two motions that cross the same spot at different times would stay ordered.
 Synchronisation relaxes it for a motion and the next motion of another robot in the plan: the
@@ -46,6 +49,9 @@ class _Step:
     path: np.ndarray | None = None  # (N, 3) the path's states, yaw unwrapped
     sample_times: np.ndarray | None = None  # when the motion is at each of `configs`, from its start
     spheres: np.ndarray | None = None  # an arm's motion among arms: (samples, G, 4), see _ArmSweep
+    # a mobile base's take or put in a scene with arms: (footprint holding the object, its
+    # configuration (1, 3)), what an arm must avoid while it lasts (module docstring)
+    prism: tuple[Footprint, np.ndarray] | None = None
     sweep: _ArmSweep | None = None
     held: str | None = None  # the object the arm carries (scene name)
 
@@ -61,7 +67,7 @@ def schedule_plan(doc: dict, task: SymbolicTask, scene: Scene, parallel: bool = 
     t_start, t_end, after, a motion's times; the document's `schedule`) and return `schedule`.
     Not `parallel`: each action after the one before it (the plan run one action at a time)."""
     arms: dict[str, _ArmSweep] = {}
-    steps = [_describe(step, eff, task, scene, arms) for _, step, eff, _, _ in
+    steps = [_describe(step, eff, task, scene, arms, config) for _, step, eff, config, _ in
              world_replay(doc["plan"], task, scene)]
     starts, ends, after = timetable(steps, parallel)
     for j, (step, s) in enumerate(zip(doc["plan"], steps)):
@@ -111,9 +117,15 @@ def _orders(steps: list[_Step]) -> tuple[list[list[int]], list[list[int]]]:
             elif a.spheres is not None and b.spheres is not None and _spheres_meet(a.spheres, b.spheres):
                 first = next(k for k in range(i + 1, j + 1) if steps[k].robot == b.robot and steps[k].spheres is not None)
                 (s if first == j else h).append(i)
-            elif a.spheres is not None and b.footprint is not None and _prism_meets_spheres(b, a.spheres):
+            elif a.spheres is not None and b.footprint is not None and _prism_meets_spheres(b.footprint, b.configs,
+                                                                                            a.spheres):
                 h.append(i)  # an arm's and a mobile base's motions: one after the other where they meet
-            elif a.footprint is not None and b.spheres is not None and _prism_meets_spheres(a, b.spheres):
+            elif a.footprint is not None and b.spheres is not None and _prism_meets_spheres(a.footprint, a.configs,
+                                                                                              b.spheres):
+                h.append(i)
+            elif a.spheres is not None and b.prism is not None and _prism_meets_spheres(*b.prism, a.spheres):
+                h.append(i)  # an arm's motion and a base's take or put there
+            elif a.prism is not None and b.spheres is not None and _prism_meets_spheres(*a.prism, b.spheres):
                 h.append(i)
             elif a.footprint is not None and b.footprint is not None and _meet(a, b):
                 first = next(k for k in range(i + 1, j + 1) if steps[k].robot == b.robot and steps[k].footprint)
@@ -232,18 +244,18 @@ class _ArmSweep:
         return np.vstack(qs), np.concatenate(ts)
 
 
-def _prism_meets_spheres(base: _Step, spheres: np.ndarray) -> bool:
-    """Whether a mobile base's motion (its footprint grown by half the sampling step, at its
-    samples), a prism at every height to an arm, meets an arm's swept spheres: in the plane, the
-    footprint against the spheres' discs."""
+def _prism_meets_spheres(footprint: Footprint, configs: np.ndarray, spheres: np.ndarray) -> bool:
+    """Whether a mobile base's footprint at `configs` (a motion's: grown by half the sampling
+    step, at its samples), a prism at every height to an arm, meets an arm's swept spheres: in
+    the plane, the footprint against the spheres' discs."""
     discs = spheres.reshape(-1, 4)
-    rb = base.footprint.bounding_radius()
-    lo, hi = base.configs[:, :2].min(0) - rb, base.configs[:, :2].max(0) + rb
+    rb = footprint.bounding_radius()
+    lo, hi = configs[:, :2].min(0) - rb, configs[:, :2].max(0) + rb
     discs = discs[((discs[:, :2] + discs[:, 3:] >= lo) & (discs[:, :2] - discs[:, 3:] <= hi)).all(1)]
     if not len(discs):
         return False
     shapes = [Shape("cylinder", radius=float(r), at=Pose(float(x), float(y), 0.0)) for x, y, _, r in discs.tolist()]
-    return ContextChecker(base.footprint).any_hit(base.configs, [("arm", shapes, Pose(0.0, 0.0, 0.0))])
+    return ContextChecker(footprint).any_hit(configs, [("arm", shapes, Pose(0.0, 0.0, 0.0))])
 
 
 def _spheres_meet(a: np.ndarray, b: np.ndarray) -> bool:
@@ -263,8 +275,9 @@ def _spheres_meet(a: np.ndarray, b: np.ndarray) -> bool:
     return False
 
 
-def _describe(step: dict, eff, task: SymbolicTask, scene: Scene, arms: dict) -> _Step:
-    """What one plan step reads and changes (atoms, numeric fluents), who performs it, its motion."""
+def _describe(step: dict, eff, task: SymbolicTask, scene: Scene, arms: dict, config: dict) -> _Step:
+    """What one plan step reads and changes (atoms, numeric fluents), who performs it, its motion;
+    `config`: where each robot stands before it (world_replay)."""
     action = task.action(step["action"], tuple(step["args"]))
     reads = set(action.pre | action.pre_neg)
     for _, left, right in action.num_pre:
@@ -275,14 +288,16 @@ def _describe(step: dict, eff, task: SymbolicTask, scene: Scene, arms: dict) -> 
         reads |= fluents_of(value)
     robot = _robot_of(action, eff, task, scene)
     timing = scene.robot(robot).timing if robot else Timing()
-    return _step_of(step, eff, task, scene, arms, robot, reads, writes, timing)
+    return _step_of(step, eff, task, scene, arms, robot, reads, writes, timing, config)
 
 
-def _step_of(step: dict, eff, task: SymbolicTask, scene: Scene, arms: dict, robot, reads, writes, timing) -> _Step:
-    """The _Step of `_describe`: its motion's samples and swept volume, or a take's or put's time."""
+def _step_of(step: dict, eff, task: SymbolicTask, scene: Scene, arms: dict, robot, reads, writes, timing,
+             config: dict | None = None) -> _Step:
+    """The _Step of `_describe`: its motion's samples and swept volume, or a take's or put's time
+    (and, a mobile base's among arms, the prism it holds where it stands)."""
     if isinstance(eff, Motion) and scene.robot(robot).arm is not None:
-        # its clock runs on the joint-space distance; with other arms in the scene, what it sweeps
-        # orders it with theirs (a scene has arms only or mobile bases only: roadmap_set)
+        # its clock runs on the joint-space distance; with other robots in the scene, what it
+        # sweeps orders it with their motions (and with a base's takes and puts)
         times = arm_motion_times(step["motion"]["path"], timing)
         if len(scene.robots) == 1:
             return _Step(robot, frozenset(reads), frozenset(writes), None, None, times[-1], times)
@@ -296,8 +311,14 @@ def _step_of(step: dict, eff, task: SymbolicTask, scene: Scene, arms: dict, robo
     if isinstance(eff, Motion):
         return motion_step(robot, reads, writes, footprint_of(eff.entity, task, scene)[1], step["motion"]["path"],
                            timing)
-    # a take or a put changes no shape's place: it occupies nothing new
-    return _Step(robot, frozenset(reads), frozenset(writes), None, None, timing.action)
+    # a take or a put changes no shape's place: it occupies nothing new, except, to an arm, a
+    # mobile base's load (a prism at every height from the take to the put)
+    prism = None
+    if (isinstance(eff, (Compose, Decompose)) and config is not None and scene.robot(robot).arm is None
+            and any(r.arm is not None for r in scene.robots)):
+        q = config[eff.robot] if isinstance(eff, Compose) else config[eff.composite]
+        prism = (footprint_of(eff.composite, task, scene)[1].inflated(SWEEP_STEP / 2), np.asarray([q], dtype=float))
+    return _Step(robot, frozenset(reads), frozenset(writes), None, None, timing.action, prism=prism)
 
 
 def motion_step(robot: str, reads, writes, footprint: Footprint, path, timing: Timing) -> _Step:
