@@ -286,3 +286,24 @@ def test_an_object_wider_than_the_gripper_is_named_before_the_search(tmp_path, c
     named = [r.getMessage() for r in caplog.records if "overlaps" in r.getMessage()]
     assert named == ["asymov: warning: arm R: at each of its grasps of object B the arm overlaps B itself (is the "
                      "object wider than the gripper opens?); a plan that moves B cannot exist"], named
+
+
+def test_an_object_no_arm_reaches_where_it_starts_is_named_before_the_search(tmp_path, caplog):
+    """The stack the disks start on moved beyond the arm's reach (the other stacks within it):
+    the run ended with the task planner finding no plan and the hint that larger roadmaps might
+    join the motions. Each object no arm reaches where it starts is named, at its line."""
+    import logging
+
+    from asymov_ompl.roadmaps.roadmap_set import RoadmapSet
+    from asymov_ompl.symbolic.task import load_task
+
+    path = _variant(tmp_path, "{name: stack-1, at: [0.45, -0.3, 0.015]", "{name: stack-1, at: [0.9, -0.9, 0.015]")
+    sc = load_scene(path)
+    rs = RoadmapSet(sc, load_task(ARM / "domain.pddl", ARM / "problem.pddl", sc).vocabulary, 1, None)
+    with caplog.at_level(logging.WARNING):
+        rs.build(precompute=False)
+    named = sorted(r.getMessage() for r in caplog.records if "where it starts" in r.getMessage())
+    lines = path.read_text().splitlines()
+    assert named == [f"asymov: warning: {path}:{lines.index(f'  - name: {o}') + 1}: no arm that may take object {o} "
+                     f"(R) reaches it at stack-1-{k}, where it starts: a plan that moves {o} cannot exist"
+                     for o, k in (("S", 3), ("M", 2), ("B", 1))], named

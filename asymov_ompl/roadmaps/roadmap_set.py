@@ -111,6 +111,22 @@ class RoadmapSet:
                 self._grasps[(robot.name, obj.name, site.name)] = [
                     (site.pose.x - grasp.reach * math.cos(a), site.pose.y - grasp.reach * math.sin(a), wrap_angle(a))
                     for a in angles]
+        self._warn_unreached_starts()
+
+    def _warn_unreached_starts(self) -> None:
+        """An object that only arms may take, none of them at the site it starts at, never moves:
+        said before the search, which would end with the task planner finding no plan (and a hint
+        that larger roadmaps might help, which they cannot)."""
+        scene = self.scene
+        for obj in scene.objects:
+            takers = [r for r in scene.robots if scene.grasp(r.name, obj.name) is not None]
+            if takers and all(r.arm is not None for r in takers) and not any(
+                    self._grasps.get((r.name, obj.name, obj.initial)) for r in takers):
+                where = scene.lines.get(f"objects.{obj.name}")
+                at = f"{scene.path}:{where}: " if where else f"{scene.path}: "
+                log.warning("asymov: warning: %sno arm that may take object %s (%s) reaches it at %s, where it "
+                            "starts: a plan that moves %s cannot exist", at, obj.name,
+                            ", ".join(r.name for r in takers), obj.initial, obj.name)
 
     def _define(self, key: str, robot_name: str, fp: Footprint, settings: RoadmapSettings) -> None:
         """A roadmap's footprint and check step. `settings.resolution` is the largest distance any
