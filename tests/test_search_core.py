@@ -391,6 +391,26 @@ def test_the_time_limit_stops_a_task_planner_call_in_flight(task):
     assert time.perf_counter() - t0 < 30  # not the minute the call would have taken
 
 
+def test_a_task_planner_out_of_its_time_per_call_ends_the_run_without_a_plan(task):
+    """Kairos out of its 30 s per call with neither a plan nor a proof (GHTP with 8 disks) ended
+    the run as an unusable backend (exit 3, no JSON). It is a limit reached: the search ends with
+    no plan and says why (the command line's exit 1)."""
+    from asymov_ompl.symbolic.taskplanners.base import NoPlanInTime
+
+    class GivesUp(SlowPlanner):
+        def solve(self, state, timeout_s=None):
+            self.calls += 1
+            raise NoPlanInTime("kairos found no plan from a state within its 30 s per call, nor a proof "
+                               "that there is none (search 'novelty')")
+
+    heuristic = PlanLengthHeuristic(task, CachedTaskPlanner(GivesUp(task)), FakeOracle(task))
+    opts = SearchOptions(max_steps=200, time_limit_s=60.0, expansion=False)
+    result = HybridSearch(task, heuristic.geometry, heuristic, opts, random.Random(0), SearchStats()).run()
+    assert not result.solved
+    assert result.reason == ("the task planner gave up: kairos found no plan from a state within its 30 s per "
+                             "call, nor a proof that there is none (search 'novelty')")
+
+
 def test_a_state_without_a_plan_calls_for_no_expansion_when_the_task_planner_knows_proofs_only(task):
     """No growth can give a plan to a state the task planner finds none from while each fact it
     knows is a proof: the state leaves the front. With a bet among the facts (`settled` false),

@@ -14,6 +14,7 @@ from asymov_ompl.symbolic.taskplanners import (DEFAULT_BACKEND, CachedTaskPlanne
                                                KairosPlanner, available_backends, backend_class,
                                                backend_report, init_atoms, make_task_planner,
                                                problem_with_init)
+from asymov_ompl.symbolic.taskplanners.base import NoPlanInTime
 from asymov_ompl.symbolic.taskplanners.metric_ff import MetricFFPlanner, parse_ff_output
 
 DATA = Path(__file__).parent / "data"
@@ -224,9 +225,11 @@ def test_cache_counts_calls_and_hits(hanoi):
 # --- Kairos -------------------------------------------------------------------------------------
 
 def test_kairos_without_a_proof_is_an_error_not_no_plan():
+    """Out of its time per call, Kairos has neither a plan nor a proof: not "no plan" (which
+    would prune the state), but a limit reached (NoPlanInTime), in our words, not its own options'."""
     planner = KairosPlanner(timeout_s=1e-6)
     planner.prepare(HANOI_DOMAIN, HANOI_PROBLEM)
-    with pytest.raises(BackendError, match="no plan and no proof"):
+    with pytest.raises(NoPlanInTime, match="kairos found no plan from a state within its 1e-06 s per call, nor a proof"):
         planner.solve(HANOI_INIT)
 
 
@@ -281,8 +284,8 @@ def test_fd_search_failure_and_timeout_are_errors():
         bad.solve(HANOI_INIT)
     slow = cls(timeout_s=1e-4)
     slow.prepare(HANOI_DOMAIN, HANOI_PROBLEM)
-    with pytest.raises(BackendError, match="no answer within"):
-        slow.solve(HANOI_INIT)
+    with pytest.raises(NoPlanInTime, match="found no plan from a state within its 0.0001 s per call"):
+        slow.solve(HANOI_INIT)  # (a limit reached, not an unusable backend: the run ends with exit 1)
 
 
 # --- choosing a backend ------------------------------------------------------------------------
@@ -368,7 +371,7 @@ def test_metric_ff_unreadable_output_and_timeout(tmp_path):
         planner.solve(HANOI_INIT)
     slow = MetricFFPlanner(binary=str(fake_ff(tmp_path, CLASSIC_FF, "exec sleep 5")), timeout_s=0.3)
     slow.prepare(HANOI_DOMAIN, HANOI_PROBLEM)
-    with pytest.raises(BackendError, match="no answer within"):
+    with pytest.raises(NoPlanInTime, match="found no plan from a state within its 0.3 s per call"):
         slow.solve(HANOI_INIT)
 
 

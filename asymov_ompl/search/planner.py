@@ -24,7 +24,7 @@ from ..symbolic.state import SymbolicState
 from ..symbolic.task import SymbolicTask
 from .heuristic import PlanLengthHeuristic
 from .oracle import GeometryOracle, Knowledge, Outcome
-from ..symbolic.taskplanners.base import DeadlineReached
+from ..symbolic.taskplanners.base import DeadlineReached, NoPlanInTime
 from .stats import SearchStats, process_cpu_s
 
 
@@ -112,6 +112,11 @@ class HybridSearch:
         except DeadlineReached:
             reason = f"time limit reached ({self.opt.time_limit_s:g} s)"
             goal = self._best  # the improvement phase's end (or the time limit) stopped a call in flight
+            if goal is not None and self.stats.improve is not None:
+                self._improvement_stopped(end)
+        except NoPlanInTime as e:  # a limit too: the task planner's time per call
+            reason = f"the task planner gave up: {e}"
+            goal = self._best
             if goal is not None and self.stats.improve is not None:
                 self._improvement_stopped(end)
         self.stats.wall_time_s = time.perf_counter() - t0

@@ -24,6 +24,12 @@ class DeadlineReached(Exception):
     """A solve stopped at the caller's `timeout_s` (the run's time limit), not at its own."""
 
 
+class NoPlanInTime(BackendError):
+    """A solve ran out of the backend's own time per call with neither a plan nor a proof that
+    there is none: a limit reached (the run ends without a plan, exit 1), not a backend that
+    cannot be used."""
+
+
 def capped(own_s: float, timeout_s: float | None) -> tuple[float, bool]:
     """The time a call may take and whether the caller's limit, not the backend's, sets it."""
     if timeout_s is None or timeout_s >= own_s:
@@ -93,7 +99,7 @@ class CachedTaskPlanner(TaskPlanner):
         """The alternative backend's error, saying why it runs instead of the one chosen."""
         if self.switched is None:
             return error
-        return BackendError(f"{error} (the run switched to {self.name} because {self.switched})")
+        return type(error)(f"{error} (the run switched to {self.name} because {self.switched})")
 
     def prepare_task(self, task, allows=None, restricted=(), depends=None, deadline=None) -> None:
         self._cache.clear()

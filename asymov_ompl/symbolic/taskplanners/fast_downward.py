@@ -23,7 +23,7 @@ from fast_downward.translate.main import pddl_to_sas
 from fast_downward.translate.pddl_parser import ParseError, lisp_parser, parsing_functions
 
 from ...errors import BackendError
-from .base import DeadlineReached, as_state, Atom, Plan, ProblemTemplate, TaskPlanner, capped
+from .base import DeadlineReached, NoPlanInTime, as_state, Atom, Plan, ProblemTemplate, TaskPlanner, capped
 
 _UNSOLVABLE_EXIT_CODES = (11, 12)  # SEARCH_UNSOLVABLE, SEARCH_UNSOLVED_INCOMPLETE (see below)
 _VALUE = re.compile(r"(?:Atom|NegatedAtom) (\S+?)\((.*)\)$")
@@ -249,8 +249,8 @@ class FastDownwardPlanner(TaskPlanner):
             except subprocess.TimeoutExpired:
                 if by_caller:
                     raise DeadlineReached() from None
-                raise BackendError(f"fast-downward: no answer within {self.timeout_s} s "
-                                   f"(search {self.search!r})") from None
+                raise NoPlanInTime(f"fast-downward found no plan from a state within its {self.timeout_s:g} s "
+                                   f"per call (search {self.search!r})") from None
             except OSError as e:
                 raise BackendError(f"fast-downward: cannot run {self.binary}: {e}") from e
             if run.returncode in _UNSOLVABLE_EXIT_CODES:

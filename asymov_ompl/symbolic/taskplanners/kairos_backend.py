@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from ...errors import BackendError
 from ..state import SymbolicState
-from .base import DeadlineReached, Plan, ProblemTemplate, TaskPlanner, capped
+from .base import DeadlineReached, NoPlanInTime, Plan, ProblemTemplate, TaskPlanner, capped
 
 # Chosen on measurements (benchmarks/taskplanners.py): on GHTP-3 `novelty` returns the plan
 # lengths of Fast Downward's weighted A* (28 from the start) where `ff` and `goals` return 32.
@@ -82,6 +82,9 @@ class KairosPlanner(TaskPlanner):
             return None
         if by_caller and result.status == k.Status.TIMEOUT:
             raise DeadlineReached()
+        if result.status == k.Status.TIMEOUT:  # (its diagnostics advise Kairos' own options: not ours)
+            raise NoPlanInTime(f"kairos found no plan from a state within its {self.timeout_s:g} s per call, "
+                               f"nor a proof that there is none (search {self.search!r})")
         detail = "; ".join(str(d) for d in result.diagnostics)
         raise BackendError(f"kairos: no plan and no proof that none exists ({result.status.name}, "
                            f"{result.stop_reason.name}, search {self.search!r}, timeout "

@@ -13,7 +13,7 @@ import tempfile
 from pathlib import Path
 
 from ...errors import BackendError
-from .base import DeadlineReached, Plan, ProblemTemplate, TaskPlanner, capped
+from .base import DeadlineReached, NoPlanInTime, Plan, ProblemTemplate, TaskPlanner, capped
 
 _FOUND = "found legal plan as follows"
 _EMPTY_PLAN = "goal can be simplified to true"
@@ -107,7 +107,7 @@ class MetricFFPlanner(TaskPlanner):
             except subprocess.TimeoutExpired:
                 if by_caller:
                     raise DeadlineReached() from None
-                raise BackendError(f"metric-ff: no answer within {self.timeout_s} s") from None
+                raise NoPlanInTime(f"metric-ff found no plan from a state within its {self.timeout_s:g} s per call") from None
             except OSError as e:
                 raise BackendError(f"metric-ff: cannot run {self.binary}: {e}") from e
         try:
