@@ -68,6 +68,9 @@ def cache_dir_for(scene_path: Path, option: str | None) -> Path | None:
 def _inputs(domain, problem, scene_path, opt: PlanOptions, backend_options, planner, precompute, expansion) -> dict:
     """The plan document's `inputs`: what a run is reproduced from (and which backend ran, why)."""
     choice = planner.choice if planner.switched is None else f"{planner.choice}; switched: {planner.switched}"
+    explored = getattr(planner.backend, "explored", None)
+    if explored is not None and planner.choice.startswith("auto"):
+        choice += f" of {explored:,} reachable states"
     return {"domain": str(domain), "problem": str(problem), "scene": str(scene_path), "seed": opt.seed,
             "task_planner": opt.task_planner, "task_planner_options": backend_options,
             **({} if opt.max_states is None else {"max_states": opt.max_states}),

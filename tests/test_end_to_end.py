@@ -230,7 +230,7 @@ def test_the_plan_records_the_backend_and_the_platform(instance1):
     inputs = json.loads(out.read_text())["inputs"]
     assert inputs["task_planner"] == "auto"
     assert inputs["task_planner_runs"].startswith("state-space: ")
-    assert inputs["task_planner_choice"] == "auto: a classical task"
+    assert inputs["task_planner_choice"] == "auto: a classical task of 813 reachable states"
     assert inputs["platform"].startswith(f"Linux {platform.machine()}, Python ")
     st = json.loads(out.read_text())["stats"]
     assert st["heuristic_calls"] >= 1 and 0 < st["task_planner_time_s"] <= st["heuristic_time_s"]

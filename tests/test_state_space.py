@@ -369,6 +369,11 @@ def test_check_says_what_auto_would_run():
     r = asymov("check", b / "domain.pddl", b / "problem.pddl", b / "scene.yaml")
     assert r.returncode == 0, r.stderr
     assert "kairos (the task has numeric fluents)" in r.stdout
+    # the bound a run would use is the one said (it said 1,000,000 whatever --max-states gave)
+    r = asymov("check", g / "domain.pddl", g / "problem.pddl", g / "scene-1.yaml", "--max-states", 5000000, "--json")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["task_planner"]["runs"].startswith(
+        "state-space for a classical task of at most 5,000,000 reachable states")
 
 
 def test_the_exploration_stops_at_the_runs_deadline_and_starts_again_after(monkeypatch):

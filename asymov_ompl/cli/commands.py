@@ -26,8 +26,8 @@ from .common import EXIT_REJECTED, MAX_SEED, Seconds, fail as _fail
               show_default=True, help="Task planner giving the heuristic.")
 @click.option("--max-states", type=click.IntRange(min=1), default=None,
               help=f"The state-space backend's bound on the task's reachable states (auto's too: above it auto "
-                   f"runs Kairos) [default: {MAX_STATES:,}, about 10 s and 650 MB to explore; each million more "
-                   f"about 10 s and 600 MB].")
+                   f"runs Kairos) [default: {MAX_STATES:,}; each million states costs about 10-15 s and "
+                   f"0.7-1.4 GB to explore, more for a task of more transitions].")
 @click.option("--improve", type=Seconds(zero=True), default=0.0, show_default=True,
               help="After the first plan, search this many seconds more for a shorter one and return the "
                    "best (each better length on stderr); 0 = off. --time-limit and --max-steps still bound it. "
@@ -194,7 +194,8 @@ def check(domain, problem, scene, as_json, task_planner, max_states):
     """Lint the three files together; list the derived symbolic positions and facts."""
     from ..scene.loader import load_scene
     from ..symbolic.task import load_task
-    from ..symbolic.taskplanners import AUTO, auto_choice, backend_report, platform_name, state_space_bound
+    from ..symbolic.taskplanners import (AUTO, auto_choice, auto_text, backend_report, platform_name,
+                                         state_space_bound)
 
     try:
         state_space_bound(task_planner, max_states)  # as `plan` refuses it for another backend
@@ -212,6 +213,8 @@ def check(domain, problem, scene, as_json, task_planner, max_states):
                "platform": platform_name()}
     if task_planner == AUTO:
         chosen, why = auto_choice(task, max_states)
+        what = auto_text(max_states)  # (with the bound given)
+        backend["runs"] = what
         backend["chooses"] = {"name": chosen, "because": why}
         what = f"{chosen} ({why}); auto: {what}"
     if as_json:

@@ -22,8 +22,13 @@ from .state_space import MAX_STATES, StateSpacePlanner, StateSpaceTooLarge
 AUTO = "auto"
 DEFAULT_BACKEND = AUTO
 BACKEND_NAMES = (AUTO, "state-space", "kairos", "fast-downward", "metric-ff")
-AUTO_TEXT = (f"state-space for a classical task of at most {MAX_STATES:,} reachable states, "
-             "kairos for a numeric or larger one")
+def auto_text(max_states: int | None = None) -> str:
+    """What `auto` runs, with the bound a run uses (None: MAX_STATES)."""
+    return (f"state-space for a classical task of at most {max_states or MAX_STATES:,} reachable states, "
+            "kairos for a numeric or larger one")
+
+
+AUTO_TEXT = auto_text()
 # The options a run passes to a backend by default. Fast Downward: weighted A* (w=2) on FF finds
 # the 28-action GHTP-3 plan where lazy greedy best-first finds 32: plan length is the heuristic,
 # so the task planner's own plan quality matters.

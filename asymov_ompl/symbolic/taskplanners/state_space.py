@@ -489,6 +489,11 @@ class StateSpacePlanner(TaskPlanner):
     def states(self) -> int:
         return len(self._states)
 
+    @property
+    def explored(self) -> int | None:
+        """The task's reachable states once explored whole; None before (or half-way)."""
+        return len(self._states) if self._task is not None else None
+
     def distance(self, state) -> int | None:
         """The length of a shortest allowed plan from `state`, None if there is none."""
         n = self._number(state)  # first: it may explore, and so renew the distances
