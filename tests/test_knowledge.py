@@ -276,3 +276,33 @@ def test_ends_the_static_world_separates_are_apart_for_good_and_only_those(tmp_p
     assert k.allows(small, task.init) and k.allows(alone, task.init)
     assert k.settled and k.proven_only().settled
     assert not k.prove_apart([small, alone, big])  # nothing new
+
+
+def test_motions_to_a_position_without_a_node_are_apart_from_the_start(tmp_path):
+    """GHTP-3 (1) with a box over stack-3's surroundings: no grasp configuration at stack-3 is free
+    of the static world, so those positions have no node, and positions gain none later. With
+    expansion on the task planner used to be told nothing of it (a probe's run kept routing a load
+    through such a site until its time limit); the motions to and from them are apart from the
+    start, and the search ends exhausted."""
+    text = (GHTP3 / "scene-1.yaml").read_text().replace(
+        "obstacles: []", "obstacles:\n  - name: pen\n    pose: {x: 9.5, y: 4.0}\n    shape: {box: {size: [3.0, 3.0, 0.5]}}")
+    text = text.replace("expansion: false", "expansion: true")
+    path = tmp_path / "scene.yaml"
+    path.write_text(text)
+    scene = load_scene(path)
+    task = load_task(GHTP3 / "domain.pddl", GHTP3 / "problem.pddl", scene)
+    rset = RoadmapSet(scene, task.vocabulary, 0, None)
+    rset.build(precompute=False)
+    nodeless = {p for p in task.vocabulary.positions if "stack-3" in p and not rset.position_nodes(p)
+                and task.vocabulary.positions[p].roadmap != "pl"}
+    assert nodeless and all("stack-3" in p for p in task.vocabulary.positions if not rset.position_nodes(p)
+                            and task.vocabulary.positions[p].roadmap != "pl")
+    k = GeometricKnowledge(task, rset)  # (roadmaps that grow: fixed_roadmaps False)
+    assert k.apart and all(p1 in nodeless or p2 in nodeless for _, p1, p2 in k.apart)
+    assert {m for m in k.apart if m[2] in nodeless} == {
+        (e, p1, p2) for a in task.actions if isinstance(m := task.effect(a), Motion) and m.goal in nodeless
+        for e, p1, p2 in [(m.entity, m.start, m.goal)]}
+    from support import asymov
+    r = asymov("plan", GHTP3 / "domain.pddl", GHTP3 / "problem.pddl", path, "--time-limit", 120, "--roadmap-cache",
+               tmp_path / "cache", timeout=300)
+    assert r.returncode == 1 and "the search space is exhausted" in r.stderr, r.stderr

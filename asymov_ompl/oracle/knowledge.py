@@ -59,7 +59,7 @@ class GeometricKnowledge:
         # what can be in a motion's way as a body: the robots and their compositions (`bet`)
         self._robots = set(self.vocab.composed) | {r.pddl_name.lower() for r in rset.scene.robots}
         self.candidates: dict[tuple[str, str, str], Candidate] = {}
-        self.apart: frozenset[tuple[str, str, str]] = self._apart() if fixed_roadmaps else frozenset()
+        self.apart: frozenset[tuple[str, str, str]] = self._apart() if fixed_roadmaps else self._nodeless()
         self.facts: frozenset[Atom] = frozenset((APART,) + m for m in self.apart)
         self.blocked: dict[tuple[str, str, str], frozenset[Atom]] = {}  # (entity, p1, p2) -> on-atoms
         self.proven: dict[tuple[str, str, str], frozenset[Atom]] = {}  # the same, proven ones only
@@ -200,6 +200,18 @@ class GeometricKnowledge:
         for a in self.task.actions:
             m = classify(a, self.vocab)
             if isinstance(m, Motion) and not self.rset.connected(m.start, m.goal):
+                out.add((m.entity, m.start, m.goal))
+        return frozenset(out)
+
+    def _nodeless(self) -> frozenset[tuple[str, str, str]]:
+        """(entity, p1, p2) of every motion to or from a position without a node (none of its
+        configurations is free of the static world): positions gain no nodes once the roadmaps
+        are built, so no expansion can make these valid, and the task planner is told so from the
+        start (it kept routing a load through such a placement, and the search ran to its limit)."""
+        out = set()
+        for a in self.task.actions:
+            m = classify(a, self.vocab)
+            if isinstance(m, Motion) and not (self.rset.position_nodes(m.start) and self.rset.position_nodes(m.goal)):
                 out.add((m.entity, m.start, m.goal))
         return frozenset(out)
 
