@@ -72,15 +72,16 @@ def test_no_plan_ends_with_exit_1_and_an_explanation(tmp_path):
     out = tmp_path / "out.json"
     r = plan(scene, 0, out, "--max-steps", 120)
     assert r.returncode == 1, r.stdout + r.stderr
-    assert "no plan: step limit reached (120 steps)" in r.stderr
+    # stack-2 is in the wall: its grasp positions have no node, so the motions there are apart
+    # from the start, and the corridor's closure is proven; no plan is left to validate (the run
+    # ended at its step limit when the task planner still routed through stack-2)
+    why = ("the search space is exhausted: the task planner finds no plan from the initial state with the "
+           "126 motions the static world provably rules out left out (their ends separated, or an end with no "
+           "configuration free of it)")
+    assert f"asymov: no plan: {why}" in r.stderr
     doc = json.loads(out.read_text())
-    assert doc["solved"] is False and doc["plan"] == []
-    assert doc["failures"], doc
-    top = doc["failures"][0]
-    assert top["count"] >= 1 and ("stack-3" in top["action"].lower() or "stack-2" in top["action"].lower())
-    assert "not in the component" in top["reason"] or "blocked" in top["reason"] \
-        or "none of its configurations is free of the static world" in top["reason"]  # (stack-2 is in the wall)
-    assert top["action"] in r.stderr
+    assert doc["solved"] is False and doc["plan"] == [] and doc["reason"] == why
+    assert doc["stats"]["steps"] <= 5 and doc["stats"]["expansions"] == 0
 
 
 def test_a_carry_the_static_world_forbids_ends_the_search_without_growing_roadmaps(tmp_path):

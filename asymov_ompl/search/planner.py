@@ -198,8 +198,9 @@ class HybridSearch:
         if apart and not self.opt.expansion:
             why += (f" with the {apart} motions whose ends no roadmap component joins left out (roadmap expansion "
                     f"is off; with it, or with larger roadmaps, they may be joined)")
-        elif apart:  # (prove_apart: the static world alone separates their ends)
-            why += f" with the {apart} motions whose ends the static world provably separates left out"
+        elif apart:  # (prove_apart: the static world alone separates their ends; or an end has no node)
+            why += (f" with the {apart} motions the static world provably rules out left out (their ends "
+                    f"separated, or an end with no configuration free of it)")
         return why
 
     # --- anytime improvement -------------------------------------------------------------------
