@@ -470,12 +470,11 @@ class GeometricLayer:
             for j in range(len(nodes) - 1, i + 1, -1):  # the farthest first
                 if rm.space.distance(q[i], q[j]) >= along[j] - along[i] - 1e-9:
                     continue  # no shorter
-                if rm.curve_free(q[i], q[j]):
-                    curve = rm.space.interpolate_batch(q[i], q[j], rm.resolution)
-                    if not self._touches(mc.key, curve, mc.bodies):
-                        pieces.append(curve[1:])
-                        i = j
-                        break
+                curve = rm.free_curve(q[i], q[j])
+                if curve is not None and not self._touches(mc.key, curve, mc.bodies):
+                    pieces.append(curve[1:])
+                    i = j
+                    break
             else:
                 pieces.append(rm.edge_states(nodes[i], nodes[i + 1])[1:])
                 i += 1

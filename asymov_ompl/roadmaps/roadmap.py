@@ -245,19 +245,25 @@ class Roadmap:
         return ok
 
     def curve_free(self, qa: Config, qb: Config) -> bool:
-        """Whether the local curve qa -> qb, sampled at the resolution, is valid in the static world.
-        A long curve is scanned coarse to fine first, so that one leaving the free space fails
-        after a few checks instead of being sampled whole (a turning radius of 1000 m in a 12 m
-        workspace: curves kilometres long, 51 s to join one roadmap's grasps); the verdict is the
-        same, every state of the sampled curve being checked once either way."""
+        """Whether the local curve qa -> qb, sampled at the resolution, is valid in the static world."""
+        return self.free_curve(qa, qb) is not None
+
+    def free_curve(self, qa: Config, qb: Config) -> np.ndarray | None:
+        """The local curve qa -> qb sampled at the resolution, (K, dim), if it is valid in the
+        static world; else None. A long curve is scanned coarse to fine first, so that one
+        leaving the free space fails after a few checks instead of being sampled whole (a turning
+        radius of 1000 m in a 12 m workspace: curves kilometres long, 51 s to join one roadmap's
+        grasps); the verdict is the same, every state of the sampled curve being checked once
+        either way."""
         seen: set[Config] = set()
         if self.space.steps(qa, qb, self.resolution) > LONG_CURVE_STEPS:
             for q in self.space.coarse_to_fine(qa, qb, self.resolution):
                 if not self._valid(*q):
-                    return False
+                    return None
                 seen.add(q)
-        curve = self.space.interpolate_batch(qa, qb, self.resolution).tolist()
-        return all(self._valid(*q) for q in curve if not seen or tuple(q) not in seen)
+        curve = self.space.interpolate_batch(qa, qb, self.resolution)
+        ok = all(self._valid(*q) for q in curve.tolist() if not seen or tuple(q) not in seen)
+        return curve if ok else None
 
     def add_path(self, configs: Sequence[Sequence[float]]) -> list[int] | None:
         """Insert a path found by another planner (consecutive configurations joined by the

@@ -122,10 +122,8 @@ class RoadmapSet:
             takers = [r for r in scene.robots if scene.grasp(r.name, obj.name) is not None]
             if takers and all(r.arm is not None for r in takers) and not any(
                     self._grasps.get((r.name, obj.name, obj.initial)) for r in takers):
-                where = scene.lines.get(f"objects.{obj.name}")
-                at = f"{scene.path}:{where}: " if where else f"{scene.path}: "
                 log.warning("asymov: warning: %sno arm that may take object %s (%s) reaches it at %s, where it "
-                            "starts: a plan that moves %s cannot exist", at, obj.name,
+                            "starts: a plan that moves %s cannot exist", self._at_line(f"objects.{obj.name}"), obj.name,
                             ", ".join(r.name for r in takers), obj.initial, obj.name)
 
     def _define(self, key: str, robot_name: str, fp: Footprint, settings: RoadmapSettings) -> None:
@@ -469,11 +467,10 @@ class RoadmapSet:
                 if hits:
                     blocked[o.name] = hits
             if objs and len(blocked) == len(objs):
-                where = scene.lines.get(f"placements.{site.name}")
-                at = f"{scene.path}:{where}: " if where else f"{scene.path}: "
                 walls_hit = sorted(set().union(*blocked.values()))
                 log.warning("asymov: warning: %splacement %s: every object that may be put there (%s) overlaps "
-                            "the obstacle(s) %s, so it can never be used", at, site.name,
+                            "the obstacle(s) %s, so it can never be used", self._at_line(f"placements.{site.name}"),
+                            site.name,
                             ", ".join(sorted(blocked)), ", ".join(walls_hit))
 
     def check_start(self) -> None:
@@ -519,6 +516,11 @@ class RoadmapSet:
             if hits:
                 raise InputError(f"the start configuration of robot {r.name} is in collision with robot(s) "
                                  f"{', '.join(sorted(hits))} at their starts", **where)
+
+    def _at_line(self, key: str) -> str:
+        """'FILE:LINE: ' (or 'FILE: ') of an entity of the scene, for a warning's start."""
+        line = self.scene.lines.get(key)
+        return f"{self.scene.path}:{line}: " if line else f"{self.scene.path}: "
 
     def _start_line(self, robot) -> dict:
         """Where a robot's start is written: the file, the key and the line of `start:` (of the
